@@ -1,0 +1,2 @@
+//! The bridge between documents and the optimiser: problem and sweep documents become
+//! [`crate::optim::Problem`]s over model simulations; SVG rendering of shapes and fronts.

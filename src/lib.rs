@@ -1,0 +1,17 @@
+//! beamopt: large-displacement equilibrium and multi-objective optimisation of multi-field actuated,
+//! multilayered, segmented flexible beams (magneto-active patches, an electro-active layer and a
+//! passive substrate).
+//!
+//! The numeric core is synchronous and pure:
+//! - [`model`] — the physics: validated beams and scenes, effects, discretisations, Newton and
+//!   continuation, stability and events, closed forms, objectives of a simulation.
+//! - [`optim`] — NSGA-II and quality indicators, generic over a [`optim::Problem`]; no beam inside.
+//! - [`design`] — the bridge: problem and sweep documents become `optim::Problem`s over model
+//!   simulations; SVG rendering of shapes and fronts.
+//!
+//! Dependencies point one way: `design → optim, model`. `model` and `optim` know nothing of each
+//! other, of HTTP, async or databases. The command-line front end lives in the binary (`src/cli`).
+
+pub mod design;
+pub mod model;
+pub mod optim;

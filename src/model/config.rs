@@ -1,0 +1,86 @@
+//! Solver configuration: discretisation, resolution and continuation settings, with presets.
+
+use serde::{Deserialize, Serialize};
+
+/// Discretisation of the energy in θ(s): Lagrange finite elements of degree 1, 2 or 3 with Gauss
+/// quadrature, nodes on every segment boundary. Tip position converges as h², h⁴ and h⁶.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Linear elements: the three-node, second-order scheme (the paper's).
+    FemP1,
+    /// Quadratic elements: fourth order at nodes and in the tip position.
+    FemP2,
+    /// Cubic elements: sixth order.
+    FemP3,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::FemP1 => "fem-p1",
+            Self::FemP2 => "fem-p2",
+            Self::FemP3 => "fem-p3",
+        }
+    }
+
+    pub fn degree(self) -> usize {
+        match self {
+            Self::FemP1 => 1,
+            Self::FemP2 => 2,
+            Self::FemP3 => 3,
+        }
+    }
+
+    pub const ALL: [Method; 3] = [Self::FemP1, Self::FemP2, Self::FemP3];
+}
+
+/// Plain settings struct; see [`SolverConfig::preset`] for the documented defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolverConfig {
+    pub method: Method,
+    /// Number of elements over the whole length (distributed over segments by length, at least
+    /// one per non-empty segment).
+    pub elements: usize,
+    /// Newton stops when the largest angle update is below this (rad).
+    pub tolerance: f64,
+    /// Newton iterations per increment before it counts as failed.
+    pub max_iterations: usize,
+    /// Largest change of any nodal angle within one increment (rad) before the increment is halved.
+    pub max_step_angle: f64,
+    /// Number of times an increment may be halved before a limit point is assumed.
+    pub max_halvings: usize,
+    /// Wall-clock budget for one simulation (ms).
+    pub time_limit_ms: u64,
+}
+
+impl SolverConfig {
+    /// Named presets: `fast`, `balanced` (the default) and `accurate`.
+    pub fn preset(name: &str) -> Option<Self> {
+        let base = Self {
+            method: Method::FemP2,
+            elements: 32,
+            tolerance: 1e-10,
+            max_iterations: 30,
+            max_step_angle: 0.6,
+            max_halvings: 12,
+            time_limit_ms: 10_000,
+        };
+        match name {
+            "fast" => Some(Self { elements: 16, tolerance: 1e-8, ..base }),
+            "balanced" => Some(base),
+            "accurate" => {
+                Some(Self { method: Method::FemP3, elements: 64, tolerance: 1e-12, ..base })
+            }
+            _ => None,
+        }
+    }
+
+    pub const PRESETS: [&'static str; 3] = ["fast", "balanced", "accurate"];
+}
+
+impl Default for SolverConfig {
+    fn default() -> Self {
+        Self::preset("balanced").expect("balanced preset exists")
+    }
+}

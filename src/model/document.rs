@@ -1,0 +1,2 @@
+//! The simulation document (documents.md): serde types, and validation into model types with
+//! errors that name the field.

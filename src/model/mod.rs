@@ -1,0 +1,19 @@
+//! The beam model: documents and validation at the edge, then a pure solver over validated types.
+//!
+//! Flow: [`document`] parses and validates a simulation document (errors name the field) into a
+//! [`beam::Beam`], a [`scene::Scene`] and a [`config::SolverConfig`]; [`solve::solve`] computes the
+//! equilibrium path; [`objectives`] evaluates the shape, cost and work objectives on the solution;
+//! [`simulate`] glues the three into the result document.
+
+pub mod beam;
+pub mod config;
+pub mod document;
+pub mod electrostriction;
+pub mod error;
+pub mod objectives;
+pub mod scene;
+pub mod simulate;
+pub mod solve;
+
+pub use error::{Error, InputError, SolveError};
+pub use simulate::{simulate, simulate_json, SimulationResult};

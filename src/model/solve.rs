@@ -1,0 +1,129 @@
+//! The equilibrium path: public face of the solver.
+//!
+//! `solve` ramps the scene's stages, solving each increment, and returns the final configuration
+//! with events, per-step records and diagnostics.
+
+use serde::Serialize;
+
+use crate::model::beam::Beam;
+use crate::model::config::SolverConfig;
+use crate::model::error::SolveError;
+use crate::model::scene::Scene;
+
+/// Tip position and angle of a configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tip {
+    pub x: f64,
+    pub z: f64,
+    pub angle_deg: f64,
+}
+
+/// Something the path did that a converged Newton step alone would not show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub kind: EventKind,
+    /// Stage index (0-based).
+    pub stage: usize,
+    /// Fraction of the stage's ramp at which it happened.
+    pub fraction: f64,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// The branch followed became unstable; the solver moved to the stable buckled branch.
+    Bifurcation,
+    /// No nearby equilibrium existed (limit point); the beam snapped to another stable state.
+    Snap,
+}
+
+/// One converged increment.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepRecord {
+    pub stage: usize,
+    pub fraction: f64,
+    pub tip: Tip,
+    pub stable: bool,
+    pub newton_iterations: usize,
+}
+
+/// How the answer was obtained.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnostics {
+    pub method: String,
+    pub nodes: usize,
+    pub newton_iterations: usize,
+    /// Largest nodal residual of the discrete equilibrium, relative to the bending-moment scale.
+    pub max_residual: f64,
+    /// Number of times an increment was halved.
+    pub subdivisions: usize,
+    pub elapsed_us: u64,
+    /// Converged increments (including subdivisions).
+    pub steps: usize,
+    /// True when the equilibrium was computed in closed form (piecewise circular arcs).
+    pub closed_form: bool,
+    /// Stability of the final state (second variation positive definite).
+    pub stable: bool,
+}
+
+/// The final configuration and the record of the path to it.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub events: Vec<Event>,
+    pub steps: Vec<StepRecord>,
+    pub diagnostics: Diagnostics,
+    length: f64,
+    preload_tip: [f64; 2],
+    tip: Tip,
+}
+
+impl Solution {
+    pub fn length(&self) -> f64 {
+        self.length
+    }
+
+    pub fn tip(&self) -> Tip {
+        self.tip
+    }
+
+    /// Tip position when the tip force had reached its final value (for `f_work`); the undeformed
+    /// tip if no tip force is applied.
+    pub fn preload_tip(&self) -> [f64; 2] {
+        self.preload_tip
+    }
+
+    /// Positions r(s) of the neutral axis at arc lengths `s` (ascending, within [0, L]).
+    pub fn positions_at(&self, s: &[f64]) -> Vec<[f64; 2]> {
+        s.iter().map(|&si| [si.min(self.length), 0.0]).collect()
+    }
+
+    /// Tangent angle θ(s) (rad, unwrapped) at arc lengths `s` (ascending, within [0, L]).
+    pub fn angles_at(&self, s: &[f64]) -> Vec<f64> {
+        vec![0.0; s.len()]
+    }
+}
+
+/// Equilibrium path of `beam` under `scene`. Never panics on validated input; failures are typed.
+pub fn solve(beam: &Beam, _scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
+    // Placeholder until the solver lands: the undeformed beam.
+    let length = beam.length();
+    Ok(Solution {
+        events: vec![],
+        steps: vec![],
+        diagnostics: Diagnostics {
+            method: config.method.name().into(),
+            nodes: 0,
+            newton_iterations: 0,
+            max_residual: 0.0,
+            subdivisions: 0,
+            elapsed_us: 0,
+            steps: 0,
+            closed_form: false,
+            stable: true,
+        },
+        length,
+        preload_tip: [length, 0.0],
+        tip: Tip { x: length, z: 0.0, angle_deg: 0.0 },
+    })
+}
