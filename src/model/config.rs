@@ -52,6 +52,9 @@ pub struct SolverConfig {
     pub max_halvings: usize,
     /// Wall-clock budget for one simulation (ms).
     pub time_limit_ms: u64,
+    /// Keep a record of every converged increment (`output.every_step`).
+    #[serde(default)]
+    pub record_steps: bool,
 }
 
 impl SolverConfig {
@@ -65,6 +68,7 @@ impl SolverConfig {
             max_step_angle: 0.6,
             max_halvings: 12,
             time_limit_ms: 10_000,
+            record_steps: false,
         };
         match name {
             "fast" => Some(Self { elements: 16, tolerance: 1e-8, ..base }),

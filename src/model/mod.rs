@@ -5,15 +5,20 @@
 //! equilibrium path; [`objectives`] evaluates the shape, cost and work objectives on the solution;
 //! [`simulate`] glues the three into the result document.
 
+pub mod banded;
 pub mod beam;
 pub mod config;
+mod continuation;
 pub mod document;
+pub mod effects;
 pub mod electrostriction;
 pub mod error;
+pub mod fem;
 pub mod objectives;
 pub mod scene;
 pub mod simulate;
 pub mod solve;
+pub mod stability;
 
 pub use error::{Error, InputError, SolveError};
 pub use simulate::{simulate, simulate_json, SimulationResult};

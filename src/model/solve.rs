@@ -8,6 +8,7 @@ use serde::Serialize;
 use crate::model::beam::Beam;
 use crate::model::config::SolverConfig;
 use crate::model::error::SolveError;
+use crate::model::fem::Mesh;
 use crate::model::scene::Scene;
 
 /// Tip position and angle of a configuration.
@@ -73,57 +74,57 @@ pub struct Solution {
     pub events: Vec<Event>,
     pub steps: Vec<StepRecord>,
     pub diagnostics: Diagnostics,
-    length: f64,
+    mesh: Mesh,
+    /// Nodal angles (rad, unwrapped), clamp first.
+    theta: Vec<f64>,
     preload_tip: [f64; 2],
-    tip: Tip,
 }
 
 impl Solution {
+    pub(crate) fn new(
+        mesh: Mesh,
+        theta: Vec<f64>,
+        events: Vec<Event>,
+        steps: Vec<StepRecord>,
+        diagnostics: Diagnostics,
+        preload_tip: [f64; 2],
+    ) -> Self {
+        Self { events, steps, diagnostics, mesh, theta, preload_tip }
+    }
+
     pub fn length(&self) -> f64 {
-        self.length
+        self.mesh.length
     }
 
     pub fn tip(&self) -> Tip {
-        self.tip
+        let [x, z] = self.mesh.positions_at(&self.theta, &[self.mesh.length])[0];
+        Tip { x, z, angle_deg: self.theta[self.theta.len() - 1].to_degrees() }
     }
 
     /// Tip position when the tip force had reached its final value (for `f_work`); the undeformed
-    /// tip if no tip force is applied.
+    /// tip if no stage ramps a tip force.
     pub fn preload_tip(&self) -> [f64; 2] {
         self.preload_tip
     }
 
-    /// Positions r(s) of the neutral axis at arc lengths `s` (ascending, within [0, L]).
+    /// Positions r(s) of the neutral axis at arc lengths `s` (ascending, clamped into [0, L]).
     pub fn positions_at(&self, s: &[f64]) -> Vec<[f64; 2]> {
-        s.iter().map(|&si| [si.min(self.length), 0.0]).collect()
+        self.mesh.positions_at(&self.theta, s)
     }
 
     /// Tangent angle θ(s) (rad, unwrapped) at arc lengths `s` (ascending, within [0, L]).
     pub fn angles_at(&self, s: &[f64]) -> Vec<f64> {
-        vec![0.0; s.len()]
+        self.mesh.angles_at(&self.theta, s)
+    }
+
+    /// Arc lengths of the discretisation's nodes and the angles there.
+    pub fn nodes(&self) -> (Vec<f64>, &[f64]) {
+        (self.mesh.node_positions(), &self.theta)
     }
 }
 
-/// Equilibrium path of `beam` under `scene`. Never panics on validated input; failures are typed.
-pub fn solve(beam: &Beam, _scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
-    // Placeholder until the solver lands: the undeformed beam.
-    let length = beam.length();
-    Ok(Solution {
-        events: vec![],
-        steps: vec![],
-        diagnostics: Diagnostics {
-            method: config.method.name().into(),
-            nodes: 0,
-            newton_iterations: 0,
-            max_residual: 0.0,
-            subdivisions: 0,
-            elapsed_us: 0,
-            steps: 0,
-            closed_form: false,
-            stable: true,
-        },
-        length,
-        preload_tip: [length, 0.0],
-        tip: Tip { x: length, z: 0.0, angle_deg: 0.0 },
-    })
+/// Equilibrium path of `beam` under `scene`. Never panics on validated input; failures are typed
+/// errors that say why and at which load.
+pub fn solve(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
+    crate::model::continuation::follow(beam, scene, config)
 }

@@ -1,0 +1,225 @@
+//! Symmetric banded matrices and their LDLᵀ factorisation: the Newton step in O(n·b²).
+//!
+//! The discrete energy couples only nodes of one element, so its Hessian is banded with
+//! half-bandwidth equal to the element degree. LDLᵀ without pivoting is a congruence, so the count
+//! of negative pivots is the number of negative eigenvalues (Sylvester's law of inertia): the
+//! same factorisation that gives the Newton step tells whether the equilibrium is stable.
+
+/// A symmetric n×n matrix stored by its lower band: `band[i * (b + 1) + j] = A[i][i − j]`.
+#[derive(Debug, Clone)]
+pub struct SymmetricBanded {
+    n: usize,
+    b: usize,
+    band: Vec<f64>,
+}
+
+/// The factors L (unit lower, banded) and D of `A = L D Lᵀ`.
+#[derive(Debug, Clone)]
+pub struct Ldlt {
+    n: usize,
+    b: usize,
+    /// Strictly-lower band of L in the same layout as the matrix (j ≥ 1).
+    lower: Vec<f64>,
+    diagonal: Vec<f64>,
+}
+
+impl SymmetricBanded {
+    pub fn zeros(n: usize, half_bandwidth: usize) -> Self {
+        Self { n, b: half_bandwidth, band: vec![0.0; n * (half_bandwidth + 1)] }
+    }
+
+    pub fn size(&self) -> usize {
+        self.n
+    }
+
+    pub fn half_bandwidth(&self) -> usize {
+        self.b
+    }
+
+    pub fn clear(&mut self) {
+        self.band.iter_mut().for_each(|v| *v = 0.0);
+    }
+
+    /// Adds `value` to A[i][j] (and so to A[j][i]); requires |i − j| ≤ b.
+    #[inline]
+    pub fn add(&mut self, i: usize, j: usize, value: f64) {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        debug_assert!(r - c <= self.b);
+        self.band[r * (self.b + 1) + (r - c)] += value;
+    }
+
+    #[inline]
+    pub fn get(&self, i: usize, j: usize) -> f64 {
+        let (r, c) = if i >= j { (i, j) } else { (j, i) };
+        if r - c > self.b {
+            0.0
+        } else {
+            self.band[r * (self.b + 1) + (r - c)]
+        }
+    }
+
+    /// y = A x.
+    pub fn multiply(&self, x: &[f64], y: &mut [f64]) {
+        for (i, yi) in y.iter_mut().enumerate().take(self.n) {
+            let lo = i.saturating_sub(self.b);
+            let hi = (i + self.b).min(self.n - 1);
+            *yi = (lo..=hi).map(|j| self.get(i, j) * x[j]).sum();
+        }
+    }
+
+    /// Gershgorin bounds on the spectrum: (lower, upper).
+    pub fn gershgorin(&self) -> (f64, f64) {
+        let mut lo = f64::INFINITY;
+        let mut hi = f64::NEG_INFINITY;
+        for i in 0..self.n {
+            let first = i.saturating_sub(self.b);
+            let last = (i + self.b).min(self.n - 1);
+            let radius: f64 =
+                (first..=last).filter(|&j| j != i).map(|j| self.get(i, j).abs()).sum();
+            let d = self.get(i, i);
+            lo = lo.min(d - radius);
+            hi = hi.max(d + radius);
+        }
+        (lo, hi)
+    }
+
+    /// LDLᵀ of `A − shift·I` into `out` (reused to avoid allocation). Returns false when a pivot
+    /// is exactly zero or non-finite (the factorisation does not exist).
+    pub fn factor_shifted_into(&self, shift: f64, out: &mut Ldlt) -> bool {
+        let (n, b, w) = (self.n, self.b, self.b + 1);
+        out.n = n;
+        out.b = b;
+        out.lower.resize(n * w, 0.0);
+        out.diagonal.resize(n, 0.0);
+        for i in 0..n {
+            let first = i.saturating_sub(b);
+            // L[i][j] for j in first..i.
+            for j in first..i {
+                let mut sum = self.band[i * w + (i - j)];
+                let kfirst = first.max(j.saturating_sub(b));
+                for k in kfirst..j {
+                    sum -=
+                        out.lower[i * w + (i - k)] * out.diagonal[k] * out.lower[j * w + (j - k)];
+                }
+                out.lower[i * w + (i - j)] = sum / out.diagonal[j];
+            }
+            let mut d = self.band[i * w] - shift;
+            for k in first..i {
+                let l = out.lower[i * w + (i - k)];
+                d -= l * l * out.diagonal[k];
+            }
+            if d == 0.0 || !d.is_finite() {
+                return false;
+            }
+            out.diagonal[i] = d;
+        }
+        true
+    }
+
+    pub fn factor(&self) -> Option<Ldlt> {
+        let mut f = Ldlt::empty();
+        self.factor_shifted_into(0.0, &mut f).then_some(f)
+    }
+
+    /// Number of eigenvalues below `shift` (Sturm count via the inertia of A − shift·I), or
+    /// `None` if the shifted matrix is exactly singular.
+    pub fn count_below(&self, shift: f64, work: &mut Ldlt) -> Option<usize> {
+        self.factor_shifted_into(shift, work).then(|| work.negative_pivots())
+    }
+}
+
+impl Ldlt {
+    pub fn empty() -> Self {
+        Self { n: 0, b: 0, lower: Vec::new(), diagonal: Vec::new() }
+    }
+
+    /// Number of negative eigenvalues of the factored matrix.
+    pub fn negative_pivots(&self) -> usize {
+        self.diagonal.iter().filter(|&&d| d < 0.0).count()
+    }
+
+    /// Smallest pivot relative to the largest (a cheap conditioning indicator).
+    pub fn pivots(&self) -> &[f64] {
+        &self.diagonal
+    }
+
+    /// Solves A x = rhs in place.
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        let (n, b, w) = (self.n, self.b, self.b + 1);
+        for i in 0..n {
+            let first = i.saturating_sub(b);
+            let mut sum = x[i];
+            for k in first..i {
+                sum -= self.lower[i * w + (i - k)] * x[k];
+            }
+            x[i] = sum;
+        }
+        for (xi, d) in x.iter_mut().zip(&self.diagonal) {
+            *xi /= d;
+        }
+        for i in (0..n).rev() {
+            let last = (i + b).min(n - 1);
+            let mut sum = x[i];
+            for k in i + 1..=last {
+                sum -= self.lower[k * w + (k - i)] * x[k];
+            }
+            x[i] = sum;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::DMatrix;
+
+    fn random_banded(n: usize, b: usize, seed: u64) -> (SymmetricBanded, DMatrix<f64>) {
+        let mut state = seed;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            ((state >> 11) as f64 / (1u64 << 53) as f64) - 0.5
+        };
+        let mut a = SymmetricBanded::zeros(n, b);
+        let mut dense = DMatrix::zeros(n, n);
+        for i in 0..n {
+            for j in i.saturating_sub(b)..=i {
+                let v = if i == j { next() + 0.3 } else { next() };
+                a.add(i, j, v);
+                dense[(i, j)] = v;
+                dense[(j, i)] = v;
+            }
+        }
+        (a, dense)
+    }
+
+    #[test]
+    fn solve_matches_dense_solve() {
+        for (n, b) in [(1, 1), (7, 1), (12, 2), (20, 3)] {
+            let (a, dense) = random_banded(n, b, 7 + n as u64);
+            let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+            let mut x = rhs.clone();
+            a.factor().expect("nonsingular").solve_in_place(&mut x);
+            let mut ax = vec![0.0; n];
+            a.multiply(&x, &mut ax);
+            for (l, r) in ax.iter().zip(&rhs) {
+                assert!((l - r).abs() < 1e-9, "residual {}", l - r);
+            }
+            let exact = dense.lu().solve(&nalgebra::DVector::from_vec(rhs)).unwrap();
+            for (l, r) in x.iter().zip(exact.iter()) {
+                assert!((l - r).abs() < 1e-8 * (1.0 + r.abs()));
+            }
+        }
+    }
+
+    #[test]
+    fn inertia_counts_negative_eigenvalues() {
+        for seed in 0..20 {
+            let (a, dense) = random_banded(15, 2, seed);
+            let eigen = dense.symmetric_eigenvalues();
+            let shift = 0.05;
+            let expected = eigen.iter().filter(|&&l| l < shift).count();
+            let mut work = Ldlt::empty();
+            assert_eq!(a.count_below(shift, &mut work), Some(expected), "seed {seed}");
+        }
+    }
+}

@@ -1,0 +1,524 @@
+//! Following the equilibrium path: load stages, increments, Newton, stability and events.
+//!
+//! Each increment starts from the previous solution. An increment is halved when Newton fails or
+//! when any nodal angle would move by more than `max_step_angle` (a jump to a far branch); after
+//! `max_halvings` the path is taken to have passed a limit point and the beam *snaps*: the energy
+//! is minimised at that load from the last state. A converged state whose tangent stiffness has a
+//! negative eigenvalue lies on an unstable branch (past a bifurcation): the solver perturbs it
+//! along the critical mode and minimises onto the stable branch.
+
+use std::time::Instant;
+
+use crate::model::banded::Ldlt;
+use crate::model::beam::{Beam, Section};
+use crate::model::config::SolverConfig;
+use crate::model::effects::{self, Context, Effect};
+use crate::model::error::{SolveError, SolveErrorKind};
+use crate::model::fem::{Assembly, LoadState, Mesh};
+use crate::model::scene::{Input, Scene};
+use crate::model::solve::{Diagnostics, Event, EventKind, Solution, StepRecord};
+use crate::model::stability;
+
+/// Hard cap on accepted plus rejected increments of one simulation.
+const MAX_INCREMENTS: usize = 20_000;
+/// Largest angle update of one Newton iteration (rad); larger steps are scaled down.
+const NEWTON_STEP_CAP: f64 = 1.0;
+/// Amplitude of the perturbation along the critical mode (rad, largest nodal value).
+const MODE_PERTURBATION: f64 = 0.05;
+
+/// Solves the path of `scene` on `beam` (validated input).
+pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
+    let started = Instant::now();
+    let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
+    let lengths: Vec<f64> = beam.segments.iter().map(|s| s.length).collect();
+    let fine = Mesh::new(config.method.degree(), config.elements, &lengths, beam.clamp_angle);
+    let fine_points = fine.quadrature_points();
+    let probe = Context { mesh: &fine, sections: &sections, quadrature_points: &fine_points };
+    let closed_form =
+        !effects::effects_of(beam, scene, &probe)?.iter().any(|e| e.depends_on_shape());
+    // Without shape-dependent effects θ' = K_e + M_tip/EI is constant per segment: one linear
+    // element per segment holds the exact solution.
+    let mesh = if closed_form { Mesh::new(1, 0, &lengths, beam.clamp_angle) } else { fine };
+    let path = Path::new(mesh, sections, config, started);
+    let effects = {
+        let context = path.context();
+        effects::effects_of(beam, scene, &context)?
+    };
+    path.run(scene, &effects, closed_form)
+}
+
+/// The discrete problem and the state of the path.
+struct Path<'c> {
+    mesh: Mesh,
+    sections: Vec<Section>,
+    quadrature_points: Vec<f64>,
+    stiffness: Vec<f64>,
+    config: &'c SolverConfig,
+    started: Instant,
+    assembly: Assembly,
+    factor: Ldlt,
+    loads: LoadState,
+    /// max EI / L: the scale of bending moments, for the reported residual.
+    moment_scale: f64,
+    /// max EI / h: the scale of the tangent stiffness, for eigenvalue tolerances.
+    stiffness_scale: f64,
+    newton_iterations: usize,
+    subdivisions: usize,
+    increments: usize,
+    events: Vec<Event>,
+    steps: Vec<StepRecord>,
+}
+
+/// Outcome of a Newton solve that converged.
+struct Converged {
+    iterations: usize,
+    negative_pivots: usize,
+}
+
+impl<'c> Path<'c> {
+    fn new(mesh: Mesh, sections: Vec<Section>, config: &'c SolverConfig, started: Instant) -> Self {
+        let quadrature_points = mesh.quadrature_points();
+        let stiffness: Vec<f64> =
+            mesh.elements.iter().map(|e| sections[e.segment].bending_stiffness).collect();
+        let max_ei = stiffness.iter().copied().fold(0.0, f64::max);
+        let min_h = mesh.elements.iter().map(|e| e.length).fold(f64::INFINITY, f64::min);
+        let assembly = mesh.new_assembly();
+        Self {
+            moment_scale: max_ei / mesh.length,
+            stiffness_scale: max_ei / min_h,
+            mesh,
+            sections,
+            quadrature_points,
+            stiffness,
+            config,
+            started,
+            assembly,
+            factor: Ldlt::empty(),
+            loads: LoadState::default(),
+            newton_iterations: 0,
+            subdivisions: 0,
+            increments: 0,
+            events: Vec::new(),
+            steps: Vec::new(),
+        }
+    }
+
+    fn context(&self) -> Context<'_> {
+        Context {
+            mesh: &self.mesh,
+            sections: &self.sections,
+            quadrature_points: &self.quadrature_points,
+        }
+    }
+
+    fn set_loads(&mut self, effects: &[Box<dyn Effect>], levels: &[f64; 5]) {
+        let mut loads = std::mem::take(&mut self.loads);
+        effects::load_state(effects, levels, &self.context(), &mut loads);
+        self.loads = loads;
+    }
+
+    fn run(
+        mut self,
+        scene: &Scene,
+        effects: &[Box<dyn Effect>],
+        closed_form: bool,
+    ) -> Result<Solution, SolveError> {
+        let n = self.mesh.node_count();
+        let mut theta = vec![self.mesh.clamp_angle; n];
+        let mut levels = [0.0; 5];
+        let mut preload_tip = None;
+        let present = |input: Input| effects.iter().any(|e| e.input() == input);
+        for (stage_index, stage) in scene.sequence.iter().enumerate() {
+            let active: Vec<usize> = stage
+                .ramp
+                .iter()
+                .filter(|&&i| present(i))
+                .map(|&i| effects::level_index(i))
+                .filter(|&i| levels[i] < 1.0)
+                .collect();
+            if active.is_empty() {
+                // A stage whose inputs change nothing is skipped.
+                if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
+                    preload_tip = Some(self.tip_position(&theta));
+                }
+                continue;
+            }
+            let start: Vec<f64> = active.iter().map(|&i| levels[i]).collect();
+            let level_at = |fraction: f64, levels: &mut [f64; 5]| {
+                for (&i, &s) in active.iter().zip(&start) {
+                    levels[i] = s + fraction * (1.0 - s);
+                }
+            };
+            let steps = stage.steps.max(1);
+            if closed_form {
+                let record_from = if self.config.record_steps { 1 } else { steps };
+                for k in record_from..=steps {
+                    let fraction = k as f64 / steps as f64;
+                    level_at(fraction, &mut levels);
+                    self.set_loads(effects, &levels);
+                    self.exact_arcs(&mut theta);
+                    self.record(stage_index, fraction, &theta, true, 0);
+                }
+            } else {
+                self.follow_stage(stage_index, steps, effects, &mut levels, &level_at, &mut theta)?;
+            }
+            if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
+                preload_tip = Some(self.tip_position(&theta));
+            }
+        }
+        self.finish(theta, preload_tip, closed_form)
+    }
+
+    /// θ of the exact piecewise-circular solution (linear elements, one per segment).
+    fn exact_arcs(&self, theta: &mut [f64]) {
+        for (e, el) in self.mesh.elements.iter().enumerate() {
+            let curvature =
+                self.loads.eigen_curvature[e] + self.loads.tip_moment / self.stiffness[e];
+            theta[e + 1] = theta[e] + el.length * curvature;
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn follow_stage(
+        &mut self,
+        stage: usize,
+        steps: usize,
+        effects: &[Box<dyn Effect>],
+        levels: &mut [f64; 5],
+        level_at: &dyn Fn(f64, &mut [f64; 5]),
+        theta: &mut Vec<f64>,
+    ) -> Result<(), SolveError> {
+        let nominal = 1.0 / steps as f64;
+        let mut fraction = 0.0;
+        let mut increment = nominal;
+        let mut halvings = 0;
+        let mut trial = theta.clone();
+        while fraction < 1.0 - 1e-12 {
+            self.increments += 1;
+            let target =
+                if fraction + increment > 1.0 - 1e-12 { 1.0 } else { fraction + increment };
+            let fail = |kind, reason: String| SolveError { kind, stage, fraction: target, reason };
+            if self.started.elapsed().as_millis() as u64 > self.config.time_limit_ms {
+                return Err(fail(
+                    SolveErrorKind::TimeLimit,
+                    format!("time limit of {} ms reached", self.config.time_limit_ms),
+                ));
+            }
+            if self.increments > MAX_INCREMENTS {
+                return Err(fail(
+                    SolveErrorKind::NoConvergence,
+                    format!("more than {MAX_INCREMENTS} increments"),
+                ));
+            }
+            level_at(target, levels);
+            self.set_loads(effects, levels);
+            trial.copy_from_slice(theta);
+            match self.newton(&mut trial, theta) {
+                Some(converged) => {
+                    let mut stable = converged.negative_pivots == 0;
+                    if !stable {
+                        stable = self.leave_unstable_branch(&mut trial, stage, fraction, target)?;
+                    }
+                    std::mem::swap(theta, &mut trial);
+                    fraction = target;
+                    self.record(stage, fraction, theta, stable, converged.iterations);
+                    halvings = 0;
+                    increment = (increment * 2.0).min(nominal);
+                }
+                None if halvings < self.config.max_halvings => {
+                    halvings += 1;
+                    self.subdivisions += 1;
+                    increment *= 0.5;
+                }
+                None => {
+                    // Limit point: no equilibrium near the last state at this load.
+                    trial.copy_from_slice(theta);
+                    let iterations = self.minimise(&mut trial).ok_or_else(|| {
+                        fail(
+                            SolveErrorKind::NoConvergence,
+                            format!(
+                                "Newton failed {} times with halved increments and energy \
+                                 minimisation found no stable state",
+                                self.config.max_halvings + 1
+                            ),
+                        )
+                    })?;
+                    let jump = max_difference(&trial, theta);
+                    if jump > self.config.max_step_angle {
+                        let before = self.tip_position(theta);
+                        let after = self.tip_position(&trial);
+                        self.events.push(Event {
+                            kind: EventKind::Snap,
+                            stage,
+                            fraction: target,
+                            detail: format!(
+                                "no equilibrium near the previous state past fraction {:.6}: \
+                                 snapped to a stable state (largest rotation {:.1}°, tip moved by \
+                                 {:.3e} m)",
+                                fraction,
+                                jump.to_degrees(),
+                                ((after[0] - before[0]).powi(2) + (after[1] - before[1]).powi(2))
+                                    .sqrt()
+                            ),
+                        });
+                    }
+                    std::mem::swap(theta, &mut trial);
+                    fraction = target;
+                    self.record(stage, fraction, theta, true, iterations);
+                    halvings = 0;
+                    increment = nominal;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Newton on ∇Π = 0 from `theta` (changed in place). `None` when it fails to converge, yields
+    /// non-finite values, or wanders more than twice `max_step_angle` from `start`.
+    fn newton(&mut self, theta: &mut [f64], start: &[f64]) -> Option<Converged> {
+        let cfg = self.config;
+        let mut step = vec![0.0; theta.len() - 1];
+        for iteration in 1..=cfg.max_iterations {
+            self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
+            if !self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
+                return None;
+            }
+            for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
+                *s = -g;
+            }
+            self.factor.solve_in_place(&mut step);
+            let size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+            if !size.is_finite() {
+                return None;
+            }
+            let scale = if size > NEWTON_STEP_CAP { NEWTON_STEP_CAP / size } else { 1.0 };
+            for (t, s) in theta[1..].iter_mut().zip(&step) {
+                *t += scale * s;
+            }
+            self.newton_iterations += 1;
+            if max_difference(theta, start) > 2.0 * cfg.max_step_angle {
+                return None;
+            }
+            if size < cfg.tolerance {
+                if max_difference(theta, start) > cfg.max_step_angle {
+                    return None;
+                }
+                return Some(Converged {
+                    iterations: iteration,
+                    negative_pivots: self.factor.negative_pivots(),
+                });
+            }
+        }
+        None
+    }
+
+    /// Called on a converged state with negative pivots. Returns whether the state is stable
+    /// after handling: a marginal eigenvalue (round-off) counts as stable; a clearly negative one
+    /// is a bifurcation: perturb along the critical mode and minimise onto the stable branch.
+    fn leave_unstable_branch(
+        &mut self,
+        theta: &mut [f64],
+        stage: usize,
+        previous_fraction: f64,
+        fraction: f64,
+    ) -> Result<bool, SolveError> {
+        self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
+        let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
+        if lambda > -1e-9 * self.stiffness_scale {
+            return Ok(true);
+        }
+        let peak = mode.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let unstable_tip = self.tip_position(theta);
+        for (t, v) in theta[1..].iter_mut().zip(&mode) {
+            *t += MODE_PERTURBATION * v / peak;
+        }
+        let fail =
+            |reason: String| SolveError { kind: SolveErrorKind::Unstable, stage, fraction, reason };
+        self.minimise(theta).ok_or_else(|| {
+            fail("left an unstable equilibrium but found no stable state nearby".into())
+        })?;
+        let stable_tip = self.tip_position(theta);
+        self.events.push(Event {
+            kind: EventKind::Bifurcation,
+            stage,
+            fraction,
+            detail: format!(
+                "equilibrium became unstable between fractions {previous_fraction:.6} and \
+                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}); moved along the \
+                 critical mode to the stable branch (tip moved by {:.3e} m)",
+                ((stable_tip[0] - unstable_tip[0]).powi(2)
+                    + (stable_tip[1] - unstable_tip[1]).powi(2))
+                .sqrt()
+            ),
+        });
+        Ok(true)
+    }
+
+    /// Damped Newton descent of the energy at the current loads to a stable minimum: the Hessian
+    /// is shifted to positive definite where it is not, steps are capped and backtracked until the
+    /// energy decreases. Returns the iterations, or `None` if no stable minimum was reached.
+    fn minimise(&mut self, theta: &mut [f64]) -> Option<usize> {
+        let n = theta.len() - 1;
+        let mut step = vec![0.0; n];
+        let mut candidate = theta.to_vec();
+        for iteration in 1..=400 {
+            self.mesh.assemble(theta, &self.stiffness, &self.loads, true, &mut self.assembly);
+            let energy = self.assembly.energy;
+            if !energy.is_finite() {
+                return None;
+            }
+            let positive_definite =
+                self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor)
+                    && self.factor.negative_pivots() == 0;
+            let mut saddle_mode = None;
+            if !positive_definite {
+                let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
+                let shift = -lambda + 1e-6 * self.stiffness_scale;
+                if !self.assembly.hessian.factor_shifted_into(-shift, &mut self.factor) {
+                    return None;
+                }
+                saddle_mode = Some(mode);
+            }
+            for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
+                *s = -g;
+            }
+            self.factor.solve_in_place(&mut step);
+            let mut size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+            if !size.is_finite() {
+                return None;
+            }
+            if positive_definite && size < self.config.tolerance {
+                for (t, s) in theta[1..].iter_mut().zip(&step) {
+                    *t += s;
+                }
+                self.newton_iterations += iteration;
+                return Some(iteration);
+            }
+            if let (Some(mode), true) = (&saddle_mode, size < 1e-6) {
+                // At (or next to) a saddle the gradient vanishes: descend along negative curvature.
+                let peak = mode.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                step.iter_mut().zip(mode).for_each(|(s, v)| *s = MODE_PERTURBATION * v / peak);
+                size = MODE_PERTURBATION;
+            }
+            if size > 0.5 {
+                step.iter_mut().for_each(|s| *s *= 0.5 / size);
+                size = 0.5;
+            }
+            if positive_definite && size < 1e-4 {
+                for (t, s) in theta[1..].iter_mut().zip(&step) {
+                    *t += s;
+                }
+                continue;
+            }
+            let slope: f64 = step.iter().zip(&self.assembly.gradient).map(|(s, g)| s * g).sum();
+            let mut t = 1.0;
+            loop {
+                candidate[0] = theta[0];
+                for i in 0..n {
+                    candidate[i + 1] = theta[i + 1] + t * step[i];
+                }
+                self.mesh.assemble(
+                    &candidate,
+                    &self.stiffness,
+                    &self.loads,
+                    true,
+                    &mut self.assembly,
+                );
+                let trial = self.assembly.energy;
+                if trial.is_finite() && trial <= energy + 1e-4 * t * slope.min(0.0) {
+                    break;
+                }
+                t *= 0.5;
+                if t < 1e-10 {
+                    return None;
+                }
+            }
+            theta.copy_from_slice(&candidate);
+        }
+        None
+    }
+
+    fn tip_position(&self, theta: &[f64]) -> [f64; 2] {
+        self.mesh.positions_at(theta, &[self.mesh.length])[0]
+    }
+
+    fn record(
+        &mut self,
+        stage: usize,
+        fraction: f64,
+        theta: &[f64],
+        stable: bool,
+        iterations: usize,
+    ) {
+        if !self.config.record_steps {
+            return;
+        }
+        let tip = self.tip_position(theta);
+        self.steps.push(StepRecord {
+            stage,
+            fraction,
+            tip: crate::model::solve::Tip {
+                x: tip[0],
+                z: tip[1],
+                angle_deg: theta[theta.len() - 1].to_degrees(),
+            },
+            stable,
+            newton_iterations: iterations,
+        });
+    }
+
+    /// Final residual and stability from one more assembly at the answer.
+    fn finish(
+        mut self,
+        theta: Vec<f64>,
+        preload_tip: Option<[f64; 2]>,
+        closed_form: bool,
+    ) -> Result<Solution, SolveError> {
+        let (max_residual, stable) = if closed_form {
+            (0.0, true)
+        } else {
+            self.mesh.assemble(&theta, &self.stiffness, &self.loads, false, &mut self.assembly);
+            let residual = self.assembly.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()))
+                / self.moment_scale;
+            let stable = if self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
+                self.factor.negative_pivots() == 0
+                    || stability::lowest_eigenvalue(&self.assembly.hessian)
+                        > -1e-9 * self.stiffness_scale
+            } else {
+                false
+            };
+            (residual, stable)
+        };
+        let diagnostics = Diagnostics {
+            method: if closed_form {
+                "closed-form".into()
+            } else {
+                self.config.method.name().into()
+            },
+            nodes: self.mesh.node_count(),
+            newton_iterations: self.newton_iterations,
+            max_residual,
+            subdivisions: self.subdivisions,
+            elapsed_us: self.started.elapsed().as_micros() as u64,
+            steps: self.increments,
+            closed_form,
+            stable,
+        };
+        let undeformed = [
+            self.mesh.length * self.mesh.clamp_angle.cos(),
+            self.mesh.length * self.mesh.clamp_angle.sin(),
+        ];
+        Ok(Solution::new(
+            self.mesh,
+            theta,
+            self.events,
+            self.steps,
+            diagnostics,
+            preload_tip.unwrap_or(undeformed),
+        ))
+    }
+}
+
+fn max_difference(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+}

@@ -1,0 +1,431 @@
+//! The discretisation: Lagrange finite elements for θ(s) with nodes on every segment boundary,
+//! and the discrete total energy with its gradient and (banded) Hessian.
+//!
+//! All effects are conservative, so equilibrium is stationarity of
+//! `Π(θ) = ∫ ½ EI (θ' − K)² − V(s)·t(θ) ds − M_tip θ(L)`, where `V(s)` collects every dead,
+//! shape-independent vector field that acts on the tangent `t = (cos θ, sin θ)`: the force carried
+//! through the section (tip force plus the weight outboard of s) and the magnetic couple
+//! (`q_m = t × Q`, model.md). Its second variation is the discrete tangent stiffness used for
+//! stability. θ is never wrapped.
+
+use crate::model::banded::SymmetricBanded;
+
+/// Element layout over the beam. Zero-length segments get no element.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    pub degree: usize,
+    pub elements: Vec<Element>,
+    pub length: f64,
+    pub clamp_angle: f64,
+    basis: ReferenceBasis,
+}
+
+#[derive(Debug, Clone, Copy)]
+pub struct Element {
+    pub segment: usize,
+    pub start: f64,
+    pub length: f64,
+}
+
+/// Basis values at the Gauss points of the reference element [0, 1].
+#[derive(Debug, Clone)]
+struct ReferenceBasis {
+    weights: Vec<f64>,
+    /// values[q * (p + 1) + k] = N_k(ξ_q)
+    values: Vec<f64>,
+    /// slopes[q * (p + 1) + k] = dN_k/dξ (ξ_q)
+    slopes: Vec<f64>,
+    points: Vec<f64>,
+}
+
+/// Loads at one point of the path, laid out for assembly.
+#[derive(Debug, Clone, Default)]
+pub struct LoadState {
+    /// Eigen-curvature K per element.
+    pub eigen_curvature: Vec<f64>,
+    /// The field V at every quadrature point (element-major); empty when no effect depends on
+    /// the shape.
+    pub field: Vec<[f64; 2]>,
+    pub tip_moment: f64,
+}
+
+/// Energy, gradient and Hessian of the discrete problem with respect to the free nodal angles
+/// (every node but the clamped one).
+pub struct Assembly {
+    pub energy: f64,
+    pub gradient: Vec<f64>,
+    pub hessian: SymmetricBanded,
+}
+
+/// Gauss–Legendre points and weights on [0, 1].
+pub fn gauss_legendre(count: usize) -> (Vec<f64>, Vec<f64>) {
+    let (x, w): (&[f64], &[f64]) = match count {
+        1 => (&[0.0], &[2.0]),
+        2 => (&[-0.577_350_269_189_625_8, 0.577_350_269_189_625_8], &[1.0, 1.0]),
+        3 => (
+            &[-0.774_596_669_241_483_4, 0.0, 0.774_596_669_241_483_4],
+            &[0.555_555_555_555_555_6, 0.888_888_888_888_888_9, 0.555_555_555_555_555_6],
+        ),
+        4 => (
+            &[
+                -0.861_136_311_594_052_6,
+                -0.339_981_043_584_856_3,
+                0.339_981_043_584_856_3,
+                0.861_136_311_594_052_6,
+            ],
+            &[
+                0.347_854_845_137_453_9,
+                0.652_145_154_862_546_1,
+                0.652_145_154_862_546_1,
+                0.347_854_845_137_453_9,
+            ],
+        ),
+        _ => (
+            &[
+                -0.906_179_845_938_664,
+                -0.538_469_310_105_683,
+                0.0,
+                0.538_469_310_105_683,
+                0.906_179_845_938_664,
+            ],
+            &[
+                0.236_926_885_056_189_1,
+                0.478_628_670_499_366_5,
+                0.568_888_888_888_888_9,
+                0.478_628_670_499_366_5,
+                0.236_926_885_056_189_1,
+            ],
+        ),
+    };
+    (x.iter().map(|v| 0.5 * (v + 1.0)).collect(), w.iter().map(|v| 0.5 * v).collect())
+}
+
+/// Lagrange basis of degree `p` on equispaced nodes of [0, 1], and its derivative, at `xi`.
+pub fn lagrange(p: usize, xi: f64, values: &mut [f64], slopes: &mut [f64]) {
+    let node = |k: usize| k as f64 / p as f64;
+    for k in 0..=p {
+        let mut v = 1.0;
+        let mut d = 0.0;
+        for m in (0..=p).filter(|&m| m != k) {
+            let denom = node(k) - node(m);
+            // Product rule accumulated incrementally.
+            d = d * (xi - node(m)) / denom + v / denom;
+            v *= (xi - node(m)) / denom;
+        }
+        values[k] = v;
+        slopes[k] = d;
+    }
+}
+
+impl ReferenceBasis {
+    fn new(p: usize, points: usize) -> Self {
+        let (xs, weights) = gauss_legendre(points);
+        let mut values = vec![0.0; points * (p + 1)];
+        let mut slopes = vec![0.0; points * (p + 1)];
+        for (q, &xi) in xs.iter().enumerate() {
+            let r = q * (p + 1)..(q + 1) * (p + 1);
+            let (v, s) = (&mut values[r.clone()], &mut slopes[r]);
+            lagrange(p, xi, v, s);
+        }
+        Self { weights, values, slopes, points: xs }
+    }
+}
+
+impl Mesh {
+    /// Distributes about `elements` elements over the non-empty segments in proportion to their
+    /// length, at least one per segment, so that nodes fall on every segment boundary.
+    pub fn new(degree: usize, elements: usize, segment_lengths: &[f64], clamp_angle: f64) -> Self {
+        let length: f64 = segment_lengths.iter().sum();
+        let mut list = Vec::new();
+        let mut start = 0.0;
+        for (segment, &l) in segment_lengths.iter().enumerate() {
+            if l <= 0.0 {
+                continue;
+            }
+            let count = ((elements as f64 * l / length).round() as usize).max(1);
+            let h = l / count as f64;
+            for k in 0..count {
+                list.push(Element { segment, start: start + k as f64 * h, length: h });
+            }
+            start += l;
+        }
+        Self {
+            degree,
+            elements: list,
+            length,
+            clamp_angle,
+            basis: ReferenceBasis::new(degree, degree + 1),
+        }
+    }
+
+    pub fn node_count(&self) -> usize {
+        self.elements.len() * self.degree + 1
+    }
+
+    pub fn points_per_element(&self) -> usize {
+        self.basis.weights.len()
+    }
+
+    /// Arc length of every quadrature point, element-major.
+    pub fn quadrature_points(&self) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.elements.len() * self.points_per_element());
+        for e in &self.elements {
+            out.extend(self.basis.points.iter().map(|xi| e.start + xi * e.length));
+        }
+        out
+    }
+
+    /// Arc length of every node.
+    pub fn node_positions(&self) -> Vec<f64> {
+        let p = self.degree;
+        let mut out = Vec::with_capacity(self.node_count());
+        for e in &self.elements {
+            out.extend((0..p).map(|k| e.start + e.length * k as f64 / p as f64));
+        }
+        out.push(self.length);
+        out
+    }
+
+    /// Π, ∇Π and ∇²Π over the free nodes at nodal angles `theta` (all nodes, clamp first).
+    /// `stiffness` is EI per element. The energy is only summed when `with_energy`.
+    pub fn assemble(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        with_energy: bool,
+        out: &mut Assembly,
+    ) {
+        let p = self.degree;
+        let np = p + 1;
+        let nq = self.points_per_element();
+        let basis = &self.basis;
+        out.gradient.iter_mut().for_each(|g| *g = 0.0);
+        out.hessian.clear();
+        let mut energy = 0.0;
+        let has_field = !loads.field.is_empty();
+        let mut local_g = [0.0; 4];
+        let mut local_h = [[0.0; 4]; 4];
+        for (e, el) in self.elements.iter().enumerate() {
+            let h = el.length;
+            let ei = stiffness[e];
+            let k_e = loads.eigen_curvature[e];
+            let first = e * p;
+            let th = &theta[first..first + np];
+            local_g[..np].iter_mut().for_each(|v| *v = 0.0);
+            local_h[..np].iter_mut().for_each(|row| row[..np].iter_mut().for_each(|v| *v = 0.0));
+            for q in 0..nq {
+                let nv = &basis.values[q * np..(q + 1) * np];
+                let ns = &basis.slopes[q * np..(q + 1) * np];
+                let w = basis.weights[q] * h;
+                let mut angle = 0.0;
+                let mut slope = 0.0;
+                for k in 0..np {
+                    angle += nv[k] * th[k];
+                    slope += ns[k] * th[k];
+                }
+                slope /= h;
+                let moment = ei * (slope - k_e);
+                let (vt, vn) = if has_field {
+                    let v = loads.field[e * nq + q];
+                    let (sin, cos) = angle.sin_cos();
+                    (v[0] * cos + v[1] * sin, -v[0] * sin + v[1] * cos)
+                } else {
+                    (0.0, 0.0)
+                };
+                if with_energy {
+                    energy += w * (0.5 * moment * (slope - k_e) - vt);
+                }
+                let stiff = w * ei / (h * h);
+                for k in 0..np {
+                    local_g[k] += w * (moment * ns[k] / h - vn * nv[k]);
+                    for l in 0..=k {
+                        local_h[k][l] += stiff * ns[k] * ns[l] + w * vt * nv[k] * nv[l];
+                    }
+                }
+            }
+            for k in 0..np {
+                let node = first + k;
+                if node == 0 {
+                    continue;
+                }
+                out.gradient[node - 1] += local_g[k];
+                for l in 0..=k {
+                    let other = first + l;
+                    if other == 0 {
+                        continue;
+                    }
+                    out.hessian.add(node - 1, other - 1, local_h[k][l]);
+                }
+            }
+        }
+        let last = out.gradient.len() - 1;
+        out.gradient[last] -= loads.tip_moment;
+        if with_energy {
+            energy -= loads.tip_moment * theta[theta.len() - 1];
+        }
+        out.energy = energy;
+    }
+
+    pub fn new_assembly(&self) -> Assembly {
+        let n = self.node_count() - 1;
+        Assembly {
+            energy: 0.0,
+            gradient: vec![0.0; n],
+            hessian: SymmetricBanded::zeros(n, self.degree),
+        }
+    }
+
+    /// Angle at arc length `s` interpolated in element `e`.
+    fn angle_in(
+        &self,
+        theta: &[f64],
+        e: usize,
+        s: f64,
+        values: &mut [f64],
+        slopes: &mut [f64],
+    ) -> f64 {
+        let el = self.elements[e];
+        let p = self.degree;
+        let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
+        lagrange(p, xi, values, slopes);
+        (0..=p).map(|k| values[k] * theta[e * p + k]).sum()
+    }
+
+    /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
+    /// a circular arc), 5-point Gauss otherwise.
+    fn chord(
+        &self,
+        theta: &[f64],
+        e: usize,
+        a: f64,
+        b: f64,
+        values: &mut [f64],
+        slopes: &mut [f64],
+    ) -> [f64; 2] {
+        if b <= a {
+            return [0.0, 0.0];
+        }
+        if self.degree == 1 {
+            let ta = self.angle_in(theta, e, a, values, slopes);
+            let tb = self.angle_in(theta, e, b, values, slopes);
+            return arc_chord(ta, tb, b - a);
+        }
+        let (xs, ws) = gauss_legendre(5);
+        let mut sum = [0.0, 0.0];
+        for (x, w) in xs.iter().zip(&ws) {
+            let s = a + x * (b - a);
+            let (sin, cos) = self.angle_in(theta, e, s, values, slopes).sin_cos();
+            sum[0] += w * cos;
+            sum[1] += w * sin;
+        }
+        [sum[0] * (b - a), sum[1] * (b - a)]
+    }
+
+    /// Positions r(s) at ascending arc lengths `s` (clamped into [0, L]).
+    pub fn positions_at(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
+        let mut values = vec![0.0; self.degree + 1];
+        let mut slopes = vec![0.0; self.degree + 1];
+        let mut out = Vec::with_capacity(s.len());
+        let mut e = 0;
+        let mut origin = [0.0, 0.0];
+        for &target in s {
+            let target = target.clamp(0.0, self.length);
+            while e + 1 < self.elements.len()
+                && self.elements[e].start + self.elements[e].length <= target
+            {
+                let el = self.elements[e];
+                let c =
+                    self.chord(theta, e, el.start, el.start + el.length, &mut values, &mut slopes);
+                origin = [origin[0] + c[0], origin[1] + c[1]];
+                e += 1;
+            }
+            let el = self.elements[e];
+            let c = self.chord(
+                theta,
+                e,
+                el.start,
+                target.min(el.start + el.length),
+                &mut values,
+                &mut slopes,
+            );
+            out.push([origin[0] + c[0], origin[1] + c[1]]);
+        }
+        out
+    }
+
+    /// Angles θ(s) at ascending arc lengths `s`.
+    pub fn angles_at(&self, theta: &[f64], s: &[f64]) -> Vec<f64> {
+        let mut values = vec![0.0; self.degree + 1];
+        let mut slopes = vec![0.0; self.degree + 1];
+        let mut e = 0;
+        s.iter()
+            .map(|&target| {
+                let target = target.clamp(0.0, self.length);
+                while e + 1 < self.elements.len()
+                    && self.elements[e].start + self.elements[e].length < target
+                {
+                    e += 1;
+                }
+                self.angle_in(theta, e, target, &mut values, &mut slopes)
+            })
+            .collect()
+    }
+}
+
+/// Chord of a circular arc of length `l` whose tangent turns linearly from `ta` to `tb`.
+pub fn arc_chord(ta: f64, tb: f64, l: f64) -> [f64; 2] {
+    let mid = 0.5 * (ta + tb);
+    let half = 0.5 * (tb - ta);
+    let sinc = if half.abs() < 1e-4 { 1.0 - half * half / 6.0 } else { half.sin() / half };
+    [l * sinc * mid.cos(), l * sinc * mid.sin()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lagrange_is_a_partition_of_unity_with_zero_slope_sum() {
+        for p in 1..=3 {
+            let mut v = vec![0.0; p + 1];
+            let mut d = vec![0.0; p + 1];
+            for xi in [0.0, 0.13, 0.5, 0.77, 1.0] {
+                lagrange(p, xi, &mut v, &mut d);
+                assert!((v.iter().sum::<f64>() - 1.0).abs() < 1e-14);
+                assert!(d.iter().sum::<f64>().abs() < 1e-12);
+                // Reproduces x exactly: Σ N_k x_k = ξ, Σ N_k' x_k = 1.
+                let x: f64 = (0..=p).map(|k| v[k] * k as f64 / p as f64).sum();
+                let dx: f64 = (0..=p).map(|k| d[k] * k as f64 / p as f64).sum();
+                assert!((x - xi).abs() < 1e-14 && (dx - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn gauss_rules_integrate_polynomials_exactly() {
+        for n in 1..=5 {
+            let (x, w) = gauss_legendre(n);
+            for deg in 0..2 * n {
+                let integral: f64 = x.iter().zip(&w).map(|(x, w)| w * x.powi(deg as i32)).sum();
+                assert!((integral - 1.0 / (deg as f64 + 1.0)).abs() < 1e-14, "n {n} deg {deg}");
+            }
+        }
+    }
+
+    #[test]
+    fn mesh_puts_nodes_on_segment_boundaries_and_skips_empty_segments() {
+        let mesh = Mesh::new(2, 10, &[0.3, 0.0, 0.7], 0.0);
+        assert!(mesh.elements.iter().all(|e| e.segment != 1));
+        let nodes = mesh.node_positions();
+        assert!(nodes.iter().any(|&s| (s - 0.3).abs() < 1e-15));
+        assert_eq!(nodes.len(), mesh.node_count());
+        assert!((nodes.last().unwrap() - 1.0).abs() < 1e-15);
+    }
+
+    #[test]
+    fn arc_chord_matches_a_quarter_circle() {
+        let c = arc_chord(0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);
+        assert!((c[0] - 1.0).abs() < 1e-14 && (c[1] - 1.0).abs() < 1e-14);
+    }
+}

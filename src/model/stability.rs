@@ -1,0 +1,77 @@
+//! Stability of an equilibrium: the lowest eigenpair of the discrete tangent stiffness (the second
+//! variation of the energy), by Sturm bisection on LDLᵀ inertia and inverse iteration.
+
+use crate::model::banded::{Ldlt, SymmetricBanded};
+
+/// Lowest eigenvalue of `a` and its unit eigenvector (sign fixed: largest component positive).
+pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
+    let lambda = lowest_eigenvalue(a);
+    let n = a.size();
+    let (lo, hi) = a.gershgorin();
+    let scale = hi.abs().max(lo.abs()).max(f64::MIN_POSITIVE);
+    let mut work = Ldlt::empty();
+    // Shift just below the eigenvalue so that A − σI is positive definite and nearly singular.
+    let mut shift = lambda - 1e-10 * scale;
+    while !a.factor_shifted_into(shift, &mut work) {
+        shift -= 1e-10 * scale;
+    }
+    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
+    for _ in 0..4 {
+        work.solve_in_place(&mut v);
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|x| *x /= norm);
+    }
+    let largest = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
+    if largest < 0.0 {
+        v.iter_mut().for_each(|x| *x = -*x);
+    }
+    (lambda, v)
+}
+
+/// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.
+pub fn lowest_eigenvalue(a: &SymmetricBanded) -> f64 {
+    let (mut lo, mut hi) = a.gershgorin();
+    let scale = hi.abs().max(lo.abs()).max(f64::MIN_POSITIVE);
+    let mut work = Ldlt::empty();
+    for _ in 0..200 {
+        if hi - lo <= 1e-13 * scale {
+            break;
+        }
+        let mid = 0.5 * (lo + hi);
+        match a.count_below(mid, &mut work) {
+            Some(0) => lo = mid,
+            Some(_) => hi = mid,
+            None => return mid,
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lowest_eigenpair_of_the_discrete_laplacian() {
+        // tridiag(−1, 2, −1): λ_min = 2 − 2 cos(π/(n+1)), v_k ∝ sin(kπ/(n+1)).
+        let n = 30;
+        let mut a = SymmetricBanded::zeros(n, 1);
+        for i in 0..n {
+            a.add(i, i, 2.0);
+            if i > 0 {
+                a.add(i, i - 1, -1.0);
+            }
+        }
+        let (lambda, v) = lowest_eigenpair(&a);
+        let exact = 2.0 - 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
+        assert!((lambda - exact).abs() < 1e-11, "{lambda} vs {exact}");
+        let norm: f64 = (1..=n)
+            .map(|k| (k as f64 * std::f64::consts::PI / (n as f64 + 1.0)).sin().powi(2))
+            .sum::<f64>()
+            .sqrt();
+        for (k, vk) in v.iter().enumerate() {
+            let e = ((k + 1) as f64 * std::f64::consts::PI / (n as f64 + 1.0)).sin() / norm;
+            assert!((vk - e).abs() < 1e-6);
+        }
+    }
+}
