@@ -5,6 +5,9 @@
 //! of negative pivots is the number of negative eigenvalues (Sylvester's law of inertia): the
 //! same factorisation that gives the Newton step tells whether the equilibrium is stable.
 
+// Index loops mirror the matrix formulas; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 /// A symmetric n×n matrix stored by its lower band: `band[i * (b + 1) + j] = A[i][i − j]`.
 #[derive(Debug, Clone)]
 pub struct SymmetricBanded {

@@ -60,10 +60,11 @@ pub struct SolverConfig {
 impl SolverConfig {
     /// Named presets: `fast`, `balanced` (the default) and `accurate`.
     pub fn preset(name: &str) -> Option<Self> {
-        let base = Self {
-            method: Method::FemP2,
-            elements: 32,
-            tolerance: 1e-10,
+        // Chosen from `beamopt study accuracy` (README, "Accuracy and time").
+        let balanced = Self {
+            method: Method::FemP3,
+            elements: 16,
+            tolerance: 1e-8,
             max_iterations: 30,
             max_step_angle: 0.6,
             max_halvings: 12,
@@ -71,11 +72,11 @@ impl SolverConfig {
             record_steps: false,
         };
         match name {
-            "fast" => Some(Self { elements: 16, tolerance: 1e-8, ..base }),
-            "balanced" => Some(base),
-            "accurate" => {
-                Some(Self { method: Method::FemP3, elements: 64, tolerance: 1e-12, ..base })
+            "fast" => {
+                Some(Self { method: Method::FemP2, elements: 16, tolerance: 1e-6, ..balanced })
             }
+            "balanced" => Some(balanced),
+            "accurate" => Some(Self { elements: 64, tolerance: 1e-10, ..balanced }),
             _ => None,
         }
     }

@@ -193,6 +193,8 @@ impl<'c> Path<'c> {
         let mut increment = nominal;
         let mut halvings = 0;
         let mut trial = theta.clone();
+        // The last accepted state and increment of this stage, for the secant predictor.
+        let mut previous: Option<(Vec<f64>, f64)> = None;
         while fraction < 1.0 - 1e-12 {
             self.increments += 1;
             let target =
@@ -212,14 +214,22 @@ impl<'c> Path<'c> {
             }
             level_at(target, levels);
             self.set_loads(effects, levels);
-            trial.copy_from_slice(theta);
-            match self.newton(&mut trial, theta) {
+            let step = target - fraction;
+            predict(&mut trial, theta, previous.as_ref(), step);
+            let mut outcome = self.newton(&mut trial, theta);
+            if outcome.is_none() && previous.is_some() {
+                // The predictor can overshoot near a turning point: retry from the last state.
+                trial.copy_from_slice(theta);
+                outcome = self.newton(&mut trial, theta);
+            }
+            match outcome {
                 Some(converged) => {
                     let mut stable = converged.negative_pivots == 0;
                     if !stable {
                         stable = self.leave_unstable_branch(&mut trial, stage, fraction, target)?;
                     }
-                    std::mem::swap(theta, &mut trial);
+                    let last = std::mem::replace(theta, trial.clone());
+                    previous = Some((last, step));
                     fraction = target;
                     self.record(stage, fraction, theta, stable, converged.iterations);
                     halvings = 0;
@@ -263,6 +273,7 @@ impl<'c> Path<'c> {
                         });
                     }
                     std::mem::swap(theta, &mut trial);
+                    previous = None;
                     fraction = target;
                     self.record(stage, fraction, theta, true, iterations);
                     halvings = 0;
@@ -516,6 +527,19 @@ impl<'c> Path<'c> {
             diagnostics,
             preload_tip.unwrap_or(undeformed),
         ))
+    }
+}
+
+/// Secant predictor: extrapolates the last accepted change to the next increment `step`.
+fn predict(trial: &mut [f64], theta: &[f64], previous: Option<&(Vec<f64>, f64)>, step: f64) {
+    match previous {
+        Some((last, last_step)) if *last_step > 0.0 => {
+            let ratio = step / last_step;
+            for ((t, now), before) in trial.iter_mut().zip(theta).zip(last) {
+                *t = now + ratio * (now - before);
+            }
+        }
+        _ => trial.copy_from_slice(theta),
     }
 }
 

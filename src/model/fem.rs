@@ -8,6 +8,9 @@
 //! (`q_m = t × Q`, model.md). Its second variation is the discrete tangent stiffness used for
 //! stability. θ is never wrapped.
 
+// Index loops mirror the matrix formulas; iterator chains would hide them.
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::banded::SymmetricBanded;
 
 /// Element layout over the beam. Zero-length segments get no element.
@@ -64,7 +67,7 @@ pub fn gauss_legendre(count: usize) -> (Vec<f64>, Vec<f64>) {
         2 => (&[-0.577_350_269_189_625_8, 0.577_350_269_189_625_8], &[1.0, 1.0]),
         3 => (
             &[-0.774_596_669_241_483_4, 0.0, 0.774_596_669_241_483_4],
-            &[0.555_555_555_555_555_6, 0.888_888_888_888_888_9, 0.555_555_555_555_555_6],
+            &[0.555_555_555_555_555_6, 0.888_888_888_888_889, 0.555_555_555_555_555_6],
         ),
         4 => (
             &[

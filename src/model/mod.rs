@@ -15,6 +15,7 @@ pub mod electrostriction;
 pub mod error;
 pub mod fem;
 pub mod objectives;
+pub mod reference;
 pub mod scene;
 pub mod simulate;
 pub mod solve;
