@@ -1,2 +1,690 @@
-//! The simulation document (documents.md): serde types, and validation into model types with
+//! The simulation document (docs/documents.md): serde types, and validation into model types with
 //! errors that name the field.
+//!
+//! Two passes, both reporting an [`InputError`] whose `path` is the field
+//! (`beam.segments[3].layers[1].thickness`): [`from_value`] deserialises with
+//! `serde_path_to_error` (unknown fields, wrong types, missing fields), then
+//! [`Simulation::from_document`] checks the values and resolves materials into a [`Beam`], a
+//! [`Scene`], a [`SolverConfig`], the objectives and the output settings. Angles are degrees in
+//! documents (`_deg`) and radians in the model types.
+
+use std::collections::{BTreeMap, HashMap};
+
+use serde::de::DeserializeOwned;
+use serde::Deserialize;
+
+use crate::model::beam::{Beam, Layer, Magnetization, Segment};
+use crate::model::config::{Method, SolverConfig};
+use crate::model::electrostriction::{Electrostriction, Pchip};
+use crate::model::error::InputError;
+use crate::model::objectives::{Objective, ObjectiveKind, ObjectiveSpec};
+use crate::model::scene::{Input, MagneticField, Scene, Stage};
+
+/// Default number of intervals of the output shape (`output.points`).
+pub const DEFAULT_OUTPUT_POINTS: usize = 100;
+
+/// A validated simulation document, ready to solve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Simulation {
+    pub beam: Beam,
+    pub scene: Scene,
+    pub solver: SolverConfig,
+    /// In document order; at most one of each kind.
+    pub objectives: Vec<Objective>,
+    pub output: OutputSpec,
+}
+
+/// What the result document contains besides the tip.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct OutputSpec {
+    /// The shape is sampled at `points + 1` arc lengths s = k L / points.
+    pub points: usize,
+    /// Include one record per converged increment.
+    pub every_step: bool,
+}
+
+impl Default for OutputSpec {
+    fn default() -> Self {
+        Self { points: DEFAULT_OUTPUT_POINTS, every_step: false }
+    }
+}
+
+impl Simulation {
+    /// Parses and validates a simulation document.
+    pub fn from_json(doc: &serde_json::Value) -> Result<Self, InputError> {
+        Self::from_document(&from_value::<SimulationDocument>(doc)?)
+    }
+
+    /// Validates a deserialised simulation document.
+    pub fn from_document(doc: &SimulationDocument) -> Result<Self, InputError> {
+        let beam = doc.beam.validate()?;
+        let scene = doc.scene.clone().unwrap_or_default().validate(&doc.beam, &beam)?;
+        let solver = match &doc.solver {
+            Some(s) => s.validate()?,
+            None => SolverConfig::default(),
+        };
+        let objectives = validate_objectives(doc.objectives.as_deref().unwrap_or(&[]), &beam)?;
+        let output = match &doc.output {
+            Some(o) => o.validate()?,
+            None => OutputSpec::default(),
+        };
+        Ok(Self { beam, scene, solver, objectives, output })
+    }
+}
+
+/// Deserialises `value` into `T`, naming the offending field on failure: unknown fields, wrong
+/// types and missing fields all come back as `InputError { path, message }`.
+pub fn from_value<T: DeserializeOwned>(value: &serde_json::Value) -> Result<T, InputError> {
+    serde_path_to_error::deserialize(value).map_err(|error| {
+        let path = error.path().to_string();
+        let message = error.inner().to_string();
+        parse_error(&path, message)
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Document types (field names are the contract of documents.md).
+
+/// The whole simulation document.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationDocument {
+    pub beam: BeamDocument,
+    #[serde(default)]
+    pub scene: Option<SceneDocument>,
+    #[serde(default)]
+    pub objectives: Option<Vec<ObjectiveSpec>>,
+    #[serde(default)]
+    pub solver: Option<SolverDocument>,
+    #[serde(default)]
+    pub output: Option<OutputDocument>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BeamDocument {
+    pub width: f64,
+    #[serde(default)]
+    pub clamp_angle_deg: f64,
+    /// By name; sorted so that error messages list them in a stable order.
+    pub materials: BTreeMap<String, MaterialDocument>,
+    pub segments: Vec<SegmentDocument>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialDocument {
+    pub youngs_modulus: f64,
+    #[serde(default)]
+    pub density: Option<f64>,
+    #[serde(default)]
+    pub electrostriction: Option<ElectrostrictionDocument>,
+}
+
+/// `{"law": "quadratic", "coefficient"}`, `{"law": "saturating", "strain_sat", "field_sat"}` or
+/// `{"law": "table", "points"}`. One flat struct (not a tagged enum) so that errors keep the
+/// field's path.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ElectrostrictionDocument {
+    pub law: LawName,
+    #[serde(default)]
+    pub coefficient: Option<f64>,
+    #[serde(default)]
+    pub strain_sat: Option<f64>,
+    #[serde(default)]
+    pub field_sat: Option<f64>,
+    #[serde(default)]
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LawName {
+    Quadratic,
+    Saturating,
+    Table,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SegmentDocument {
+    pub length: f64,
+    pub layers: Vec<LayerDocument>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LayerDocument {
+    pub material: String,
+    pub thickness: f64,
+    #[serde(default)]
+    pub magnetization: Option<MagnetizationDocument>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MagnetizationDocument {
+    pub remanence: f64,
+    pub angle_deg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneDocument {
+    #[serde(default)]
+    pub magnetic_field: Option<MagneticFieldDocument>,
+    #[serde(default)]
+    pub electric_field: Option<f64>,
+    #[serde(default)]
+    pub tip_force: Option<[f64; 2]>,
+    #[serde(default)]
+    pub tip_moment: Option<f64>,
+    #[serde(default)]
+    pub gravity: Option<[f64; 2]>,
+    #[serde(default)]
+    pub sequence: Option<Vec<StageDocument>>,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MagneticFieldDocument {
+    pub strength: f64,
+    pub angle_deg: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StageDocument {
+    pub ramp: Vec<String>,
+    pub steps: usize,
+}
+
+/// `{"preset": ...}` plus optional overrides of single settings.
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SolverDocument {
+    #[serde(default)]
+    pub preset: Option<String>,
+    #[serde(default)]
+    pub method: Option<Method>,
+    #[serde(default)]
+    pub elements: Option<usize>,
+    #[serde(default)]
+    pub tolerance: Option<f64>,
+    #[serde(default)]
+    pub max_iterations: Option<usize>,
+    #[serde(default)]
+    pub max_step_angle_deg: Option<f64>,
+    #[serde(default)]
+    pub max_halvings: Option<usize>,
+    #[serde(default)]
+    pub time_limit_ms: Option<u64>,
+}
+
+#[derive(Debug, Clone, PartialEq, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputDocument {
+    #[serde(default)]
+    pub points: Option<usize>,
+    #[serde(default)]
+    pub every_step: Option<bool>,
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validation.
+
+impl BeamDocument {
+    /// The beam with materials resolved into its layers.
+    pub fn validate(&self) -> Result<Beam, InputError> {
+        let width = check_positive("beam.width", self.width)?;
+        let clamp_angle_deg = check_finite("beam.clamp_angle_deg", self.clamp_angle_deg)?;
+        let mut laws: HashMap<&str, Option<Electrostriction>> = HashMap::new();
+        for (name, material) in &self.materials {
+            let path = format!("beam.materials.{name}");
+            check_positive(&format!("{path}.youngs_modulus"), material.youngs_modulus)?;
+            if let Some(density) = material.density {
+                check_positive(&format!("{path}.density"), density)?;
+            }
+            let law = match &material.electrostriction {
+                Some(e) => Some(e.validate(&format!("{path}.electrostriction"))?),
+                None => None,
+            };
+            laws.insert(name.as_str(), law);
+        }
+        if self.segments.is_empty() {
+            return Err(InputError::new("beam.segments", "must list at least one segment"));
+        }
+        let mut segments = Vec::with_capacity(self.segments.len());
+        for (i, segment) in self.segments.iter().enumerate() {
+            let path = format!("beam.segments[{i}]");
+            let length = check_non_negative(&format!("{path}.length"), segment.length)?;
+            if segment.layers.is_empty() {
+                return Err(InputError::new(
+                    format!("{path}.layers"),
+                    "must list at least one layer",
+                ));
+            }
+            let mut layers = Vec::with_capacity(segment.layers.len());
+            for (j, layer) in segment.layers.iter().enumerate() {
+                let path = format!("{path}.layers[{j}]");
+                let (Some(material), Some(law)) =
+                    (self.materials.get(&layer.material), laws.get(layer.material.as_str()))
+                else {
+                    let known: Vec<&str> = self.materials.keys().map(String::as_str).collect();
+                    let known =
+                        if known.is_empty() { "none defined".into() } else { known.join(", ") };
+                    return Err(InputError::new(
+                        format!("{path}.material"),
+                        format!("unknown material `{}` (known: {known})", layer.material),
+                    ));
+                };
+                let thickness = check_positive(&format!("{path}.thickness"), layer.thickness)?;
+                let magnetization = match &layer.magnetization {
+                    Some(m) => Some(Magnetization {
+                        remanence: check_non_negative(
+                            &format!("{path}.magnetization.remanence"),
+                            m.remanence,
+                        )?,
+                        angle: check_finite(
+                            &format!("{path}.magnetization.angle_deg"),
+                            m.angle_deg,
+                        )?
+                        .to_radians(),
+                    }),
+                    None => None,
+                };
+                layers.push(Layer {
+                    material: layer.material.clone(),
+                    thickness,
+                    youngs_modulus: material.youngs_modulus,
+                    density: material.density,
+                    electrostriction: law.clone(),
+                    magnetization,
+                });
+            }
+            segments.push(Segment { length, layers });
+        }
+        let beam = Beam { width, clamp_angle: clamp_angle_deg.to_radians(), segments };
+        let total = beam.length();
+        if !(total > 0.0 && total.is_finite()) {
+            return Err(InputError::new(
+                "beam.segments",
+                format!("total length must be > 0 (got {})", fmt_number(total)),
+            ));
+        }
+        Ok(beam)
+    }
+}
+
+impl ElectrostrictionDocument {
+    /// The law, checked; `path` is the `electrostriction` object's.
+    pub fn validate(&self, path: &str) -> Result<Electrostriction, InputError> {
+        let given = [
+            ("coefficient", self.coefficient.is_some()),
+            ("strain_sat", self.strain_sat.is_some()),
+            ("field_sat", self.field_sat.is_some()),
+            ("points", self.points.is_some()),
+        ];
+        let (law_name, wanted): (&str, &[&str]) = match self.law {
+            LawName::Quadratic => ("quadratic", &["coefficient"]),
+            LawName::Saturating => ("saturating", &["strain_sat", "field_sat"]),
+            LawName::Table => ("table", &["points"]),
+        };
+        for (field, present) in given {
+            if present && !wanted.contains(&field) {
+                return Err(InputError::new(
+                    format!("{path}.{field}"),
+                    format!(
+                        "not a parameter of the `{law_name}` law (it takes {})",
+                        wanted.join(", ")
+                    ),
+                ));
+            }
+            if !present && wanted.contains(&field) {
+                return Err(InputError::new(
+                    format!("{path}.{field}"),
+                    format!("missing required field of the `{law_name}` law"),
+                ));
+            }
+        }
+        let required = |v: Option<f64>| v.unwrap_or(f64::NAN);
+        match self.law {
+            LawName::Quadratic => Ok(Electrostriction::Quadratic {
+                coefficient: check_non_negative(
+                    &format!("{path}.coefficient"),
+                    required(self.coefficient),
+                )?,
+            }),
+            LawName::Saturating => Ok(Electrostriction::Saturating {
+                strain_sat: check_non_negative(
+                    &format!("{path}.strain_sat"),
+                    required(self.strain_sat),
+                )?,
+                field_sat: check_positive(&format!("{path}.field_sat"), required(self.field_sat))?,
+            }),
+            LawName::Table => {
+                let points = self.points.as_deref().unwrap_or(&[]);
+                validate_table(&format!("{path}.points"), points)
+            }
+        }
+    }
+}
+
+fn validate_table(path: &str, points: &[[f64; 2]]) -> Result<Electrostriction, InputError> {
+    if points.len() < 2 {
+        return Err(InputError::new(
+            path,
+            format!("a table needs at least 2 points (got {})", points.len()),
+        ));
+    }
+    for (k, p) in points.iter().enumerate() {
+        check_finite(&format!("{path}[{k}][0]"), p[0])?;
+        check_finite(&format!("{path}[{k}][1]"), p[1])?;
+    }
+    if points[0] != [0.0, 0.0] {
+        return Err(InputError::new(
+            format!("{path}[0]"),
+            format!(
+                "a table starts at [0, 0] (got [{}, {}])",
+                fmt_number(points[0][0]),
+                fmt_number(points[0][1])
+            ),
+        ));
+    }
+    for k in 1..points.len() {
+        let (previous, point) = (points[k - 1], points[k]);
+        if point[0] <= previous[0] {
+            return Err(InputError::new(
+                format!("{path}[{k}][0]"),
+                format!(
+                    "fields must be strictly increasing (got {} after {})",
+                    fmt_number(point[0]),
+                    fmt_number(previous[0])
+                ),
+            ));
+        }
+        if point[1] < previous[1] {
+            return Err(InputError::new(
+                format!("{path}[{k}][1]"),
+                format!(
+                    "strains must be non-decreasing (got {} after {})",
+                    fmt_number(point[1]),
+                    fmt_number(previous[1])
+                ),
+            ));
+        }
+    }
+    let (x, y) = points.iter().map(|p| (p[0], p[1])).unzip();
+    Ok(Electrostriction::Table(Pchip::new(x, y)))
+}
+
+impl SceneDocument {
+    /// The scene; `document` and `beam` are needed for the checks that couple the two (gravity
+    /// needs densities, the electric field must lie inside every strain table in use).
+    pub fn validate(self, document: &BeamDocument, beam: &Beam) -> Result<Scene, InputError> {
+        let magnetic_field = match &self.magnetic_field {
+            Some(h) => MagneticField {
+                strength: check_non_negative("scene.magnetic_field.strength", h.strength)?,
+                angle: check_finite("scene.magnetic_field.angle_deg", h.angle_deg)?.to_radians(),
+            },
+            None => MagneticField::default(),
+        };
+        let electric_field =
+            check_finite("scene.electric_field", self.electric_field.unwrap_or(0.0))?;
+        let tip_force = check_pair("scene.tip_force", self.tip_force.unwrap_or([0.0; 2]))?;
+        let tip_moment = check_finite("scene.tip_moment", self.tip_moment.unwrap_or(0.0))?;
+        let gravity = check_pair("scene.gravity", self.gravity.unwrap_or([0.0; 2]))?;
+
+        let in_use = || {
+            document.segments.iter().enumerate().filter(|(_, s)| s.length > 0.0).flat_map(
+                |(i, s)| s.layers.iter().enumerate().map(move |(j, l)| (i, j, l.material.as_str())),
+            )
+        };
+        if gravity != [0.0, 0.0] {
+            for (i, j, name) in in_use() {
+                if document.materials.get(name).is_some_and(|m| m.density.is_none()) {
+                    return Err(InputError::new(
+                        format!("beam.materials.{name}.density"),
+                        format!(
+                            "required because scene.gravity is non-zero (material used by \
+                             beam.segments[{i}].layers[{j}])"
+                        ),
+                    ));
+                }
+            }
+        }
+        for segment in beam.segments.iter().filter(|s| s.length > 0.0) {
+            for layer in &segment.layers {
+                if let Some(law) = &layer.electrostriction {
+                    let max = law.max_field();
+                    if electric_field.abs() > max {
+                        return Err(InputError::new(
+                            "scene.electric_field",
+                            format!(
+                                "{} V/m is outside the strain table of material `{}` \
+                                 (beam.materials.{}.electrostriction.points covers 0 to {} V/m)",
+                                fmt_number(electric_field),
+                                layer.material,
+                                layer.material,
+                                fmt_number(max)
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+
+        let non_zero = |input: Input| match input {
+            Input::TipForce => tip_force != [0.0, 0.0],
+            Input::TipMoment => tip_moment != 0.0,
+            Input::Gravity => gravity != [0.0, 0.0],
+            Input::MagneticField => magnetic_field.strength != 0.0,
+            Input::ElectricField => electric_field != 0.0,
+        };
+        let sequence = match &self.sequence {
+            None => Scene::default_sequence(),
+            Some(stages) => validate_sequence(stages, non_zero)?,
+        };
+        Ok(Scene { magnetic_field, electric_field, tip_force, tip_moment, gravity, sequence })
+    }
+}
+
+fn validate_sequence(
+    stages: &[StageDocument],
+    non_zero: impl Fn(Input) -> bool,
+) -> Result<Vec<Stage>, InputError> {
+    if stages.is_empty() {
+        return Err(InputError::new(
+            "scene.sequence",
+            "must list at least one stage (omit `sequence` for the default order)",
+        ));
+    }
+    let mut ramped_by: HashMap<Input, usize> = HashMap::new();
+    let mut sequence = Vec::with_capacity(stages.len());
+    for (k, stage) in stages.iter().enumerate() {
+        let path = format!("scene.sequence[{k}]");
+        if stage.ramp.is_empty() {
+            return Err(InputError::new(format!("{path}.ramp"), "must name at least one input"));
+        }
+        let mut ramp = Vec::with_capacity(stage.ramp.len());
+        for (r, name) in stage.ramp.iter().enumerate() {
+            let input_path = format!("{path}.ramp[{r}]");
+            let Some(input) = Input::from_name(name) else {
+                let known: Vec<&str> = Input::ALL.iter().map(|i| i.name()).collect();
+                return Err(InputError::new(
+                    input_path,
+                    format!("unknown input `{name}` (known: {})", known.join(", ")),
+                ));
+            };
+            if let Some(previous) = ramped_by.insert(input, k) {
+                return Err(InputError::new(
+                    input_path,
+                    format!("`{name}` is already ramped by scene.sequence[{previous}]"),
+                ));
+            }
+            ramp.push(input);
+        }
+        if stage.steps < 1 {
+            return Err(InputError::new(
+                format!("{path}.steps"),
+                format!("must be ≥ 1 (got {})", stage.steps),
+            ));
+        }
+        sequence.push(Stage { ramp, steps: stage.steps });
+    }
+    for input in Input::ALL {
+        if non_zero(input) && !ramped_by.contains_key(&input) {
+            return Err(InputError::new(
+                "scene.sequence",
+                format!("scene.{} is non-zero but no stage ramps it", input.name()),
+            ));
+        }
+    }
+    Ok(sequence)
+}
+
+impl SolverDocument {
+    /// The preset (default `balanced`) with the overrides applied.
+    pub fn validate(&self) -> Result<SolverConfig, InputError> {
+        let preset = self.preset.as_deref().unwrap_or("balanced");
+        let Some(mut config) = SolverConfig::preset(preset) else {
+            return Err(InputError::new(
+                "solver.preset",
+                format!("unknown preset `{preset}` (known: {})", SolverConfig::PRESETS.join(", ")),
+            ));
+        };
+        if let Some(method) = self.method {
+            config.method = method;
+        }
+        if let Some(elements) = self.elements {
+            config.elements = check_at_least_one("solver.elements", elements)?;
+        }
+        if let Some(tolerance) = self.tolerance {
+            config.tolerance = check_positive("solver.tolerance", tolerance)?;
+        }
+        if let Some(max_iterations) = self.max_iterations {
+            config.max_iterations = check_at_least_one("solver.max_iterations", max_iterations)?;
+        }
+        if let Some(angle_deg) = self.max_step_angle_deg {
+            config.max_step_angle =
+                check_positive("solver.max_step_angle_deg", angle_deg)?.to_radians();
+        }
+        if let Some(max_halvings) = self.max_halvings {
+            config.max_halvings = max_halvings;
+        }
+        if let Some(time_limit_ms) = self.time_limit_ms {
+            if time_limit_ms == 0 {
+                return Err(InputError::new("solver.time_limit_ms", "must be ≥ 1 (got 0)"));
+            }
+            config.time_limit_ms = time_limit_ms;
+        }
+        Ok(config)
+    }
+}
+
+impl OutputDocument {
+    pub fn validate(&self) -> Result<OutputSpec, InputError> {
+        let defaults = OutputSpec::default();
+        Ok(OutputSpec {
+            points: check_at_least_one("output.points", self.points.unwrap_or(defaults.points))?,
+            every_step: self.every_step.unwrap_or(defaults.every_step),
+        })
+    }
+}
+
+/// Validates the `objectives` array of a simulation document: each entry, and at most one
+/// objective of each kind (the result has one value per kind).
+fn validate_objectives(specs: &[ObjectiveSpec], beam: &Beam) -> Result<Vec<Objective>, InputError> {
+    let mut seen: HashMap<ObjectiveKind, usize> = HashMap::new();
+    let mut objectives = Vec::with_capacity(specs.len());
+    for (k, spec) in specs.iter().enumerate() {
+        let path = format!("objectives[{k}]");
+        if let Some(first) = seen.insert(spec.kind, k) {
+            return Err(InputError::new(
+                format!("{path}.kind"),
+                format!(
+                    "a second `{}` objective (the first is objectives[{first}])",
+                    spec.kind.name()
+                ),
+            ));
+        }
+        objectives.push(Objective::from_spec(spec, &path, beam.length())?);
+    }
+    Ok(objectives)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Helpers shared with the objectives.
+
+/// Turns a serde error at `path` into an `InputError` naming the field: a missing field is named
+/// by its own path, the root by `(document)`.
+fn parse_error(path: &str, message: String) -> InputError {
+    let path = if path == "." { String::new() } else { path.to_owned() };
+    if let Some(field) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+        let full = if path.is_empty() { field.to_owned() } else { format!("{path}.{field}") };
+        return InputError::new(full, "missing required field");
+    }
+    let path = if path.is_empty() { "(document)".to_owned() } else { path };
+    InputError::new(path, message)
+}
+
+pub(crate) fn check_finite(path: &str, value: f64) -> Result<f64, InputError> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(InputError::new(path, format!("must be a finite number (got {value})")))
+    }
+}
+
+pub(crate) fn check_positive(path: &str, value: f64) -> Result<f64, InputError> {
+    check_finite(path, value)?;
+    if value > 0.0 {
+        Ok(value)
+    } else {
+        Err(InputError::new(path, format!("must be > 0 (got {})", fmt_number(value))))
+    }
+}
+
+pub(crate) fn check_non_negative(path: &str, value: f64) -> Result<f64, InputError> {
+    check_finite(path, value)?;
+    if value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(InputError::new(path, format!("must be ≥ 0 (got {})", fmt_number(value))))
+    }
+}
+
+fn check_at_least_one(path: &str, value: usize) -> Result<usize, InputError> {
+    if value >= 1 {
+        Ok(value)
+    } else {
+        Err(InputError::new(path, format!("must be ≥ 1 (got {value})")))
+    }
+}
+
+fn check_pair(path: &str, value: [f64; 2]) -> Result<[f64; 2], InputError> {
+    check_finite(&format!("{path}[0]"), value[0])?;
+    check_finite(&format!("{path}[1]"), value[1])?;
+    Ok(value)
+}
+
+/// Formats a number for messages: plain for 1e-4 ≤ |v| < 1e6, else scientific with a two-digit
+/// signed exponent (`-3e-05`, `5.67e+07`), always the shortest form that round-trips.
+pub(crate) fn fmt_number(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || !value.is_finite() || (1e-4..1e6).contains(&magnitude) {
+        return format!("{value}");
+    }
+    let scientific = format!("{value:e}");
+    match scientific.split_once('e') {
+        Some((mantissa, exponent)) => {
+            let (sign, digits) = match exponent.strip_prefix('-') {
+                Some(d) => ('-', d),
+                None => ('+', exponent),
+            };
+            format!("{mantissa}e{sign}{digits:0>2}")
+        }
+        None => scientific,
+    }
+}

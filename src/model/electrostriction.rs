@@ -211,7 +211,13 @@ mod tests {
         for k in 1..=8000 {
             let v = p.value(k as f64 * 1e4);
             // Round-off allowance: 1e-14 of the strain scale.
-            assert!(v >= previous - 5e-17, "decreases at E = {}: {} < {}", k as f64 * 1e4, v, previous);
+            assert!(
+                v >= previous - 5e-17,
+                "decreases at E = {}: {} < {}",
+                k as f64 * 1e4,
+                v,
+                previous
+            );
             assert!(v <= 5e-3 + 1e-15, "overshoots at {}: {}", k, v);
             previous = v;
         }

@@ -2,18 +2,58 @@
 
 use serde::Serialize;
 
+use crate::model::document::Simulation;
+use crate::model::error::{Error, InputError, SolveError};
+use crate::model::objectives::ObjectiveValues;
+use crate::model::solve::{self, Diagnostics, Event, StepRecord, Tip};
+
 /// The result document (documents.md, "Simulation result").
 #[derive(Debug, Clone, Serialize)]
-pub struct SimulationResult {}
+pub struct SimulationResult {
+    pub tip: Tip,
+    /// Neutral-axis positions at `output.points + 1` arc lengths s = k L / points.
+    pub shape: Vec<[f64; 2]>,
+    /// The objectives asked for by the document; the others are omitted.
+    pub objectives: ObjectiveValues,
+    pub events: Vec<Event>,
+    /// One record per converged increment, only when `output.every_step` is true.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub steps: Vec<StepRecord>,
+    pub diagnostics: Diagnostics,
+}
 
 /// Simulates a parsed JSON document.
-pub fn simulate_json(_doc: &serde_json::Value) -> Result<SimulationResult, crate::model::Error> {
-    Ok(SimulationResult {})
+pub fn simulate_json(doc: &serde_json::Value) -> Result<SimulationResult, Error> {
+    let simulation = Simulation::from_json(doc)?;
+    Ok(run(&simulation)?)
 }
 
 /// Simulates a document given as text.
-pub fn simulate(text: &str) -> Result<SimulationResult, crate::model::Error> {
+pub fn simulate(text: &str) -> Result<SimulationResult, Error> {
     let value: serde_json::Value = serde_json::from_str(text)
-        .map_err(|e| crate::model::InputError::new("(document)", e.to_string()))?;
+        .map_err(|e| InputError::new("(document)", format!("not valid JSON: {e}")))?;
     simulate_json(&value)
+}
+
+/// Solves a validated simulation and evaluates its objectives.
+pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
+    let Simulation { beam, scene, solver, objectives, output } = simulation;
+    let solution = solve::solve(beam, scene, solver)?;
+    let length = solution.length();
+    let s: Vec<f64> =
+        (0..=output.points).map(|k| k as f64 * length / output.points as f64).collect();
+    let shape = solution.positions_at(&s);
+    let mut values = ObjectiveValues::default();
+    for objective in objectives {
+        values.set(objective.kind(), objective.evaluate(beam, scene, &solution));
+    }
+    let steps = if output.every_step { solution.steps.clone() } else { Vec::new() };
+    Ok(SimulationResult {
+        tip: solution.tip(),
+        shape,
+        objectives: values,
+        events: solution.events,
+        steps,
+        diagnostics: solution.diagnostics,
+    })
 }
