@@ -282,8 +282,12 @@ pub fn cost(beam: &Beam, parameters: &CostParameters) -> f64 {
 /// f_work = F · (r_tip,final − r_tip,preloaded): negative when the beam worked against the load.
 pub fn work(solution: &Solution, tip_force: [f64; 2]) -> f64 {
     let tip = solution.tip();
-    let preload = solution.preload_tip();
-    tip_force[0] * (tip.x - preload[0]) + tip_force[1] * (tip.z - preload[1])
+    tip_work(tip_force, solution.preload_tip(), [tip.x, tip.z])
+}
+
+/// Work of the dead load `force` when the tip moves from `from` to `to`.
+pub fn tip_work(force: [f64; 2], from: [f64; 2], to: [f64; 2]) -> f64 {
+    force[0] * (to[0] - from[0]) + force[1] * (to[1] - from[1])
 }
 
 impl Target {
@@ -465,5 +469,160 @@ impl<'de> Deserialize<'de> for TargetSpec {
             }
         }
         deserializer.deserialize_any(TargetVisitor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::config::SolverConfig;
+    use crate::model::document::Simulation;
+    use crate::model::solve::solve;
+
+    const L: f64 = 0.03;
+
+    fn near(a: [f64; 2], b: [f64; 2]) -> bool {
+        (a[0] - b[0]).abs() < 1e-15 && (a[1] - b[1]).abs() < 1e-15
+    }
+
+    fn example() -> Simulation {
+        let doc = serde_json::from_str(include_str!("../../examples/m-shape-design.json"))
+            .expect("valid JSON");
+        Simulation::from_json(&doc).expect("valid example")
+    }
+
+    #[test]
+    fn m_shape_folds_at_quarter_points() {
+        let h = L / 4.0 * 60f64.to_radians().sin();
+        let got = Target::MShape.points_at(L, &[0.0, L / 4.0, L / 2.0, 0.75 * L, L, 2.0 * L]);
+        let want = [[0.0, 0.0], [L / 8.0, h], [L / 4.0, 0.0], [3.0 * L / 8.0, h], [L / 2.0, 0.0]];
+        for (g, w) in got.iter().zip(want.iter().chain([&[L / 2.0, 0.0]])) {
+            assert!(near(*g, *w), "{g:?} vs {w:?}");
+        }
+    }
+
+    #[test]
+    fn ramp_rises_in_its_middle_third() {
+        let c = (L / 3.0) * std::f64::consts::FRAC_1_SQRT_2;
+        let got = Target::Ramp.points_at(L, &[L / 3.0, 2.0 * L / 3.0, L]);
+        assert!(near(got[0], [L / 3.0, 0.0]), "{:?}", got[0]);
+        assert!(near(got[1], [L / 3.0 + c, c]), "{:?}", got[1]);
+        assert!(near(got[2], [2.0 * L / 3.0 + c, c]), "{:?}", got[2]);
+    }
+
+    #[test]
+    fn polyline_target_is_resampled_by_arc_length() {
+        let spec = TargetSpec::Points { points: vec![[0.0, 0.0], [0.01, 0.0], [0.01, 0.02]] };
+        let target = Target::from_spec(&spec, "t", L).expect("length 0.03");
+        let got = target.points_at(L, &[0.005, 0.01, 0.015, L]);
+        assert!(near(got[0], [0.005, 0.0]), "{:?}", got[0]);
+        assert!(near(got[1], [0.01, 0.0]), "{:?}", got[1]);
+        assert!(near(got[2], [0.01, 0.005]), "{:?}", got[2]);
+        assert!(near(got[3], [0.01, 0.02]), "{:?}", got[3]);
+    }
+
+    #[test]
+    fn custom_panels_in_degrees() {
+        let spec = TargetSpec::Panels { panels: vec![[0.5, 90.0], [0.5, 180.0]] };
+        let target = Target::from_spec(&spec, "t", L).expect("valid");
+        let tip = target.points_at(L, &[L])[0];
+        assert!((tip[0] + L / 2.0).abs() < 1e-15 && (tip[1] - L / 2.0).abs() < 1e-15, "{tip:?}");
+    }
+
+    /// The unloaded example: the straight beam whatever the solver.
+    fn straight(sim: &Simulation) -> Solution {
+        let mut scene = sim.scene.clone();
+        scene.magnetic_field.strength = 0.0;
+        scene.electric_field = 0.0;
+        scene.tip_force = [0.0, 0.0];
+        solve(&sim.beam, &scene, &SolverConfig::default()).expect("the unloaded beam solves")
+    }
+
+    #[test]
+    fn shape_error_of_the_straight_beam_against_the_m_shape() {
+        let sim = example();
+        let solution = straight(&sim);
+        // By hand: every m-shape panel has cos 60° = 1/2, so x_t(s) = s/2; z_t is a triangle
+        // wave of slope ±sin 60° peaking at L/4 and 3L/4. The straight beam is r = (s, 0).
+        let n = 100;
+        let mut expected = 0.0;
+        for i in 1..=n {
+            let s = i as f64 * L / n as f64;
+            let quarter = L / 4.0;
+            let phase = s % (2.0 * quarter);
+            let distance_up = if phase <= quarter { phase } else { 2.0 * quarter - phase };
+            let z = distance_up * 3f64.sqrt() / 2.0;
+            expected += ((s - s / 2.0).powi(2) + z * z) / (L * L);
+        }
+        let got = shape_error(&solution, &Target::MShape, n);
+        assert!((got - expected).abs() < 1e-12 * expected, "{got} vs {expected}");
+        // A straight target matches the straight beam.
+        let flat = Target::Panels(vec![Panel { fraction: 1.0, angle: 0.0 }]);
+        assert!(shape_error(&solution, &flat, n) < 1e-30);
+    }
+
+    #[test]
+    fn cost_of_the_case_study_patches() {
+        let beam = example().beam;
+        // Four patches of 0.3 T, 10 mm × 3.75 mm × 520 µm at 8000 $/kg and 5280 kg/m³.
+        let one = 8000.0 * 5280.0 * 0.3 * (0.01 * 0.00375 * 520e-6);
+        let got = cost(&beam, &CostParameters::default());
+        assert!((got - 4.0 * one).abs() < 1e-12, "{got}");
+        let half_full = CostParameters { remanence_full: 0.5, ..CostParameters::default() };
+        assert!((cost(&beam, &half_full) - 8.0 * one).abs() < 1e-12);
+    }
+
+    #[test]
+    fn work_of_a_perfect_fold_is_the_papers_value() {
+        // A fold retracting the 30 mm tip by L/2 against 10 mN along +x: −1.5e-4 J (model.md).
+        let w = tip_work([0.01, 0.0], [L, 0.0], [L / 2.0, 0.002]);
+        assert!((w + 1.5e-4).abs() < 1e-18, "{w}");
+        assert!((tip_work([0.0, -0.01], [0.01, -0.02], [0.02, 0.0]) + 2e-4).abs() < 1e-18);
+        // The unloaded beam never moves: no work.
+        let sim = example();
+        assert_eq!(work(&straight(&sim), [0.01, 0.0]), 0.0);
+    }
+
+    #[test]
+    fn objectives_evaluate_by_kind() {
+        let sim = example();
+        let solution = straight(&sim);
+        let kinds: Vec<ObjectiveKind> = sim.objectives.iter().map(Objective::kind).collect();
+        assert_eq!(kinds, [ObjectiveKind::Shape, ObjectiveKind::Cost, ObjectiveKind::Work]);
+        let mut values = ObjectiveValues::default();
+        for o in &sim.objectives {
+            values.set(o.kind(), o.evaluate(&sim.beam, &sim.scene, &solution));
+        }
+        assert_eq!(
+            values.get(ObjectiveKind::Cost),
+            Some(cost(&sim.beam, &CostParameters::default()))
+        );
+        assert_eq!(values.shape, Some(shape_error(&solution, &Target::MShape, 100)));
+        let json = serde_json::to_value(ObjectiveValues { cost: Some(1.0), ..Default::default() })
+            .expect("serialises");
+        assert_eq!(json, serde_json::json!({"cost": 1.0}));
+    }
+
+    #[test]
+    fn objective_specs_parse_from_problem_documents() {
+        let specs: Vec<ObjectiveSpec> = serde_json::from_value(serde_json::json!([
+            {"kind": "shape", "target": {"panels": [[0.5, 30], [0.5, -30]]}, "points": 50},
+            {"kind": "cost", "price_per_kg": 100},
+            {"kind": "work"}
+        ]))
+        .expect("parses");
+        assert_eq!(specs[0].points, Some(50));
+        let Objective::Shape { target, points } =
+            Objective::from_spec(&specs[0], "objectives[0]", L).expect("valid")
+        else {
+            panic!("a shape objective");
+        };
+        assert_eq!(points, 50);
+        assert!((target.panels().expect("panels")[1].angle + 30f64.to_radians()).abs() < 1e-15);
+        let Objective::Cost(c) = Objective::from_spec(&specs[1], "objectives[1]", L).expect("ok")
+        else {
+            panic!("a cost objective");
+        };
+        assert_eq!((c.price_per_kg, c.particle_density, c.remanence_full), (100.0, 5280.0, 1.0));
     }
 }
