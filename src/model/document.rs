@@ -759,6 +759,18 @@ mod tests {
     }
 
     #[test]
+    fn the_ramp_example_validates() {
+        let doc = serde_json::from_str(include_str!("../../examples/ramp-design.json"))
+            .expect("the example is valid JSON");
+        let sim = Simulation::from_json(&doc).expect("valid");
+        assert_eq!(sim.scene.tip_force, [0.0, -0.01]);
+        assert!(matches!(
+            sim.objectives.first(),
+            Some(Objective::Shape { target: crate::model::objectives::Target::Ramp, points: 100 })
+        ));
+    }
+
+    #[test]
     fn negative_thickness_names_the_layer() {
         let doc = with("/beam/segments/3/layers/1/thickness", json!(-3e-5));
         let e = Simulation::from_json(&doc).expect_err("negative thickness");

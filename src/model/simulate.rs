@@ -57,3 +57,48 @@ pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
         diagnostics: solution.diagnostics,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::{json, Value};
+
+    use super::*;
+
+    fn example() -> Value {
+        serde_json::from_str(include_str!("../../examples/m-shape-design.json")).expect("JSON")
+    }
+
+    #[test]
+    fn result_has_the_asked_shape_points_and_objectives() {
+        let mut doc = example();
+        doc["output"] = json!({"points": 4});
+        doc["objectives"] = json!([{"kind": "cost"}]);
+        let result = simulate_json(&doc).expect("simulates");
+        assert_eq!(result.shape.len(), 5);
+        assert_eq!(result.shape[0], [0.0, 0.0]);
+        assert_eq!(result.objectives.shape, None);
+        assert!(result.objectives.cost.is_some_and(|c| c > 0.0));
+        let json = serde_json::to_value(&result).expect("serialises");
+        assert_eq!(json["objectives"].as_object().map(|o| o.len()), Some(1));
+        assert!(json.get("steps").is_none(), "steps only when output.every_step");
+        for key in ["tip", "shape", "events", "diagnostics"] {
+            assert!(json.get(key).is_some(), "missing {key}");
+        }
+    }
+
+    #[test]
+    fn the_shape_ends_at_the_tip() {
+        let result = simulate_json(&example()).expect("simulates");
+        let last = result.shape.last().copied().expect("points");
+        assert!((last[0] - result.tip.x).abs() < 1e-12 && (last[1] - result.tip.z).abs() < 1e-12);
+        assert_eq!(result.shape.len(), 101);
+    }
+
+    #[test]
+    fn errors_come_back_as_input_errors() {
+        let e = simulate("{\"beam\": ").expect_err("truncated");
+        assert!(matches!(&e, Error::Input(i) if i.path == "(document)"), "{e}");
+        let e = simulate("{}").expect_err("no beam");
+        assert_eq!(e.to_string(), "beam: missing required field");
+    }
+}
