@@ -226,7 +226,21 @@ impl<'c> Path<'c> {
                 Some(converged) => {
                     let mut stable = converged.negative_pivots == 0;
                     if !stable {
-                        stable = self.leave_unstable_branch(&mut trial, stage, fraction, target)?;
+                        // ∇Π at the new state under the previous loads: minus the load increment's
+                        // force on the nodes (∇Π vanishes under the current loads).
+                        level_at(fraction, levels);
+                        self.set_loads(effects, levels);
+                        self.mesh.assemble(&trial, &self.stiffness, &self.loads, false, &mut self.assembly);
+                        let load_direction = self.assembly.gradient.clone();
+                        level_at(target, levels);
+                        self.set_loads(effects, levels);
+                        stable = self.leave_unstable_branch(
+                            &mut trial,
+                            stage,
+                            fraction,
+                            target,
+                            &load_direction,
+                        )?;
                     }
                     let last = std::mem::replace(theta, trial.clone());
                     previous = Some((last, step));
@@ -332,6 +346,7 @@ impl<'c> Path<'c> {
         stage: usize,
         previous_fraction: f64,
         fraction: f64,
+        load_direction: &[f64],
     ) -> Result<bool, SolveError> {
         self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
         let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
@@ -349,17 +364,32 @@ impl<'c> Path<'c> {
             fail("left an unstable equilibrium but found no stable state nearby".into())
         })?;
         let stable_tip = self.tip_position(theta);
+        let moved = ((stable_tip[0] - unstable_tip[0]).powi(2)
+            + (stable_tip[1] - unstable_tip[1]).powi(2))
+        .sqrt();
+        // At a bifurcation the load increment does no work on the critical mode (it is orthogonal
+        // to it, e.g. by symmetry); past a limit point it does, and Newton landed on the unstable
+        // part of the folded branch.
+        let norm = load_direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let cosine = if norm > 0.0 {
+            load_direction.iter().zip(&mode).map(|(a, b)| a * b).sum::<f64>().abs() / norm
+        } else {
+            0.0
+        };
+        let (kind, what) = if cosine < 0.1 {
+            (EventKind::Bifurcation, "became unstable (bifurcation)")
+        } else {
+            (EventKind::Snap, "passed a limit point onto an unstable branch")
+        };
         self.events.push(Event {
-            kind: EventKind::Bifurcation,
+            kind,
             stage,
             fraction,
             detail: format!(
-                "equilibrium became unstable between fractions {previous_fraction:.6} and \
-                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}); moved along the \
-                 critical mode to the stable branch (tip moved by {:.3e} m)",
-                ((stable_tip[0] - unstable_tip[0]).powi(2)
-                    + (stable_tip[1] - unstable_tip[1]).powi(2))
-                .sqrt()
+                "equilibrium {what} between fractions {previous_fraction:.6} and {fraction:.6} \
+                 (lowest tangent-stiffness eigenvalue {lambda:.3e}, load/mode alignment \
+                 {cosine:.2}); moved along the critical mode to the stable branch (tip moved by \
+                 {moved:.3e} m)"
             ),
         });
         Ok(true)

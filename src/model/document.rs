@@ -63,7 +63,7 @@ impl Simulation {
     pub fn from_document(doc: &SimulationDocument) -> Result<Self, InputError> {
         let beam = doc.beam.validate()?;
         let scene = doc.scene.clone().unwrap_or_default().validate(&doc.beam, &beam)?;
-        let solver = match &doc.solver {
+        let mut solver = match &doc.solver {
             Some(s) => s.validate()?,
             None => SolverConfig::default(),
         };
@@ -72,6 +72,7 @@ impl Simulation {
             Some(o) => o.validate()?,
             None => OutputSpec::default(),
         };
+        solver.record_steps = output.every_step;
         Ok(Self { beam, scene, solver, objectives, output })
     }
 }
