@@ -223,31 +223,35 @@ impl<'c> Path<'c> {
                 outcome = self.newton(&mut trial, theta);
             }
             match outcome {
-                Some(converged) => {
-                    let mut stable = converged.negative_pivots == 0;
-                    if !stable {
-                        // ∇Π at the new state under the previous loads: minus the load increment's
-                        // force on the nodes (∇Π vanishes under the current loads).
-                        level_at(fraction, levels);
-                        self.set_loads(effects, levels);
-                        self.mesh.assemble(&trial, &self.stiffness, &self.loads, false, &mut self.assembly);
-                        let load_direction = self.assembly.gradient.clone();
-                        level_at(target, levels);
-                        self.set_loads(effects, levels);
-                        stable = self.leave_unstable_branch(
-                            &mut trial,
-                            stage,
-                            fraction,
-                            target,
-                            &load_direction,
-                        )?;
-                    }
+                Some(converged)
+                    if converged.negative_pivots == 0 || self.is_marginally_stable(&trial) =>
+                {
                     let last = std::mem::replace(theta, trial.clone());
                     previous = Some((last, step));
                     fraction = target;
-                    self.record(stage, fraction, theta, stable, converged.iterations);
-                    halvings = 0;
+                    self.record(stage, fraction, theta, true, converged.iterations);
+                    // Halvings are forgiven only once a full increment succeeds again: near a
+                    // critical load the count must grow, or the steps would creep towards it
+                    // forever.
+                    if increment >= nominal {
+                        halvings = 0;
+                    }
                     increment = (increment * 2.0).min(nominal);
+                }
+                Some(_) if halvings < self.config.max_halvings => {
+                    // Converged onto an unstable branch: halve to locate the critical load.
+                    halvings += 1;
+                    self.subdivisions += 1;
+                    increment *= 0.5;
+                }
+                Some(converged) => {
+                    self.leave_unstable_branch(&mut trial, stage, fraction, target, theta)?;
+                    std::mem::swap(theta, &mut trial);
+                    previous = None;
+                    fraction = target;
+                    self.record(stage, fraction, theta, true, converged.iterations);
+                    halvings = 0;
+                    increment = nominal;
                 }
                 None if halvings < self.config.max_halvings => {
                     halvings += 1;
@@ -337,62 +341,59 @@ impl<'c> Path<'c> {
         None
     }
 
-    /// Called on a converged state with negative pivots. Returns whether the state is stable
-    /// after handling: a marginal eigenvalue (round-off) counts as stable; a clearly negative one
-    /// is a bifurcation: perturb along the critical mode and minimise onto the stable branch.
+    /// True when the lowest eigenvalue of the tangent stiffness at `theta` is negative only by
+    /// round-off.
+    fn is_marginally_stable(&mut self, theta: &[f64]) -> bool {
+        self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
+        stability::lowest_eigenvalue(&self.assembly.hessian) > -1e-9 * self.stiffness_scale
+    }
+
+    /// `theta` is an unstable equilibrium found within the smallest increment past the stable
+    /// `previous` state: perturb it along the critical mode and minimise onto a stable branch.
+    /// The event is a bifurcation when the stable state stays near `previous` (the new branch
+    /// grows continuously from the critical point) and a snap when it is far (a limit point, or
+    /// a subcritical bifurcation: the beam jumps).
     fn leave_unstable_branch(
         &mut self,
         theta: &mut [f64],
         stage: usize,
         previous_fraction: f64,
         fraction: f64,
-        load_direction: &[f64],
-    ) -> Result<bool, SolveError> {
+        previous: &[f64],
+    ) -> Result<(), SolveError> {
         self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
         let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
-        if lambda > -1e-9 * self.stiffness_scale {
-            return Ok(true);
-        }
         let peak = mode.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let unstable_tip = self.tip_position(theta);
         for (t, v) in theta[1..].iter_mut().zip(&mode) {
             *t += MODE_PERTURBATION * v / peak;
         }
-        let fail =
-            |reason: String| SolveError { kind: SolveErrorKind::Unstable, stage, fraction, reason };
-        self.minimise(theta).ok_or_else(|| {
-            fail("left an unstable equilibrium but found no stable state nearby".into())
+        self.minimise(theta).ok_or_else(|| SolveError {
+            kind: SolveErrorKind::Unstable,
+            stage,
+            fraction,
+            reason: "left an unstable equilibrium but found no stable state nearby".into(),
         })?;
-        let stable_tip = self.tip_position(theta);
-        let moved = ((stable_tip[0] - unstable_tip[0]).powi(2)
-            + (stable_tip[1] - unstable_tip[1]).powi(2))
-        .sqrt();
-        // At a bifurcation the load increment does no work on the critical mode (it is orthogonal
-        // to it, e.g. by symmetry); past a limit point it does, and Newton landed on the unstable
-        // part of the folded branch.
-        let norm = load_direction.iter().map(|v| v * v).sum::<f64>().sqrt();
-        let cosine = if norm > 0.0 {
-            load_direction.iter().zip(&mode).map(|(a, b)| a * b).sum::<f64>().abs() / norm
+        let jump = max_difference(theta, previous);
+        let (before, after) = (self.tip_position(previous), self.tip_position(theta));
+        let moved = ((after[0] - before[0]).powi(2) + (after[1] - before[1]).powi(2)).sqrt();
+        let kind = if jump > self.config.max_step_angle {
+            EventKind::Snap
         } else {
-            0.0
-        };
-        let (kind, what) = if cosine < 0.1 {
-            (EventKind::Bifurcation, "became unstable (bifurcation)")
-        } else {
-            (EventKind::Snap, "passed a limit point onto an unstable branch")
+            EventKind::Bifurcation
         };
         self.events.push(Event {
             kind,
             stage,
             fraction,
             detail: format!(
-                "equilibrium {what} between fractions {previous_fraction:.6} and {fraction:.6} \
-                 (lowest tangent-stiffness eigenvalue {lambda:.3e}, load/mode alignment \
-                 {cosine:.2}); moved along the critical mode to the stable branch (tip moved by \
-                 {moved:.3e} m)"
+                "the equilibrium lost stability between fractions {previous_fraction:.6} and \
+                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}); left along the \
+                 critical mode for the stable branch: largest rotation {:.1}°, tip moved by \
+                 {moved:.3e} m",
+                jump.to_degrees()
             ),
         });
-        Ok(true)
+        Ok(())
     }
 
     /// Damped Newton descent of the energy at the current loads to a stable minimum: the Hessian

@@ -37,11 +37,18 @@ pub fn lowest_eigenvalue(a: &SymmetricBanded) -> f64 {
         if hi - lo <= 1e-13 * scale {
             break;
         }
-        let mid = 0.5 * (lo + hi);
-        match a.count_below(mid, &mut work) {
-            Some(0) => lo = mid,
-            Some(_) => hi = mid,
-            None => return mid,
+        let mut mid = 0.5 * (lo + hi);
+        // An exactly zero pivot says nothing about the spectrum: nudge the shift.
+        let count = loop {
+            match a.count_below(mid, &mut work) {
+                Some(count) => break count,
+                None => mid += 1e-3 * (hi - lo),
+            }
+        };
+        if count == 0 {
+            lo = mid;
+        } else {
+            hi = mid;
         }
     }
     0.5 * (lo + hi)

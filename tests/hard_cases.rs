@@ -1,0 +1,136 @@
+//! Hard cases stay numerically stable: buckling past a bifurcation, snapping past a limit point,
+//! curling through more than 2π, and the case study's stiff contrast.
+
+mod common;
+
+use std::f64::consts::PI;
+
+use beamopt::model::config::Method;
+use beamopt::model::reference::CaseStudy;
+use beamopt::model::scene::{Input, MagneticField, Stage};
+use beamopt::model::solve::{solve, EventKind};
+use common::*;
+
+/// Complete elliptic integral of the first kind K(k), by the arithmetic–geometric mean.
+fn elliptic_k(k: f64) -> f64 {
+    let (mut a, mut b) = (1.0, (1.0 - k * k).sqrt());
+    for _ in 0..30 {
+        (a, b) = (0.5 * (a + b), (a * b).sqrt());
+    }
+    PI / (2.0 * a)
+}
+
+#[test]
+fn post_buckling_load_for_a_90_degree_tip_angle_is_1_3932() {
+    // Cantilever column: P/P_cr = (2 K(sin(α/2)) / π)²; α = 90° gives 1.3932.
+    let ratio = (2.0 * elliptic_k((PI / 4.0).sin()) / PI).powi(2);
+    assert!((ratio - 1.3932).abs() < 5e-5, "{ratio}");
+}
+
+fn column_load_ratio_for_90_degrees() -> f64 {
+    (2.0 * elliptic_k((PI / 4.0).sin()) / PI).powi(2)
+}
+
+#[test]
+fn compressive_tip_force_buckles_onto_the_stable_elastica() {
+    let critical = PI * PI / 4.0; // F L² / EI
+    let ratio = column_load_ratio_for_90_degrees();
+    let beam = uniform_beam(1.0, 1.0);
+    let mut scene = scene();
+    scene.tip_force = [-ratio * critical, 0.0];
+    let solution = solve(&beam, &staged(scene, 15), &config(Method::FemP3, 16)).unwrap();
+    let bifurcations: Vec<_> =
+        solution.events.iter().filter(|e| e.kind == EventKind::Bifurcation).collect();
+    assert_eq!(bifurcations.len(), 1, "{:?}", solution.events);
+    // Located by halving to just past the critical load, F/F_cr = 1 at fraction 1/ratio.
+    let f = bifurcations[0].fraction;
+    assert!(f >= 1.0 / ratio && f - 1.0 / ratio < 1e-3, "fraction {f}");
+    assert!(solution.diagnostics.stable);
+    assert!((solution.tip().angle_deg.abs() - 90.0).abs() < 1e-3, "{}", solution.tip().angle_deg);
+}
+
+#[test]
+fn a_solver_that_only_follows_newton_would_stay_straight() {
+    // Below the critical load the straight column is stable and no event is reported.
+    let beam = uniform_beam(1.0, 1.0);
+    let mut scene = scene();
+    scene.tip_force = [-0.9 * PI * PI / 4.0, 0.0];
+    let solution = solve(&beam, &staged(scene, 5), &config(Method::FemP2, 16)).unwrap();
+    assert!(solution.events.is_empty());
+    assert!(solution.tip().z.abs() < 1e-12 && solution.diagnostics.stable);
+}
+
+#[test]
+fn antiparallel_field_buckles_like_the_column() {
+    let ratio = column_load_ratio_for_90_degrees();
+    let (ei, remanence) = (1.0, 0.4);
+    let beam = magnetised_beam(1.0, ei, remanence, 0.0);
+    let area = beam.width * beam.segments[0].layers[0].thickness;
+    let mut scene = scene();
+    let strength = ratio * PI * PI / 4.0 * ei / (area * remanence);
+    scene.magnetic_field = MagneticField { strength, angle: PI };
+    let solution = solve(&beam, &scene, &config(Method::FemP3, 16)).unwrap();
+    assert!(solution.events.iter().any(|e| e.kind == EventKind::Bifurcation && e.stage == 1));
+    assert!((solution.tip().angle_deg.abs() - 90.0).abs() < 1e-3);
+}
+
+#[test]
+fn buckled_beam_pushed_sideways_snaps_through() {
+    // Stage 1: antiparallel field beyond critical buckles the beam to one side. Stage 2: a
+    // lateral tip force pushes it back until the buckled branch folds and the beam snaps.
+    let beam = magnetised_beam(1.0, 1.0, 0.5, 0.0);
+    let area = beam.width * beam.segments[0].layers[0].thickness;
+    let mut scene = scene();
+    scene.magnetic_field = MagneticField { strength: 4.0 / (area * 0.5), angle: PI };
+    let solution_buckled = solve(&beam, &scene, &config(Method::FemP3, 16)).unwrap();
+    let side = solution_buckled.tip().z.signum();
+    scene.tip_force = [0.0, -side * 3.0];
+    scene.sequence = vec![
+        Stage { ramp: vec![Input::MagneticField], steps: 15 },
+        Stage { ramp: vec![Input::TipForce], steps: 30 },
+    ];
+    let solution = solve(&beam, &scene, &config(Method::FemP3, 16)).unwrap();
+    let snaps: Vec<_> = solution.events.iter().filter(|e| e.kind == EventKind::Snap).collect();
+    assert_eq!(snaps.len(), 1, "{:?}", solution.events);
+    assert_eq!(snaps[0].stage, 1);
+    assert!(solution.diagnostics.stable);
+    assert!(solution.tip().z * side < 0.0, "snapped to the other side");
+    assert!(solution.diagnostics.max_residual < 1e-8);
+}
+
+#[test]
+fn electro_active_bilayer_curls_through_more_than_two_pi_without_wrapping() {
+    use beamopt::model::beam::{Beam, Segment};
+    use beamopt::model::electrostriction::Electrostriction;
+    let mut bottom = layer(2e8, 30e-6);
+    bottom.electrostriction = Some(Electrostriction::Quadratic { coefficient: 0.01 / 2.5e15 });
+    let beam = Beam {
+        width: 0.01,
+        clamp_angle: 0.0,
+        segments: vec![Segment { length: 0.2, layers: vec![bottom, layer(2e7, 62e-6)] }],
+    };
+    let mut scene = scene();
+    scene.electric_field = 5e7;
+    // A small tip force makes it a Newton problem rather than a closed form.
+    scene.tip_force = [0.0, 1e-7];
+    let solution = solve(&beam, &scene, &config(Method::FemP3, 64)).unwrap();
+    let kappa = beam.segments[0].section(beam.width).eigen_curvature(5e7);
+    assert!(kappa * 0.2 > 2.0 * PI);
+    let angle = solution.tip().angle_deg.to_radians();
+    assert!((angle - kappa * 0.2).abs() < 1e-2 * kappa * 0.2, "{angle} vs {}", kappa * 0.2);
+    assert!(solution.diagnostics.stable);
+}
+
+#[test]
+fn case_study_is_stable_and_converges_under_refinement() {
+    let case = CaseStudy::default();
+    let (beam, scene) = (case.beam(), case.scene());
+    let fine = solve(&beam, &scene, &config(Method::FemP3, 128)).unwrap();
+    let coarse = solve(&beam, &scene, &config(Method::FemP3, 16)).unwrap();
+    let (a, b) = (fine.tip(), coarse.tip());
+    assert!(((a.x - b.x).powi(2) + (a.z - b.z).powi(2)).sqrt() < 1e-6 * 0.03);
+    assert!(fine.diagnostics.stable && fine.events.is_empty());
+    // The patches turn to about ±77° (model.md): check the first patch's mid-span angle.
+    let angles = fine.angles_at(&[0.0075 * 0.75]);
+    assert!(angles[0].to_degrees().abs() > 60.0, "{}", angles[0].to_degrees());
+}
