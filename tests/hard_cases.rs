@@ -134,3 +134,37 @@ fn case_study_is_stable_and_converges_under_refinement() {
     let angles = fine.angles_at(&[0.0075 * 0.75]);
     assert!(angles[0].to_degrees().abs() > 60.0, "{}", angles[0].to_degrees());
 }
+
+/// Found by the property test: a 10 µm, 1 MPa hinge at the root of a stiff beam under a
+/// compressive load ten thousand times its buckling load. The hinge folds through 180° inside a
+/// boundary layer of ~15 µm; refinement resolves it and every resolution agrees.
+#[test]
+fn soft_hinge_folding_under_huge_compression_agrees_across_resolutions() {
+    use beamopt::model::beam::{Beam, Segment};
+    use beamopt::model::config::SolverConfig;
+    let layer = |t: f64| common::layer(1e6, t);
+    let beam = Beam {
+        width: 0.01,
+        clamp_angle: 0.0,
+        segments: vec![
+            Segment { length: 0.0005, layers: vec![layer(1e-5)] },
+            Segment { length: 0.006_368_137_267_978_16, layers: vec![layer(2.533_862_704_333_83e-4)] },
+        ],
+    };
+    let mut scene = scene();
+    scene.tip_force = [-0.003_693_013_064_224_595_5, 0.0];
+    let tips: Vec<_> = [16, 96, 400]
+        .into_iter()
+        .map(|elements| {
+            let config = SolverConfig { elements, ..SolverConfig::default() };
+            let solution = solve(&beam, &scene, &config).unwrap();
+            assert!(solution.diagnostics.stable);
+            assert!(solution.events.iter().any(|e| e.kind == EventKind::Snap));
+            solution.tip()
+        })
+        .collect();
+    for tip in &tips {
+        assert!((tip.angle_deg - 180.0).abs() < 1e-6, "{tip:?}");
+        assert!((tip.x - tips[0].x).abs() < 1e-9 && (tip.z - tips[0].z).abs() < 1e-9);
+    }
+}

@@ -52,6 +52,11 @@ pub struct SolverConfig {
     pub max_halvings: usize,
     /// Wall-clock budget for one simulation (ms).
     pub time_limit_ms: u64,
+    /// Largest jump of the bending moment between neighbouring elements, relative to the largest
+    /// moment, accepted at the end of a stage; elements next to larger jumps are split and the
+    /// state re-solved (unresolved boundary layers at soft hinges). 0 disables refinement.
+    #[serde(default)]
+    pub refine_tolerance: f64,
     /// Keep a record of every converged increment (`output.every_step`).
     #[serde(default)]
     pub record_steps: bool,
@@ -69,6 +74,7 @@ impl SolverConfig {
             max_step_angle: 0.6,
             max_halvings: 12,
             time_limit_ms: 10_000,
+            refine_tolerance: 1e-2,
             record_steps: false,
         };
         match name {
@@ -76,7 +82,9 @@ impl SolverConfig {
                 Some(Self { method: Method::FemP2, elements: 16, tolerance: 1e-6, ..balanced })
             }
             "balanced" => Some(balanced),
-            "accurate" => Some(Self { elements: 64, tolerance: 1e-10, ..balanced }),
+            "accurate" => {
+                Some(Self { elements: 64, tolerance: 1e-10, refine_tolerance: 1e-4, ..balanced })
+            }
             _ => None,
         }
     }

@@ -44,8 +44,13 @@ pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solut
         let context = path.context();
         effects::effects_of(beam, scene, &context)?
     };
-    path.run(scene, &effects, closed_form)
+    path.run(beam, scene, effects, closed_form)
 }
+
+/// Most refinement rounds at the end of one stage.
+const MAX_REFINEMENTS: usize = 12;
+/// Refinement stops growing the mesh beyond this many nodes.
+const MAX_REFINED_NODES: usize = 8193;
 
 /// The discrete problem and the state of the path.
 struct Path<'c> {
@@ -64,6 +69,9 @@ struct Path<'c> {
     stiffness_scale: f64,
     newton_iterations: usize,
     subdivisions: usize,
+    refinements: usize,
+    /// Last estimate of the relative moment jump between elements (`moment_jumps`).
+    discretisation_error: f64,
     increments: usize,
     events: Vec<Event>,
     steps: Vec<StepRecord>,
@@ -97,6 +105,8 @@ impl<'c> Path<'c> {
             loads: LoadState::default(),
             newton_iterations: 0,
             subdivisions: 0,
+            refinements: 0,
+            discretisation_error: 0.0,
             increments: 0,
             events: Vec::new(),
             steps: Vec::new(),
@@ -119,15 +129,17 @@ impl<'c> Path<'c> {
 
     fn run(
         mut self,
+        beam: &Beam,
         scene: &Scene,
-        effects: &[Box<dyn Effect>],
+        mut effects: Vec<Box<dyn Effect>>,
         closed_form: bool,
     ) -> Result<Solution, SolveError> {
         let n = self.mesh.node_count();
         let mut theta = vec![self.mesh.clamp_angle; n];
         let mut levels = [0.0; 5];
         let mut preload_tip = None;
-        let present = |input: Input| effects.iter().any(|e| e.input() == input);
+        let present: Vec<Input> = effects.iter().map(|e| e.input()).collect();
+        let present = |input: Input| present.contains(&input);
         for (stage_index, stage) in scene.sequence.iter().enumerate() {
             let active: Vec<usize> = stage
                 .ramp
@@ -155,18 +167,129 @@ impl<'c> Path<'c> {
                 for k in record_from..=steps {
                     let fraction = k as f64 / steps as f64;
                     level_at(fraction, &mut levels);
-                    self.set_loads(effects, &levels);
+                    self.set_loads(&effects, &levels);
                     self.exact_arcs(&mut theta);
                     self.record(stage_index, fraction, &theta, true, 0);
                 }
             } else {
-                self.follow_stage(stage_index, steps, effects, &mut levels, &level_at, &mut theta)?;
+                self.follow_stage(
+                    stage_index,
+                    steps,
+                    &effects,
+                    &mut levels,
+                    &level_at,
+                    &mut theta,
+                )?;
+                if self.config.refine_tolerance > 0.0 {
+                    self.refine(beam, scene, &mut effects, &levels, &mut theta)?;
+                    if self.discretisation_error > self.config.refine_tolerance {
+                        return Err(SolveError {
+                            kind: SolveErrorKind::Unresolved,
+                            stage: stage_index,
+                            fraction: 1.0,
+                            reason: format!(
+                                "the moment still jumps by {:.2e} of its largest value between \
+                                 elements after {} refinements ({} nodes); solver.refine_tolerance \
+                                 is {:.1e}",
+                                self.discretisation_error,
+                                self.refinements,
+                                self.mesh.node_count(),
+                                self.config.refine_tolerance
+                            ),
+                        });
+                    }
+                }
             }
             if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                 preload_tip = Some(self.tip_position(&theta));
             }
         }
         self.finish(theta, preload_tip, closed_form)
+    }
+
+    /// Largest jump of the bending moment between neighbouring elements (and against M_tip at
+    /// the tip) relative to the largest moment, and the elements next to jumps above tolerance.
+    fn moment_jumps(&self, theta: &[f64]) -> (f64, Vec<usize>) {
+        let ends = self.mesh.end_moments(theta, &self.stiffness, &self.loads.eigen_curvature);
+        let largest = ends.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+        // A floor keeps a beam with (nearly) no moment from amplifying round-off.
+        let scale = largest + 1e-9 * self.moment_scale;
+        let tolerance = self.config.refine_tolerance;
+        let mut worst = 0.0f64;
+        let mut flagged = Vec::new();
+        for e in 0..ends.len() {
+            let next = if e + 1 < ends.len() { ends[e + 1][0] } else { self.loads.tip_moment };
+            let jump = (ends[e][1] - next).abs() / scale;
+            worst = worst.max(jump);
+            if jump > tolerance {
+                flagged.push(e);
+                if e + 1 < ends.len() {
+                    flagged.push(e + 1);
+                }
+            }
+        }
+        flagged.dedup();
+        (worst, flagged)
+    }
+
+    /// Refines the mesh where the moment jumps exceed `refine_tolerance` and re-solves the state
+    /// at the current loads from the interpolated one, until the estimate is met, the mesh is at
+    /// its size cap, or Newton no longer converges (the last good mesh is kept).
+    fn refine(
+        &mut self,
+        beam: &Beam,
+        scene: &Scene,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+        theta: &mut Vec<f64>,
+    ) -> Result<(), SolveError> {
+        for _ in 0..MAX_REFINEMENTS {
+            let (estimate, mut flagged) = self.moment_jumps(theta);
+            self.discretisation_error = estimate;
+            flagged.sort_unstable();
+            flagged.dedup();
+            if flagged.is_empty()
+                || self.mesh.node_count() + flagged.len() * self.mesh.degree > MAX_REFINED_NODES
+            {
+                return Ok(());
+            }
+            let mesh = self.mesh.split(&flagged);
+            let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
+            let previous_mesh = std::mem::replace(&mut self.mesh, mesh);
+            let previous_effects = std::mem::take(effects);
+            self.install_mesh();
+            *effects = effects::effects_of(beam, scene, &self.context())?;
+            self.set_loads(effects, levels);
+            // Energy descent rather than Newton: on an unresolved layer the refined answer can
+            // be far from the interpolated one, and descent stays in its basin.
+            let mut trial = interpolated;
+            match self.minimise(&mut trial) {
+                Some(_) => {
+                    *theta = trial;
+                    self.refinements += 1;
+                }
+                None => {
+                    self.mesh = previous_mesh;
+                    self.install_mesh();
+                    *effects = previous_effects;
+                    self.set_loads(effects, levels);
+                    return Ok(());
+                }
+            }
+        }
+        self.discretisation_error = self.moment_jumps(theta).0;
+        Ok(())
+    }
+
+    /// Rebuilds everything that depends on the mesh.
+    fn install_mesh(&mut self) {
+        self.quadrature_points = self.mesh.quadrature_points();
+        self.stiffness =
+            self.mesh.elements.iter().map(|e| self.sections[e.segment].bending_stiffness).collect();
+        let min_h = self.mesh.elements.iter().map(|e| e.length).fold(f64::INFINITY, f64::min);
+        let max_ei = self.stiffness.iter().copied().fold(0.0, f64::max);
+        self.stiffness_scale = max_ei / min_h;
+        self.assembly = self.mesh.new_assembly();
     }
 
     /// θ of the exact piecewise-circular solution (linear elements, one per segment).
@@ -415,7 +538,8 @@ impl<'c> Path<'c> {
             let mut saddle_mode = None;
             if !positive_definite {
                 let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
-                let shift = -lambda + 1e-6 * self.stiffness_scale;
+                // Just enough shift to make the model convex: a larger one would crawl.
+                let shift = -2.0 * lambda + 1e-12 * self.stiffness_scale;
                 if !self.assembly.hessian.factor_shifted_into(-shift, &mut self.factor) {
                     return None;
                 }
@@ -541,6 +665,8 @@ impl<'c> Path<'c> {
             newton_iterations: self.newton_iterations,
             max_residual,
             subdivisions: self.subdivisions,
+            refinements: self.refinements,
+            discretisation_error: self.discretisation_error,
             elapsed_us: self.started.elapsed().as_micros() as u64,
             steps: self.increments,
             closed_form,

@@ -40,6 +40,9 @@ pub enum SolveErrorKind {
     NonFinite,
     /// The minimiser ended in a state that is not a stable equilibrium.
     Unstable,
+    /// Mesh refinement could not bring the discretisation error estimate below
+    /// `solver.refine_tolerance` (e.g. a boundary layer at an extremely soft hinge).
+    Unresolved,
 }
 
 /// Any failure of a simulation.

@@ -161,6 +161,48 @@ impl Mesh {
         }
     }
 
+    /// The same mesh with every element in `split` (indices, any order) cut in two halves.
+    pub fn split(&self, split: &[usize]) -> Self {
+        let mut marked = vec![false; self.elements.len()];
+        split.iter().for_each(|&e| marked[e] = true);
+        let mut elements = Vec::with_capacity(self.elements.len() + split.len());
+        for (el, &cut) in self.elements.iter().zip(&marked) {
+            if cut {
+                let half = 0.5 * el.length;
+                elements.push(Element { length: half, ..*el });
+                elements.push(Element { start: el.start + half, length: half, ..*el });
+            } else {
+                elements.push(*el);
+            }
+        }
+        Self { elements, ..self.clone() }
+    }
+
+    /// Bending moment EI (θ' − K) at the two ends of every element. The exact moment is
+    /// continuous, so its jumps between neighbours measure the local discretisation error.
+    pub fn end_moments(&self, theta: &[f64], stiffness: &[f64], eigen: &[f64]) -> Vec<[f64; 2]> {
+        let p = self.degree;
+        let mut values = vec![0.0; p + 1];
+        let mut slopes = vec![0.0; p + 1];
+        let mut ends = [vec![0.0; p + 1], vec![0.0; p + 1]];
+        for (xi, end) in [0.0, 1.0].into_iter().zip(ends.iter_mut()) {
+            lagrange(p, xi, &mut values, &mut slopes);
+            end.copy_from_slice(&slopes);
+        }
+        self.elements
+            .iter()
+            .enumerate()
+            .map(|(e, el)| {
+                let curvature =
+                    |w: &[f64]| (0..=p).map(|k| w[k] * theta[e * p + k]).sum::<f64>() / el.length;
+                [
+                    stiffness[e] * (curvature(&ends[0]) - eigen[e]),
+                    stiffness[e] * (curvature(&ends[1]) - eigen[e]),
+                ]
+            })
+            .collect()
+    }
+
     pub fn node_count(&self) -> usize {
         self.elements.len() * self.degree + 1
     }
@@ -371,6 +413,31 @@ impl Mesh {
                     e += 1;
                 }
                 self.angle_in(theta, e, target, &mut values, &mut slopes)
+            })
+            .collect()
+    }
+}
+
+impl Mesh {
+    /// Curvatures θ'(s) of the discrete solution at ascending arc lengths `s` (one-sided at
+    /// element ends: the discrete curvature jumps there).
+    pub fn curvatures_at(&self, theta: &[f64], s: &[f64]) -> Vec<f64> {
+        let p = self.degree;
+        let mut values = vec![0.0; p + 1];
+        let mut slopes = vec![0.0; p + 1];
+        let mut e = 0;
+        s.iter()
+            .map(|&target| {
+                let target = target.clamp(0.0, self.length);
+                while e + 1 < self.elements.len()
+                    && self.elements[e].start + self.elements[e].length < target
+                {
+                    e += 1;
+                }
+                let el = self.elements[e];
+                let xi = ((target - el.start) / el.length).clamp(0.0, 1.0);
+                lagrange(p, xi, &mut values, &mut slopes);
+                (0..=p).map(|k| slopes[k] * theta[e * p + k]).sum::<f64>() / el.length
             })
             .collect()
     }

@@ -59,6 +59,11 @@ pub struct Diagnostics {
     pub max_residual: f64,
     /// Number of times an increment was halved.
     pub subdivisions: usize,
+    /// Mesh refinement rounds (elements split where the moment jumped between elements).
+    pub refinements: usize,
+    /// Largest jump of the bending moment between neighbouring elements relative to the largest
+    /// moment: an estimate of the discretisation error (0 for closed forms).
+    pub discretisation_error: f64,
     pub elapsed_us: u64,
     /// Converged increments (including subdivisions).
     pub steps: usize,
@@ -115,6 +120,11 @@ impl Solution {
     /// Tangent angle θ(s) (rad, unwrapped) at arc lengths `s` (ascending, within [0, L]).
     pub fn angles_at(&self, s: &[f64]) -> Vec<f64> {
         self.mesh.angles_at(&self.theta, s)
+    }
+
+    /// Curvature θ'(s) of the discrete solution at arc lengths `s` (ascending, within [0, L]).
+    pub fn curvatures_at(&self, s: &[f64]) -> Vec<f64> {
+        self.mesh.curvatures_at(&self.theta, s)
     }
 
     /// Arc lengths of the discretisation's nodes and the angles there.

@@ -50,7 +50,14 @@ pub fn staged(mut scene: Scene, mechanical_steps: usize) -> Scene {
 }
 
 pub fn config(method: Method, elements: usize) -> SolverConfig {
-    SolverConfig { method, elements, tolerance: 1e-13, ..SolverConfig::default() }
+    // A fixed mesh: these tests measure the discretisations themselves.
+    SolverConfig {
+        method,
+        elements,
+        tolerance: 1e-13,
+        refine_tolerance: 0.0,
+        ..SolverConfig::default()
+    }
 }
 
 /// Tip (x, z) of the cantilever elastica θ'' = α cos θ (downward tip load, α = PL²/EI, L = 1),
