@@ -1,0 +1,38 @@
+//! The whole state of a run after a generation: enough to resume it bit for bit. Serialises to
+//! plain JSON (every number finite; the RNG's state included).
+
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use super::nsga2::{Individual, Nsga2Config};
+
+/// Bumped when the layout changes, so old checkpoints are refused rather than misread.
+pub(crate) const CHECKPOINT_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Checkpoint {
+    pub version: u32,
+    pub config: Nsga2Config,
+    /// Generations done; generation 1 is the initial population (pymoo's `n_gen` convention).
+    pub generation: usize,
+    pub evaluations: usize,
+    /// The survivors, with their rank and crowding distance (the next tournament uses them).
+    pub population: Vec<Individual>,
+    pub rng: ChaCha8Rng,
+    /// `None` until some evaluation succeeds.
+    pub hypervolume_reference: Option<Vec<f64>>,
+    /// One value per generation, of the feasible first front.
+    pub hypervolume_history: Vec<f64>,
+    pub failures: Vec<Failure>,
+    /// Wall-clock time spent so far, over every run that led here.
+    pub elapsed_seconds: f64,
+}
+
+/// An evaluation that failed (or returned malformed values), kept with its reason.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Failure {
+    pub generation: usize,
+    pub x: Vec<f64>,
+    pub reason: String,
+}
