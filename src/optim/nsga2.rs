@@ -673,6 +673,38 @@ mod tests {
         );
     }
 
+    /// Panics only for its third point; quietly, so as not to flood the test log.
+    struct Fragile;
+    impl Problem for Fragile {
+        fn variables(&self) -> &[crate::optim::Variable] {
+            &[]
+        }
+        fn objective_count(&self) -> usize {
+            1
+        }
+        fn evaluate(&self, x: &[f64]) -> Result<Evaluation, String> {
+            if x[0] == 2.0 {
+                std::panic::resume_unwind(Box::new("a solver bug"));
+            }
+            Ok(Evaluation { objectives: vec![x[0]], constraints: vec![] })
+        }
+    }
+
+    #[test]
+    fn a_panicking_evaluation_is_a_failure() {
+        let problem = Fragile;
+        let engine = Engine::new(&problem, &config(1)).unwrap();
+        let mut failures = vec![];
+        let points = (0..4).map(|i| vec![i as f64]).collect();
+        let evaluated = engine.evaluate(points, 1, &mut failures);
+        assert_eq!(
+            failures,
+            vec![Failure { generation: 1, x: vec![2.0], reason: "the evaluation panicked".into() }]
+        );
+        assert_eq!(evaluated[2].violation, FAILED);
+        assert_eq!(evaluated[3].objectives, vec![3.0]);
+    }
+
     #[test]
     fn hypervolume_never_drops_much_and_approaches_the_exact_value() {
         let p = Zdt1::new(30).unwrap();
