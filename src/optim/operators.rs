@@ -229,6 +229,7 @@ pub(crate) fn sbx(
     if rng.gen::<f64>() >= probability {
         return;
     }
+    let power = Power::new(eta + 1.0);
     for k in 0..a.len() {
         if rng.gen::<f64>() >= 0.5 || (a[k] - b[k]).abs() <= 1e-14 || lower[k] == upper[k] {
             continue;
@@ -237,11 +238,11 @@ pub(crate) fn sbx(
         let delta = y2 - y1;
         let u: f64 = rng.gen();
         let spread = |beta: f64| {
-            let alpha = 2.0 - beta.powf(-(eta + 1.0));
+            let alpha = 2.0 - 1.0 / power.of(beta);
             if u <= 1.0 / alpha {
-                (u * alpha).powf(1.0 / (eta + 1.0))
+                power.root(u * alpha)
             } else {
-                (1.0 / (2.0 - u * alpha)).powf(1.0 / (eta + 1.0))
+                power.root(1.0 / (2.0 - u * alpha))
             }
         };
         let mut c1 = 0.5 * ((y1 + y2) - spread(1.0 + 2.0 * (y1 - lower[k]) / delta) * delta);
@@ -264,7 +265,7 @@ pub(crate) fn polynomial_mutation(
     probability: f64,
     rng: &mut ChaCha8Rng,
 ) {
-    let power = 1.0 / (eta + 1.0);
+    let power = Power::new(eta + 1.0);
     for k in 0..genes.len() {
         if rng.gen::<f64>() >= probability || lower[k] == upper[k] {
             continue;
@@ -273,12 +274,45 @@ pub(crate) fn polynomial_mutation(
         let u: f64 = rng.gen();
         let step = if u <= 0.5 {
             let xy = 1.0 - (y - lower[k]) / range;
-            (2.0 * u + (1.0 - 2.0 * u) * xy.powf(eta + 1.0)).powf(power) - 1.0
+            (2.0 * u + (1.0 - 2.0 * u) * power.of(xy)).powf(power.inverse) - 1.0
         } else {
             let xy = 1.0 - (upper[k] - y) / range;
-            1.0 - (2.0 * (1.0 - u) + 2.0 * (u - 0.5) * xy.powf(eta + 1.0)).powf(power)
+            1.0 - (2.0 * (1.0 - u) + 2.0 * (u - 0.5) * power.of(xy)).powf(power.inverse)
         };
         genes[k] = (y + step * range).clamp(lower[k], upper[k]);
+    }
+}
+
+/// `v^exponent` and `v^(1/exponent)` for the η + 1 of SBX and PM: by repeated multiplication
+/// when the exponent is a small integer, and the root by repeated square roots when it is a power
+/// of two (η_c = 15), several times faster than `powf` in the hottest loop.
+struct Power {
+    exponent: f64,
+    integer: Option<i32>,
+    inverse: f64,
+}
+
+impl Power {
+    fn new(exponent: f64) -> Self {
+        let integer =
+            (exponent.fract() == 0.0 && exponent.abs() <= 64.0).then_some(exponent as i32);
+        Self { exponent, integer, inverse: 1.0 / exponent }
+    }
+
+    fn root(&self, v: f64) -> f64 {
+        match self.integer {
+            Some(n) if n > 0 && (n as u32).is_power_of_two() => {
+                (0..n.trailing_zeros()).fold(v, |r, _| r.sqrt())
+            }
+            _ => v.powf(self.inverse),
+        }
+    }
+
+    fn of(&self, v: f64) -> f64 {
+        match self.integer {
+            Some(n) => v.powi(n),
+            None => v.powf(self.exponent),
+        }
     }
 }
 
@@ -321,6 +355,17 @@ mod tests {
                 for (p, q) in x.iter().zip(&again) {
                     prop_assert!((p - q).abs() < 1e-12);
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn powers_agree_with_powf() {
+        for exponent in [16.0, 21.0, 2.5] {
+            let p = Power::new(exponent);
+            for v in [1e-9, 0.3, 0.999, 1.0, 7.0] {
+                assert!((p.of(v) / v.powf(exponent) - 1.0).abs() < 1e-13);
+                assert!((p.root(v) / v.powf(1.0 / exponent) - 1.0).abs() < 1e-14);
             }
         }
     }

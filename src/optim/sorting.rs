@@ -1,5 +1,5 @@
-//! Non-dominated sorting: Deb's fast sort (O(M N²) comparisons, each pair compared once), under
-//! Pareto domination or Deb's constrained domination. All objectives are minimised.
+//! Non-dominated sorting under Pareto domination or Deb's constrained domination (all objectives
+//! minimised), by the efficient non-dominated sort (see [`Sorter`]).
 
 use std::cmp::Ordering;
 
@@ -9,7 +9,7 @@ pub fn dominates(a: &[f64], b: &[f64]) -> bool {
 }
 
 /// Fronts of indices into `points`, best first (front 0 is the non-dominated set). Points with
-/// equal objectives share a front; indices within a front are in increasing order of discovery.
+/// equal objectives share a front; indices within a front are in lexicographic order of objectives.
 /// All points are expected to have the same width.
 pub fn non_dominated_sort(points: &[Vec<f64>]) -> Vec<Vec<usize>> {
     let width = points.first().map_or(0, Vec::len);
@@ -58,13 +58,19 @@ pub(crate) fn compare_constrained(
     }
 }
 
-/// Reusable buffers for repeated sorts (one per generation), so the loop allocates nothing.
+/// Reusable buffers for repeated sorts (one per generation), so the loop allocates little.
+///
+/// Feasible points are sorted by the efficient non-dominated sort with binary search (ENS-BS,
+/// Zhang et al. 2015): in lexicographic order no point can dominate an earlier one, so each point
+/// joins the first front none of whose members dominates it (fronts are nested, hence the binary
+/// search). With one or two objectives only a front's last member needs checking, so the sort is
+/// O(N log N); with more it is O(M N²) at worst, usually far less. Infeasible points follow, one
+/// front per distinct violation, smallest first (Deb's constrained domination).
 #[derive(Default)]
 pub(crate) struct Sorter {
-    /// For each point, the points it dominates.
-    dominated: Vec<Vec<usize>>,
-    /// For each point, how many points dominate it (consumed while peeling fronts).
-    dominator_count: Vec<usize>,
+    /// Feasible indices in lexicographic order of objectives, then infeasible ones by violation.
+    sorted: Vec<usize>,
+    fronts: Vec<Vec<usize>>,
     /// Rank of each point (0 = first front).
     pub ranks: Vec<usize>,
     /// Indices grouped front by front; front `f` is `order[starts[f]..starts[f + 1]]`.
@@ -82,55 +88,66 @@ impl Sorter {
         objectives: &[f64],
         violations: Option<&[f64]>,
     ) {
-        let Sorter { dominated, dominator_count, ranks, order, starts } = self;
-        if dominated.len() < count {
-            dominated.resize_with(count, Vec::new);
-        }
-        dominated[..count].iter_mut().for_each(Vec::clear);
-        dominator_count.clear();
-        dominator_count.resize(count, 0);
-        for i in 0..count {
-            let a = &objectives[i * width..(i + 1) * width];
-            for j in i + 1..count {
-                let b = &objectives[j * width..(j + 1) * width];
-                let relation = match violations {
-                    Some(v) => compare_constrained(a, v[i], b, v[j]),
-                    None => compare(a, b),
-                };
-                match relation {
-                    Ordering::Less => {
-                        dominated[i].push(j);
-                        dominator_count[j] += 1;
-                    }
-                    Ordering::Greater => {
-                        dominated[j].push(i);
-                        dominator_count[i] += 1;
-                    }
-                    Ordering::Equal => {}
+        let Sorter { sorted, fronts, ranks, order, starts } = self;
+        let row = |i: usize| &objectives[i * width..(i + 1) * width];
+        let violation = |i: usize| violations.map_or(0.0, |v| v[i]);
+        fronts.iter_mut().for_each(Vec::clear);
+        let mut front_count = 0;
+
+        sorted.clear();
+        sorted.extend((0..count).filter(|&i| violation(i) == 0.0));
+        sorted.sort_by(|&a, &b| lexicographic(row(a), row(b)).then(a.cmp(&b)));
+        for &p in sorted.iter() {
+            let dominated_by = |front: &[usize]| {
+                if width <= 2 {
+                    // Members of a front, in lexicographic order, have non-increasing last
+                    // objective: the last member is the only candidate dominator.
+                    front.last().is_some_and(|&q| compare(row(q), row(p)) == Ordering::Less)
+                } else {
+                    front.iter().rev().any(|&q| compare(row(q), row(p)) == Ordering::Less)
+                }
+            };
+            let (mut low, mut high) = (0, front_count);
+            while low < high {
+                let middle = (low + high) / 2;
+                if dominated_by(&fronts[middle]) {
+                    low = middle + 1;
+                } else {
+                    high = middle;
                 }
             }
+            if low == front_count {
+                front_count += 1;
+                if fronts.len() < front_count {
+                    fronts.push(Vec::new());
+                }
+            }
+            fronts[low].push(p);
         }
+
+        sorted.clear();
+        sorted.extend((0..count).filter(|&i| violation(i) != 0.0));
+        sorted.sort_by(|&a, &b| violation(a).total_cmp(&violation(b)).then(a.cmp(&b)));
+        for (k, &p) in sorted.iter().enumerate() {
+            if k == 0 || violation(p) != violation(sorted[k - 1]) {
+                front_count += 1;
+                if fronts.len() < front_count {
+                    fronts.push(Vec::new());
+                }
+            }
+            fronts[front_count - 1].push(p);
+        }
+
         ranks.clear();
         ranks.resize(count, 0);
         order.clear();
         starts.clear();
-        order.extend((0..count).filter(|&i| dominator_count[i] == 0));
-        let (mut start, mut rank) = (0, 0);
-        while start < order.len() {
-            starts.push(start);
-            let end = order.len();
-            for k in start..end {
-                let i = order[k];
+        for (rank, front) in fronts[..front_count].iter().enumerate() {
+            starts.push(order.len());
+            for &i in front {
                 ranks[i] = rank;
-                for &j in &dominated[i] {
-                    dominator_count[j] -= 1;
-                    if dominator_count[j] == 0 {
-                        order.push(j);
-                    }
-                }
             }
-            start = end;
-            rank += 1;
+            order.extend_from_slice(front);
         }
         starts.push(order.len());
     }
@@ -142,6 +159,15 @@ impl Sorter {
     pub fn front(&self, f: usize) -> &[usize] {
         &self.order[self.starts[f]..self.starts[f + 1]]
     }
+}
+
+/// Lexicographic order by value (`-0.0 == 0.0`, as domination sees them).
+fn lexicographic(a: &[f64], b: &[f64]) -> Ordering {
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| x.partial_cmp(y).unwrap_or(Ordering::Equal))
+        .find(|o| o.is_ne())
+        .unwrap_or(Ordering::Equal)
 }
 
 #[cfg(test)]
@@ -185,6 +211,32 @@ mod tests {
                 }
             }
             prop_assert_eq!(ranks, brute_force_ranks(&points));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        #[test]
+        fn constrained_matches_brute_force(points in prop::collection::vec((prop::collection::vec(0..4i32, 3), 0..3i32), 0..40)) {
+            let objectives: Vec<f64> = points.iter().flat_map(|(p, _)| p.iter().map(|&v| v as f64)).collect();
+            let violations: Vec<f64> = points.iter().map(|&(_, v)| v as f64 / 2.0).collect();
+            let n = points.len();
+            let row = |i: usize| &objectives[i * 3..(i + 1) * 3];
+            let mut expected = vec![usize::MAX; n];
+            let mut current = 0;
+            while expected.contains(&usize::MAX) {
+                let remaining: Vec<usize> = (0..n).filter(|&i| expected[i] == usize::MAX).collect();
+                let front: Vec<usize> = remaining.iter().copied().filter(|&i| !remaining.iter().any(|&j| {
+                    compare_constrained(row(j), violations[j], row(i), violations[i]) == Ordering::Less
+                })).collect();
+                for i in front {
+                    expected[i] = current;
+                }
+                current += 1;
+            }
+            let mut sorter = Sorter::default();
+            sorter.sort(n, 3, &objectives, Some(&violations));
+            prop_assert_eq!(&sorter.ranks, &expected);
         }
     }
 
