@@ -6,6 +6,7 @@
 //! calling thread, in a fixed order; rayon only evaluates, and results are collected in order, so a
 //! seed gives the same run whatever the number of threads.
 
+use std::collections::HashSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::{Duration, Instant};
 
@@ -230,6 +231,13 @@ pub fn resume<P: Problem>(
     engine.run(state, &termination, started, false, on_generation)
 }
 
+/// Rounds of mating spent trying to make children unlike any parent or earlier child.
+const MAX_MATING_ROUNDS: usize = 10;
+
+fn bit_pattern(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
 /// Objective and constraint values of a failed evaluation (finite, so checkpoints stay JSON).
 const FAILED: f64 = f64::MAX;
 
@@ -327,35 +335,48 @@ impl<'p, P: Problem> Engine<'p, P> {
     fn next_generation(&mut self, state: &mut Checkpoint) {
         let config = &state.config;
         let size = config.population;
-        let parents = tournament(&state.population, size.div_ceil(2) * 2, &mut state.rng);
+        // Like pymoo, children identical to a parent or an earlier child are discarded and
+        // mating continues, for at most `MAX_MATING_ROUNDS` rounds (then copies are accepted).
+        let mut seen: HashSet<Vec<u64>> =
+            state.population.iter().map(|i| bit_pattern(&i.x)).collect();
         let mut children = Vec::with_capacity(size);
         let [a, b] = &mut self.genes;
-        for pair in parents.chunks_exact(2) {
-            self.layout.to_genes(&state.population[pair[0]].x, a);
-            self.layout.to_genes(&state.population[pair[1]].x, b);
-            let (lower, upper) = (&self.layout.lower, &self.layout.upper);
-            sbx(
-                a,
-                b,
-                lower,
-                upper,
-                config.crossover_eta,
-                config.crossover_probability,
-                &mut state.rng,
-            );
-            for genes in [&mut *a, &mut *b] {
-                polynomial_mutation(
-                    genes,
+        for round in 1.. {
+            if children.len() >= size {
+                break;
+            }
+            let parents = tournament(&state.population, size.div_ceil(2) * 2, &mut state.rng);
+            for pair in parents.chunks_exact(2) {
+                if children.len() >= size {
+                    break;
+                }
+                self.layout.to_genes(&state.population[pair[0]].x, a);
+                self.layout.to_genes(&state.population[pair[1]].x, b);
+                let (lower, upper) = (&self.layout.lower, &self.layout.upper);
+                sbx(
+                    a,
+                    b,
                     lower,
                     upper,
-                    config.mutation_eta,
-                    self.mutation_probability,
+                    config.crossover_eta,
+                    config.crossover_probability,
                     &mut state.rng,
                 );
-                if children.len() < size {
+                for genes in [&mut *a, &mut *b] {
+                    polynomial_mutation(
+                        genes,
+                        lower,
+                        upper,
+                        config.mutation_eta,
+                        self.mutation_probability,
+                        &mut state.rng,
+                    );
                     let mut x = vec![0.0; genes.len()];
                     self.layout.to_point(genes, &mut x);
-                    children.push(x);
+                    let fresh = seen.insert(bit_pattern(&x));
+                    if children.len() < size && (fresh || round >= MAX_MATING_ROUNDS) {
+                        children.push(x);
+                    }
                 }
             }
         }
