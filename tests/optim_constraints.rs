@@ -84,9 +84,15 @@ fn simplex_groups_stay_feasible_by_construction() {
     let c = Nsga2Config { initial: vec![seed_design], ..config() };
     let result = optimize(&problem, &c, |_| Control::Continue).unwrap();
     assert!(result.failures.is_empty(), "{:?}", result.failures.first());
-    // f1 + f2 = l1 + l2 + l3 = 2 − l4: the front pushes l4 to its ceiling 2 − 3 · 0.1.
-    let worst = result.front.iter().map(|i| i.x[4]).fold(f64::INFINITY, f64::min);
-    assert!(worst > 1.6 && worst <= 1.7 + 1e-12, "l4 near its ceiling 1.7: {worst}");
+    // f1 + f2 = l1 + l2 + l3 = 2 − l4: the front pushes l4 to its ceiling 2 − 3 · 0.1 (except
+    // at the extremes, beyond the reach of a in [−1, 1]).
+    let near_ceiling =
+        result.front.iter().filter(|i| i.x[4] > 1.65 && i.x[4] <= 1.7 + 1e-12).count();
+    assert!(
+        near_ceiling * 10 >= result.front.len() * 8,
+        "{near_ceiling} of {} near 1.7",
+        result.front.len()
+    );
     let bad = Nsga2Config { initial: vec![vec![0.0, 0.5, 0.5, 0.5, 0.4]], ..config() };
     let err = optimize(&problem, &bad, |_| Control::Continue).unwrap_err();
     assert!(err.starts_with("algorithm.initial[0]: simplex 'l' must sum to 2"), "{err}");
