@@ -1,2 +1,15 @@
 //! The bridge between documents and the optimiser: problem and sweep documents become
-//! [`crate::optim::Problem`]s over model simulations; SVG rendering of shapes and fronts.
+//! [`crate::optim::Problem`]s and grids over model simulations; SVG rendering of shapes and fronts.
+//!
+//! A design is a base simulation document with numbers replaced at JSON pointers
+//! ([`variables`], [`pointer`]); [`simulation`] runs it through the model; [`problem`] and
+//! [`sweep`] validate their documents once, with errors that name the field.
+
+pub mod objectives;
+pub mod pointer;
+pub mod problem;
+pub mod simulation;
+pub mod variables;
+
+pub use problem::{DesignProblem, DesignReport};
+pub use simulation::{SimulatedDesign, SimulationFailure, Tip};

@@ -1,0 +1,95 @@
+//! JSON Pointer bindings into a simulation document: checking that a pointer names a number in the
+//! base document, writing numbers through pointers, and translating pointers to the model's field
+//! names so that model errors can be traced back to the variable that set them.
+
+use serde_json::Value;
+
+/// Checks that `pointer` resolves to a number in `base`; the error says what was found instead.
+pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, String> {
+    if !pointer.is_empty() && !pointer.starts_with('/') {
+        return Err(format!("{pointer} is not a JSON pointer (it must start with '/')"));
+    }
+    match base.pointer(pointer) {
+        Some(Value::Number(n)) => n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number")),
+        Some(other) => Err(format!(
+            "{pointer} does not resolve to a number in base (found {})",
+            kind_of(other)
+        )),
+        None => Err(format!("{pointer} does not resolve to a number in base")),
+    }
+}
+
+/// Writes `value` at `pointer`, which was checked by [`resolve_number`] on the same base.
+pub fn write_number(document: &mut Value, pointer: &str, value: f64) -> Result<(), String> {
+    let number = serde_json::Number::from_f64(value)
+        .ok_or_else(|| format!("{pointer}: cannot write the non-finite value {value}"))?;
+    match document.pointer_mut(pointer) {
+        Some(slot) => {
+            *slot = Value::Number(number);
+            Ok(())
+        }
+        None => Err(format!("{pointer} does not resolve in the document")),
+    }
+}
+
+/// The model's dotted field name for a pointer: `/beam/segments/1/length` → `beam.segments[1].length`.
+pub fn dotted_path(pointer: &str) -> String {
+    let mut out = String::new();
+    for token in pointer.split('/').skip(1) {
+        let token = token.replace("~1", "/").replace("~0", "~");
+        if !token.is_empty() && token.bytes().all(|b| b.is_ascii_digit()) {
+            out.push_str(&format!("[{token}]"));
+        } else {
+            if !out.is_empty() {
+                out.push('.');
+            }
+            out.push_str(&token);
+        }
+    }
+    out
+}
+
+fn kind_of(value: &Value) -> &'static str {
+    match value {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn resolves_numbers_and_names_what_else_it_found() {
+        let base = json!({"beam": {"segments": [{"length": 0.01, "layers": []}]}});
+        assert_eq!(resolve_number(&base, "/beam/segments/0/length"), Ok(0.01));
+        let err = resolve_number(&base, "/beam/segments/0/layers").unwrap_err();
+        assert!(err.contains("found an array"), "{err}");
+        let err = resolve_number(&base, "/beam/segments/9/length").unwrap_err();
+        assert_eq!(err, "/beam/segments/9/length does not resolve to a number in base");
+        assert!(resolve_number(&base, "beam").unwrap_err().contains("must start with '/'"));
+    }
+
+    #[test]
+    fn writes_through_pointers() {
+        let mut doc = json!({"a": [1.0, {"b": 2.0}]});
+        write_number(&mut doc, "/a/1/b", 5.5).unwrap();
+        assert_eq!(doc, json!({"a": [1.0, {"b": 5.5}]}));
+        assert!(write_number(&mut doc, "/a/0", f64::NAN).is_err());
+    }
+
+    #[test]
+    fn dotted_paths_match_the_model_field_names() {
+        assert_eq!(
+            dotted_path("/beam/segments/1/layers/2/magnetization/remanence"),
+            "beam.segments[1].layers[2].magnetization.remanence"
+        );
+        assert_eq!(dotted_path("/beam/materials/a~1b/youngs_modulus"), "beam.materials.a/b.youngs_modulus");
+    }
+}

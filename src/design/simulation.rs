@@ -1,0 +1,78 @@
+//! Running one design: a complete simulation document goes to the model, and what the design layer
+//! needs comes back — objective values in the problem's order, the tip and the deformed shape.
+//!
+//! The result is read through its serialised form (documents.md, "Simulation result"), whose
+//! field names are the contract, so this bridge does not depend on the model's internal structs.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::model;
+
+/// Names of the objective kinds, as they appear in documents and results.
+pub const OBJECTIVE_KINDS: [&str; 3] = ["shape", "cost", "work"];
+
+/// The tip of the deformed beam.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Tip {
+    pub x: f64,
+    pub z: f64,
+    pub angle_deg: f64,
+}
+
+/// What the design layer keeps of one simulation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SimulatedDesign {
+    pub tip: Tip,
+    pub shape: Vec<[f64; 2]>,
+    /// Values of every objective the model computed, by kind (`shape`, `cost`, `work`).
+    pub objectives: std::collections::BTreeMap<String, Option<f64>>,
+}
+
+/// Why a design could not be simulated.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SimulationFailure {
+    /// The document is invalid: `path` names the model's field (`beam.segments[3].length`).
+    Input { path: String, message: String },
+    /// The solver found no equilibrium (or the result was unusable).
+    Solve(String),
+}
+
+impl std::fmt::Display for SimulationFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Input { path, message } => write!(f, "{path}: {message}"),
+            Self::Solve(reason) => f.write_str(reason),
+        }
+    }
+}
+
+/// A function from a complete simulation document to its simulated design; the model's
+/// [`simulate_with_model`] in production, something cheap and analytic in unit tests.
+pub type Simulator = fn(&Value) -> Result<SimulatedDesign, SimulationFailure>;
+
+/// Simulates with the real model.
+pub fn simulate_with_model(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
+    let result = model::simulate_json(document).map_err(|error| match error {
+        model::Error::Input(input) => SimulationFailure::Input { path: input.path, message: input.message },
+        model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
+    })?;
+    let value = serde_json::to_value(&result)
+        .map_err(|e| SimulationFailure::Solve(format!("unreadable simulation result: {e}")))?;
+    serde_json::from_value(value)
+        .map_err(|e| SimulationFailure::Solve(format!("unreadable simulation result: {e}")))
+}
+
+impl SimulatedDesign {
+    /// The values of `kinds`, in that order; an objective the model did not compute is an error.
+    pub fn objective_values(&self, kinds: &[String]) -> Result<Vec<f64>, String> {
+        kinds
+            .iter()
+            .map(|kind| match self.objectives.get(kind) {
+                Some(Some(v)) if v.is_finite() => Ok(*v),
+                Some(Some(v)) => Err(format!("objective {kind} is not finite ({v})")),
+                _ => Err(format!("the simulation did not compute objective {kind}")),
+            })
+            .collect()
+    }
+}
