@@ -9,7 +9,9 @@ pub mod objectives;
 pub mod pointer;
 pub mod problem;
 pub mod simulation;
+pub mod sweep;
 pub mod variables;
 
 pub use problem::{DesignProblem, DesignReport};
 pub use simulation::{SimulatedDesign, SimulationFailure, Tip};
+pub use sweep::{Sweep, SweepDesign, SweepResult};

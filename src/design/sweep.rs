@@ -1,0 +1,353 @@
+//! The sweep document (documents.md, "Sweep document"): axes over numbers of a base simulation,
+//! whose Cartesian product is evaluated in parallel; every design's objectives, with the
+//! non-dominated ones marked.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use super::objectives::ObjectiveList;
+use super::pointer::{dotted_path, resolve_number, write_number};
+use super::simulation::{simulate_with_model, SimulatedDesign, SimulationFailure, Simulator, Tip};
+use super::variables::deserialize;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepDocument {
+    base: Value,
+    axes: Vec<Value>,
+    objectives: Vec<Value>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct AxisDocument {
+    name: String,
+    paths: Vec<String>,
+    /// A number sets every path; a list sets each path to its own entry.
+    values: Vec<Value>,
+    /// Display names of the values (legends, design labels); default: the values as written.
+    #[serde(default)]
+    labels: Option<Vec<String>>,
+}
+
+/// A validated axis: for each value, the numbers to write at its paths.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Axis {
+    pub name: String,
+    pub paths: Vec<String>,
+    /// The values as written in the document.
+    pub values: Vec<Value>,
+    pub labels: Vec<String>,
+    #[serde(skip)]
+    numbers: Vec<Vec<f64>>,
+}
+
+/// A validated sweep.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    base: Value,
+    pub axes: Vec<Axis>,
+    objectives: ObjectiveList,
+    simulator: Simulator,
+}
+
+/// One design of the grid.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SweepDesign {
+    /// Index of the value on each axis.
+    pub index: Vec<usize>,
+    /// `{"axis": value as written}`.
+    pub values: Map<String, Value>,
+    /// `axis=label` joined by spaces, e.g. `M=0.6 Yp=0.1 upsilon=3`.
+    pub label: String,
+    /// Objective values by kind; absent when the simulation failed.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub objectives: Option<Map<String, Value>>,
+    pub non_dominated: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failure: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tip: Option<Tip>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Vec<[f64; 2]>>,
+    /// Objective values in the sweep's order (for sorting and plotting).
+    #[serde(skip)]
+    pub objective_values: Option<Vec<f64>>,
+}
+
+/// The sweep's result document.
+#[derive(Debug, Clone, Serialize)]
+pub struct SweepResult {
+    pub objectives: Vec<String>,
+    pub axes: Vec<Axis>,
+    pub designs: Vec<SweepDesign>,
+    pub evaluated: usize,
+    pub failed: usize,
+    pub elapsed_seconds: f64,
+}
+
+impl Sweep {
+    pub fn from_json(document: &Value) -> Result<Self, String> {
+        Self::with_simulator(document, simulate_with_model)
+    }
+
+    pub fn from_text(text: &str) -> Result<Self, String> {
+        let value: Value = serde_json::from_str(text).map_err(|e| format!("(document): {e}"))?;
+        Self::from_json(&value)
+    }
+
+    /// As [`from_json`](Self::from_json), with another simulator (tests). Simulates the first
+    /// design of the grid so that structural errors in `base` surface before the sweep runs.
+    pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, String> {
+        let doc: SweepDocument = deserialize(document, "")?;
+        if !doc.base.is_object() {
+            return Err("base: must be a simulation document (an object)".into());
+        }
+        if doc.axes.is_empty() {
+            return Err("axes: at least one axis is needed".into());
+        }
+        let objectives = ObjectiveList::parse(&doc.objectives, "objectives")?;
+        let mut axes: Vec<Axis> = Vec::with_capacity(doc.axes.len());
+        for (i, axis) in doc.axes.iter().enumerate() {
+            let axis = parse_axis(axis, &doc.base, &format!("axes[{i}]"))?;
+            if axes.iter().any(|a| a.name == axis.name) {
+                return Err(format!("axes[{i}].name: {:?} is used by another axis", axis.name));
+            }
+            if let Some(p) = axis.paths.iter().find(|p| axes.iter().any(|a| a.paths.contains(p))) {
+                return Err(format!("axes[{i}].paths: {p} is already set by another axis"));
+            }
+            axes.push(axis);
+        }
+        let sweep = Self { base: doc.base, axes, objectives, simulator };
+        if let Err(SimulationFailure::Input { path, message }) = sweep.simulate(&vec![0; sweep.axes.len()]) {
+            return Err(format!("{} (in the first design)", sweep.trace(&path, &message)));
+        }
+        Ok(sweep)
+    }
+
+    /// Number of designs in the grid.
+    pub fn size(&self) -> usize {
+        self.axes.iter().map(|a| a.values.len()).product()
+    }
+
+    pub fn objective_kinds(&self) -> &[String] {
+        &self.objectives.kinds
+    }
+
+    /// Evaluates every design of the grid on rayon's pool; designs come back in grid order (the
+    /// last axis varying fastest).
+    pub fn run(&self) -> SweepResult {
+        let started = std::time::Instant::now();
+        let mut designs: Vec<SweepDesign> =
+            (0..self.size()).into_par_iter().map(|k| self.evaluate(&self.grid_index(k))).collect();
+        mark_non_dominated(&mut designs);
+        let failed = designs.iter().filter(|d| d.failure.is_some()).count();
+        SweepResult {
+            objectives: self.objectives.kinds.clone(),
+            axes: self.axes.clone(),
+            evaluated: designs.len(),
+            failed,
+            designs,
+            elapsed_seconds: started.elapsed().as_secs_f64(),
+        }
+    }
+
+    fn grid_index(&self, mut k: usize) -> Vec<usize> {
+        let mut index = vec![0; self.axes.len()];
+        for (slot, axis) in index.iter_mut().zip(&self.axes).rev() {
+            *slot = k % axis.values.len();
+            k /= axis.values.len();
+        }
+        index
+    }
+
+    /// The complete simulation document of the design at `index`.
+    pub fn document(&self, index: &[usize]) -> Result<Value, String> {
+        let mut document = self.base.clone();
+        for (axis, &i) in self.axes.iter().zip(index) {
+            for (path, value) in axis.paths.iter().zip(&axis.numbers[i]) {
+                write_number(&mut document, path, *value)?;
+            }
+        }
+        document["objectives"] = self.objectives.specs.clone();
+        Ok(document)
+    }
+
+    fn simulate(&self, index: &[usize]) -> Result<SimulatedDesign, SimulationFailure> {
+        let document = self.document(index).map_err(SimulationFailure::Solve)?;
+        (self.simulator)(&document)
+    }
+
+    fn evaluate(&self, index: &[usize]) -> SweepDesign {
+        let values = self.axes.iter().zip(index).map(|(a, &i)| (a.name.clone(), a.values[i].clone())).collect();
+        let label = self.axes.iter().zip(index).map(|(a, &i)| format!("{}={}", a.name, a.labels[i])).collect::<Vec<_>>();
+        let mut design = SweepDesign {
+            index: index.to_vec(),
+            values,
+            label: label.join(" "),
+            objectives: None,
+            non_dominated: false,
+            failure: None,
+            tip: None,
+            shape: None,
+            objective_values: None,
+        };
+        let outcome = self.simulate(index).map_err(|f| match f {
+            SimulationFailure::Input { path, message } => self.trace(&path, &message),
+            SimulationFailure::Solve(reason) => reason,
+        });
+        match outcome.and_then(|d| d.objective_values(&self.objectives.kinds).map(|v| (d, v))) {
+            Ok((simulated, objective_values)) => {
+                design.objectives = Some(
+                    self.objectives.kinds.iter().cloned().zip(objective_values.iter().map(|&v| Value::from(v))).collect(),
+                );
+                design.objective_values = Some(objective_values);
+                design.tip = Some(simulated.tip);
+                design.shape = Some(simulated.shape);
+            }
+            Err(reason) => design.failure = Some(reason),
+        }
+        design
+    }
+
+    fn trace(&self, path: &str, message: &str) -> String {
+        if path.starts_with("objectives") {
+            return format!("{path}: {message}");
+        }
+        for (i, axis) in self.axes.iter().enumerate() {
+            if let Some(p) = axis.paths.iter().find(|p| dotted_path(p) == path) {
+                return format!("axes[{i}] ({p}): {message}");
+            }
+        }
+        format!("base.{path}: {message}")
+    }
+}
+
+fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, String> {
+    let doc: AxisDocument = deserialize(document, field)?;
+    if doc.paths.is_empty() {
+        return Err(format!("{field}.paths: at least one path is needed"));
+    }
+    if doc.values.is_empty() {
+        return Err(format!("{field}.values: at least one value is needed"));
+    }
+    for (k, path) in doc.paths.iter().enumerate() {
+        resolve_number(base, path).map_err(|e| format!("{field}.paths[{k}]: {e}"))?;
+    }
+    let mut numbers = Vec::with_capacity(doc.values.len());
+    for (k, value) in doc.values.iter().enumerate() {
+        let entry = match value {
+            Value::Number(n) => vec![n.as_f64().unwrap_or(f64::NAN); doc.paths.len()],
+            Value::Array(list) => {
+                if list.len() != doc.paths.len() {
+                    return Err(format!(
+                        "{field}.values[{k}]: has {} entries for {} paths",
+                        list.len(),
+                        doc.paths.len()
+                    ));
+                }
+                list.iter()
+                    .map(|v| v.as_f64().ok_or_else(|| format!("{field}.values[{k}]: entries must be numbers")))
+                    .collect::<Result<_, _>>()?
+            }
+            _ => return Err(format!("{field}.values[{k}]: must be a number or a list of numbers")),
+        };
+        if entry.iter().any(|v| !v.is_finite()) {
+            return Err(format!("{field}.values[{k}]: must be finite"));
+        }
+        numbers.push(entry);
+    }
+    let labels = match doc.labels {
+        Some(labels) if labels.len() != doc.values.len() => {
+            return Err(format!("{field}.labels: has {} labels for {} values", labels.len(), doc.values.len()))
+        }
+        Some(labels) => labels,
+        None => doc.values.iter().map(Value::to_string).collect(),
+    };
+    Ok(Axis { name: doc.name, paths: doc.paths, values: doc.values, labels, numbers })
+}
+
+/// Marks the designs no other successful design dominates (all objectives ≤, one <). The grid is
+/// small (hundreds), so the quadratic scan is plenty.
+fn mark_non_dominated(designs: &mut [SweepDesign]) {
+    let points: Vec<Option<Vec<f64>>> = designs.iter().map(|d| d.objective_values.clone()).collect();
+    for (design, point) in designs.iter_mut().zip(&points) {
+        let Some(p) = point else { continue };
+        design.non_dominated = !points.iter().flatten().any(|q| dominates(q, p));
+    }
+}
+
+/// Whether `a` dominates `b` (minimisation).
+pub fn dominates(a: &[f64], b: &[f64]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x <= y) && a.iter().zip(b).any(|(x, y)| x < y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    /// Stand-in model: shape = (a − 1)², cost = a + b; b = 3 fails to solve.
+    fn fake(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
+        let a = document["a"].as_f64().unwrap();
+        let b = document["b"][0].as_f64().unwrap();
+        if b == 3.0 {
+            return Err(SimulationFailure::Solve("no equilibrium".into()));
+        }
+        Ok(SimulatedDesign {
+            tip: Tip { x: a, z: b, angle_deg: 0.0 },
+            shape: vec![[0.0, 0.0]],
+            objectives: [("shape".to_string(), Some((a - 1.0).powi(2))), ("cost".to_string(), Some(a + b))]
+                .into_iter()
+                .collect(),
+        })
+    }
+
+    fn document() -> Value {
+        json!({
+            "base": {"a": 0.0, "b": [0.0, 0.0]},
+            "axes": [
+                {"name": "a", "paths": ["/a"], "values": [0, 1, 2]},
+                {"name": "b", "paths": ["/b/0", "/b/1"], "values": [[0, 5], 1, [3, 3]], "labels": ["zero", "one", "three"]}
+            ],
+            "objectives": [{"kind": "shape"}, {"kind": "cost"}]
+        })
+    }
+
+    #[test]
+    fn evaluates_the_cartesian_product_and_marks_the_front() {
+        let sweep = Sweep::with_simulator(&document(), fake).unwrap();
+        assert_eq!(sweep.size(), 9);
+        let result = sweep.run();
+        assert_eq!(result.designs.len(), 9);
+        assert_eq!(result.failed, 3);
+        assert_eq!(result.designs[1].index, vec![0, 1]);
+        assert_eq!(result.designs[1].label, "a=0 b=one");
+        let front: Vec<&str> =
+            result.designs.iter().filter(|d| d.non_dominated).map(|d| d.label.as_str()).collect();
+        // (a=0,b=0): shape 1, cost 0; (a=1,b=0): shape 0, cost 1. Everything else is dominated.
+        assert_eq!(front, ["a=0 b=zero", "a=1 b=zero"]);
+        assert_eq!(result.designs[2].failure.as_deref(), Some("no equilibrium"));
+        assert!(!result.designs[2].non_dominated);
+        let json = serde_json::to_value(&result).unwrap();
+        assert_eq!(json["designs"][4]["values"], json!({"a": 1, "b": 1}));
+        assert_eq!(json["designs"][4]["objectives"], json!({"shape": 0.0, "cost": 2.0}));
+    }
+
+    #[test]
+    fn axis_errors_name_the_field() {
+        let mut doc = document();
+        doc["axes"][1]["values"][0] = json!([1, 2, 3]);
+        assert_eq!(Sweep::with_simulator(&doc, fake).unwrap_err(), "axes[1].values[0]: has 3 entries for 2 paths");
+        let mut doc = document();
+        doc["axes"][0]["paths"][0] = json!("/c");
+        assert_eq!(
+            Sweep::with_simulator(&doc, fake).unwrap_err(),
+            "axes[0].paths[0]: /c does not resolve to a number in base"
+        );
+        let mut doc = document();
+        doc["axes"][0]["steps"] = json!(3);
+        assert!(Sweep::with_simulator(&doc, fake).unwrap_err().starts_with("axes[0].steps: unknown field"));
+    }
+}
