@@ -9,6 +9,7 @@ pub mod objectives;
 pub mod pointer;
 pub mod problem;
 pub mod simulation;
+pub mod svg;
 pub mod sweep;
 pub mod variables;
 

@@ -1,0 +1,204 @@
+//! Deformed shapes of designs, like the paper's figures 11 and 12: each segment's layers drawn as
+//! bands along the computed centre line, coloured by material — magnetised layers red, deeper with
+//! remanence; electro-active layers green; passive layers blue — with the target dashed over them.
+//! Thicknesses are exaggerated and not to scale, so bands of folded neighbours may overlap.
+
+use serde_json::Value;
+
+use super::target::target_polyline;
+use super::writer::{shade, Svg};
+
+/// One design to draw: its complete simulation document and its computed shape.
+pub struct BeamPicture<'a> {
+    pub title: String,
+    pub caption: String,
+    pub document: &'a Value,
+    pub shape: &'a [[f64; 2]],
+}
+
+const CELL_W: f64 = 360.0;
+const CELL_H: f64 = 300.0;
+const PER_ROW: usize = 3;
+/// Remanence drawn at full red (the case study's upper bound).
+const FULL_RED_REMANENCE: f64 = 0.6;
+
+/// Renders the pictures in rows of three under `title`. All cells share one scale, so the shapes
+/// can be compared.
+pub fn render(pictures: &[BeamPicture], title: &str) -> String {
+    let rows = pictures.len().div_ceil(PER_ROW).max(1);
+    let columns = pictures.len().clamp(1, PER_ROW);
+    let width = columns as f64 * CELL_W;
+    let mut svg = Svg::new(width, rows as f64 * CELL_H + 30.0);
+    svg.text([width / 2.0, 20.0], title, 15.0, "middle", 0.0);
+    let length = pictures.iter().map(|p| beam_length(p.document)).fold(0.0, f64::max);
+    if length <= 0.0 {
+        return svg.finish();
+    }
+    // Shapes live within one beam length of the clamp; leave room for the layer bands.
+    let scale = (CELL_W - 40.0) / (2.0 * length * 1.1);
+    for (i, picture) in pictures.iter().enumerate() {
+        let (row, col) = (i / PER_ROW, i % PER_ROW);
+        let origin = [col as f64 * CELL_W + CELL_W / 2.0, 30.0 + row as f64 * CELL_H + CELL_H / 2.0 + 10.0];
+        draw_picture(&mut svg, picture, origin, scale, length);
+        let x = col as f64 * CELL_W + CELL_W / 2.0;
+        let y = 30.0 + row as f64 * CELL_H;
+        svg.text([x, y + 16.0], &picture.title, 13.0, "middle", 0.0);
+        svg.text([x, y + CELL_H - 10.0], &picture.caption, 11.0, "middle", 0.0);
+    }
+    svg.finish()
+}
+
+fn beam_length(document: &Value) -> f64 {
+    segments(document).iter().map(|s| s.length).sum()
+}
+
+struct LayerView {
+    thickness: f64,
+    color: String,
+}
+
+struct SegmentView {
+    length: f64,
+    layers: Vec<LayerView>,
+}
+
+/// What the drawing needs of the beam, read leniently (the model has validated the document).
+fn segments(document: &Value) -> Vec<SegmentView> {
+    let beam = &document["beam"];
+    let materials = &beam["materials"];
+    let Some(list) = beam["segments"].as_array() else { return Vec::new() };
+    list.iter()
+        .map(|segment| SegmentView {
+            length: segment["length"].as_f64().unwrap_or(0.0),
+            layers: segment["layers"]
+                .as_array()
+                .map(|layers| {
+                    layers
+                        .iter()
+                        .map(|layer| {
+                            let material = layer["material"].as_str().map(|m| &materials[m]);
+                            let remanence = layer["magnetization"]["remanence"].as_f64();
+                            let electro = material.is_some_and(|m| m.get("electrostriction").is_some());
+                            let color = match remanence {
+                                Some(b) => shade([200, 20, 20], 0.15 + 0.85 * (b / FULL_RED_REMANENCE)),
+                                None if electro => "rgb(60,170,60)".to_string(),
+                                None => "rgb(60,110,200)".to_string(),
+                            };
+                            LayerView { thickness: layer["thickness"].as_f64().unwrap_or(0.0), color }
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
+        })
+        .collect()
+}
+
+fn draw_picture(svg: &mut Svg, picture: &BeamPicture, origin: [f64; 2], scale: f64, common_length: f64) {
+    let to_screen = |p: [f64; 2]| [origin[0] + p[0] * scale, origin[1] - p[1] * scale];
+    // The clamp.
+    svg.rect([origin[0] - 8.0, origin[1] - 14.0], [8.0, 28.0], "#bbb", "#555");
+    let views = segments(picture.document);
+    let length: f64 = views.iter().map(|s| s.length).sum();
+    let shape = picture.shape;
+    if shape.len() >= 2 && length > 0.0 {
+        let thinnest = views.iter().flat_map(|s| s.layers.iter().map(|l| l.thickness)).filter(|t| *t > 0.0).fold(f64::INFINITY, f64::min);
+        // Band widths grow with the cube root of the thickness: a 520 µm patch reads as a patch,
+        // a 30 µm film stays visible.
+        let band = |t: f64| 0.008 * common_length * scale * (t / thinnest).cbrt();
+        let mut start = 0.0;
+        for segment in &views {
+            let end = start + segment.length;
+            if segment.length > 0.0 {
+                let stack: f64 = segment.layers.iter().map(|l| band(l.thickness)).sum();
+                let mut below = -stack / 2.0;
+                for layer in &segment.layers {
+                    let width = band(layer.thickness);
+                    let offset = below + width / 2.0;
+                    let points: Vec<[f64; 2]> = offset_piece(shape, length, start, end)
+                        .into_iter()
+                        .map(|(p, normal)| {
+                            let s = to_screen(p);
+                            // Screen y points down, so the upper normal flips its second component.
+                            [s[0] + normal[0] * offset, s[1] - normal[1] * offset]
+                        })
+                        .collect();
+                    svg.polyline(&points, &layer.color, width, "");
+                    below += width;
+                }
+            }
+            start = end;
+        }
+    }
+    if let Some(target) = target_polyline(picture.document, length) {
+        let points: Vec<[f64; 2]> = target.into_iter().map(to_screen).collect();
+        svg.polyline(&points, "black", 1.5, "5 3");
+    }
+}
+
+/// Points of the centre line between arc lengths `from` and `to`, with unit upper normals. The
+/// shape has `n + 1` points at `s = k L / n`.
+fn offset_piece(shape: &[[f64; 2]], length: f64, from: f64, to: f64) -> Vec<([f64; 2], [f64; 2])> {
+    let n = shape.len() - 1;
+    let at = |s: f64| -> ([f64; 2], [f64; 2]) {
+        let u = (s / length * n as f64).clamp(0.0, n as f64);
+        let k = (u.floor() as usize).min(n - 1);
+        let f = u - k as f64;
+        let (a, b) = (shape[k], shape[k + 1]);
+        let point = [a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1])];
+        let (dx, dz) = (b[0] - a[0], b[1] - a[1]);
+        let norm = dx.hypot(dz).max(1e-300);
+        (point, [-dz / norm, dx / norm])
+    };
+    let mut out = vec![at(from)];
+    let first = (from / length * n as f64).floor() as usize + 1;
+    for k in first..=n {
+        let s = k as f64 * length / n as f64;
+        if s >= to {
+            break;
+        }
+        out.push(at(s));
+    }
+    out.push(at(to));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn document() -> Value {
+        json!({
+            "beam": {
+                "materials": {"eap": {"electrostriction": {}}, "passive": {}, "mae": {}},
+                "segments": [
+                    {"length": 0.01, "layers": [{"material": "eap", "thickness": 3e-5}, {"material": "passive", "thickness": 6.2e-5}]},
+                    {"length": 0.02, "layers": [{"material": "eap", "thickness": 3e-5},
+                        {"material": "mae", "thickness": 5.2e-4, "magnetization": {"remanence": 0.6}}]}
+                ]
+            },
+            "objectives": [{"kind": "shape", "target": "ramp"}]
+        })
+    }
+
+    #[test]
+    fn draws_one_band_per_layer_per_segment_and_the_target() {
+        let doc = document();
+        let shape: Vec<[f64; 2]> = (0..=30).map(|k| [k as f64 * 0.001, 0.0]).collect();
+        let picture = BeamPicture { title: "design".into(), caption: "f_shape 0.3".into(), document: &doc, shape: &shape };
+        let out = render(&[picture], "shapes");
+        assert_eq!(out.matches("<polyline").count(), 4 + 1);
+        assert!(out.contains("rgb(60,170,60)") && out.contains("rgb(60,110,200)"));
+        assert!(out.contains("rgb(200,20,20)"), "a 0.6 T patch is full red");
+        assert!(out.contains("stroke-dasharray"));
+    }
+
+    #[test]
+    fn pieces_follow_the_arc_length() {
+        let shape: Vec<[f64; 2]> = (0..=10).map(|k| [k as f64, 0.0]).collect();
+        let piece = offset_piece(&shape, 10.0, 2.5, 5.0);
+        let xs: Vec<f64> = piece.iter().map(|p| p.0[0]).collect();
+        assert_eq!(xs, vec![2.5, 3.0, 4.0, 5.0]);
+        assert!(piece.iter().all(|p| p.1 == [0.0, 1.0]), "upper normal of a straight beam is +z");
+    }
+}
