@@ -5,6 +5,7 @@
 //! ([`variables`], [`pointer`]); [`simulation`] runs it through the model; [`problem`] and
 //! [`sweep`] validate their documents once, with errors that name the field.
 
+pub mod algorithm;
 pub mod figures;
 pub mod objectives;
 pub mod pointer;
