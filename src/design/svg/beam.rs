@@ -17,7 +17,7 @@ pub struct BeamPicture<'a> {
 }
 
 const CELL_W: f64 = 360.0;
-const CELL_H: f64 = 300.0;
+const CELL_H: f64 = 260.0;
 const PER_ROW: usize = 3;
 /// Remanence drawn at full red (the case study's upper bound).
 const FULL_RED_REMANENCE: f64 = 0.6;
@@ -34,16 +34,26 @@ pub fn render(pictures: &[BeamPicture], title: &str) -> String {
     if length <= 0.0 {
         return svg.finish();
     }
-    // Shapes live within one beam length of the clamp; leave room for the layer bands.
-    let scale = (CELL_W - 40.0) / (2.0 * length * 1.1);
+    // One scale for all cells, fitted to the box holding every shape and target.
+    let mut bounds = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    for picture in pictures {
+        let target = target_polyline(picture.document, beam_length(picture.document)).unwrap_or_default();
+        for p in picture.shape.iter().chain(&target).chain(std::iter::once(&[0.0, 0.0])) {
+            bounds = [bounds[0].min(p[0]), bounds[1].max(p[0]), bounds[2].min(p[1]), bounds[3].max(p[1])];
+        }
+    }
+    let margin = 0.08 * length;
+    let (span_x, span_z) = (bounds[1] - bounds[0] + 2.0 * margin, bounds[3] - bounds[2] + 2.0 * margin);
+    let scale = ((CELL_W - 40.0) / span_x).min((CELL_H - 70.0) / span_z);
     for (i, picture) in pictures.iter().enumerate() {
         let (row, col) = (i / PER_ROW, i % PER_ROW);
-        let origin = [col as f64 * CELL_W + CELL_W / 2.0, 30.0 + row as f64 * CELL_H + CELL_H / 2.0 + 10.0];
+        let top = 30.0 + row as f64 * CELL_H;
+        let centre = [col as f64 * CELL_W + CELL_W / 2.0, top + 30.0 + (CELL_H - 70.0) / 2.0];
+        let middle = [(bounds[0] + bounds[1]) / 2.0, (bounds[2] + bounds[3]) / 2.0];
+        let origin = [centre[0] - middle[0] * scale, centre[1] + middle[1] * scale];
         draw_picture(&mut svg, picture, origin, scale, length);
-        let x = col as f64 * CELL_W + CELL_W / 2.0;
-        let y = 30.0 + row as f64 * CELL_H;
-        svg.text([x, y + 16.0], &picture.title, 13.0, "middle", 0.0);
-        svg.text([x, y + CELL_H - 10.0], &picture.caption, 11.0, "middle", 0.0);
+        svg.text([centre[0], top + 16.0], &picture.title, 13.0, "middle", 0.0);
+        svg.text([centre[0], top + CELL_H - 10.0], &picture.caption, 11.0, "middle", 0.0);
     }
     svg.finish()
 }
