@@ -193,6 +193,8 @@ impl<'c> Path<'c> {
         let mut increment = nominal;
         let mut halvings = 0;
         let mut trial = theta.clone();
+        // The last accepted state and increment of this stage, for the secant predictor.
+        let mut previous: Option<(Vec<f64>, f64)> = None;
         while fraction < 1.0 - 1e-12 {
             self.increments += 1;
             let target =
@@ -212,14 +214,36 @@ impl<'c> Path<'c> {
             }
             level_at(target, levels);
             self.set_loads(effects, levels);
-            trial.copy_from_slice(theta);
-            match self.newton(&mut trial, theta) {
+            let step = target - fraction;
+            predict(&mut trial, theta, previous.as_ref(), step);
+            let mut outcome = self.newton(&mut trial, theta);
+            if outcome.is_none() && previous.is_some() {
+                // The predictor can overshoot near a turning point: retry from the last state.
+                trial.copy_from_slice(theta);
+                outcome = self.newton(&mut trial, theta);
+            }
+            match outcome {
                 Some(converged) => {
                     let mut stable = converged.negative_pivots == 0;
                     if !stable {
-                        stable = self.leave_unstable_branch(&mut trial, stage, fraction, target)?;
+                        // ∇Π at the new state under the previous loads: minus the load increment's
+                        // force on the nodes (∇Π vanishes under the current loads).
+                        level_at(fraction, levels);
+                        self.set_loads(effects, levels);
+                        self.mesh.assemble(&trial, &self.stiffness, &self.loads, false, &mut self.assembly);
+                        let load_direction = self.assembly.gradient.clone();
+                        level_at(target, levels);
+                        self.set_loads(effects, levels);
+                        stable = self.leave_unstable_branch(
+                            &mut trial,
+                            stage,
+                            fraction,
+                            target,
+                            &load_direction,
+                        )?;
                     }
-                    std::mem::swap(theta, &mut trial);
+                    let last = std::mem::replace(theta, trial.clone());
+                    previous = Some((last, step));
                     fraction = target;
                     self.record(stage, fraction, theta, stable, converged.iterations);
                     halvings = 0;
@@ -263,6 +287,7 @@ impl<'c> Path<'c> {
                         });
                     }
                     std::mem::swap(theta, &mut trial);
+                    previous = None;
                     fraction = target;
                     self.record(stage, fraction, theta, true, iterations);
                     halvings = 0;
@@ -321,6 +346,7 @@ impl<'c> Path<'c> {
         stage: usize,
         previous_fraction: f64,
         fraction: f64,
+        load_direction: &[f64],
     ) -> Result<bool, SolveError> {
         self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
         let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
@@ -338,17 +364,32 @@ impl<'c> Path<'c> {
             fail("left an unstable equilibrium but found no stable state nearby".into())
         })?;
         let stable_tip = self.tip_position(theta);
+        let moved = ((stable_tip[0] - unstable_tip[0]).powi(2)
+            + (stable_tip[1] - unstable_tip[1]).powi(2))
+        .sqrt();
+        // At a bifurcation the load increment does no work on the critical mode (it is orthogonal
+        // to it, e.g. by symmetry); past a limit point it does, and Newton landed on the unstable
+        // part of the folded branch.
+        let norm = load_direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let cosine = if norm > 0.0 {
+            load_direction.iter().zip(&mode).map(|(a, b)| a * b).sum::<f64>().abs() / norm
+        } else {
+            0.0
+        };
+        let (kind, what) = if cosine < 0.1 {
+            (EventKind::Bifurcation, "became unstable (bifurcation)")
+        } else {
+            (EventKind::Snap, "passed a limit point onto an unstable branch")
+        };
         self.events.push(Event {
-            kind: EventKind::Bifurcation,
+            kind,
             stage,
             fraction,
             detail: format!(
-                "equilibrium became unstable between fractions {previous_fraction:.6} and \
-                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}); moved along the \
-                 critical mode to the stable branch (tip moved by {:.3e} m)",
-                ((stable_tip[0] - unstable_tip[0]).powi(2)
-                    + (stable_tip[1] - unstable_tip[1]).powi(2))
-                .sqrt()
+                "equilibrium {what} between fractions {previous_fraction:.6} and {fraction:.6} \
+                 (lowest tangent-stiffness eigenvalue {lambda:.3e}, load/mode alignment \
+                 {cosine:.2}); moved along the critical mode to the stable branch (tip moved by \
+                 {moved:.3e} m)"
             ),
         });
         Ok(true)
@@ -516,6 +557,19 @@ impl<'c> Path<'c> {
             diagnostics,
             preload_tip.unwrap_or(undeformed),
         ))
+    }
+}
+
+/// Secant predictor: extrapolates the last accepted change to the next increment `step`.
+fn predict(trial: &mut [f64], theta: &[f64], previous: Option<&(Vec<f64>, f64)>, step: f64) {
+    match previous {
+        Some((last, last_step)) if *last_step > 0.0 => {
+            let ratio = step / last_step;
+            for ((t, now), before) in trial.iter_mut().zip(theta).zip(last) {
+                *t = now + ratio * (now - before);
+            }
+        }
+        _ => trial.copy_from_slice(theta),
     }
 }
 
