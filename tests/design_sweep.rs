@@ -45,7 +45,18 @@ fn stderr(output: &Output) -> String {
 fn a_two_by_two_sweep_reports_every_design_and_marks_the_front() {
     let out_dir = std::env::temp_dir().join(format!("beamopt-sweep-{}", std::process::id()));
     let output = run(
-        &["sweep", "-", "--json", "--svg", "--out", out_dir.to_str().unwrap(), "--color-by", "M", "--threads", "2"],
+        &[
+            "sweep",
+            "-",
+            "--json",
+            "--svg",
+            "--out",
+            out_dir.to_str().unwrap(),
+            "--color-by",
+            "M",
+            "--threads",
+            "2",
+        ],
         &small_sweep(),
     );
     assert!(output.status.success(), "{}", stderr(&output));
@@ -65,19 +76,28 @@ fn a_two_by_two_sweep_reports_every_design_and_marks_the_front() {
     // only if it is not dominated; at least one design is, and the marks agree with dominance.
     let points: Vec<[f64; 2]> = designs
         .iter()
-        .map(|d| [d["objectives"]["shape"].as_f64().unwrap(), d["objectives"]["cost"].as_f64().unwrap()])
+        .map(|d| {
+            [d["objectives"]["shape"].as_f64().unwrap(), d["objectives"]["cost"].as_f64().unwrap()]
+        })
         .collect();
     assert!(points[1][1] > points[0][1], "M = 0.6 costs more than M = 0.1");
     for (i, d) in designs.iter().enumerate() {
-        let dominated = points.iter().any(|q| q[0] <= points[i][0] && q[1] <= points[i][1] && q != &points[i]);
+        let dominated =
+            points.iter().any(|q| q[0] <= points[i][0] && q[1] <= points[i][1] && q != &points[i]);
         assert_eq!(d["non_dominated"], json!(!dominated), "design {i}");
     }
-    let written: Value = serde_json::from_str(&std::fs::read_to_string(out_dir.join("result.json")).unwrap()).unwrap();
+    let written: Value =
+        serde_json::from_str(&std::fs::read_to_string(out_dir.join("result.json")).unwrap())
+            .unwrap();
     assert_eq!(written["designs"], result["designs"]);
     let front = std::fs::read_to_string(out_dir.join("front.svg")).unwrap();
     assert!(front.starts_with("<svg") && front.contains(">M=0.6</text>"));
     let shapes = std::fs::read_to_string(out_dir.join("shapes.svg")).unwrap();
-    assert_eq!(shapes.matches("stroke-dasharray").count(), 3, "three best designs, each with its target");
+    assert_eq!(
+        shapes.matches("stroke-dasharray").count(),
+        3,
+        "three best designs, each with its target"
+    );
     std::fs::remove_dir_all(out_dir).ok();
 }
 
@@ -87,7 +107,11 @@ fn sweep_errors_name_the_field() {
     doc["axes"][0]["values"][1] = json!([0.01, 0.02]);
     let output = run(&["sweep", "-"], &doc);
     assert!(!output.status.success());
-    assert!(stderr(&output).contains("axes[0].values[1]: has 2 entries for 8 paths"), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("axes[0].values[1]: has 2 entries for 8 paths"),
+        "{}",
+        stderr(&output)
+    );
 
     let mut doc = small_sweep();
     doc["axes"][1]["paths"][0] = json!("/beam/segments/1/layers/7/magnetization/remanence");
@@ -101,11 +125,19 @@ fn sweep_errors_name_the_field() {
     );
 
     let output = run(&["sweep", "-", "--color-by", "Yp"], &small_sweep());
-    assert!(stderr(&output).contains("--color-by: no axis named \"Yp\" (axes: upsilon, M)"), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("--color-by: no axis named \"Yp\" (axes: upsilon, M)"),
+        "{}",
+        stderr(&output)
+    );
 
     let mut doc = small_sweep();
     doc["base"]["beam"]["segments"][0]["layers"][0]["thickness"] = json!(-1.0);
     let output = run(&["sweep", "-"], &doc);
     assert!(!output.status.success());
-    assert!(stderr(&output).contains("base.beam.segments[0].layers[0].thickness"), "{}", stderr(&output));
+    assert!(
+        stderr(&output).contains("base.beam.segments[0].layers[0].thickness"),
+        "{}",
+        stderr(&output)
+    );
 }

@@ -42,7 +42,10 @@ pub fn run(args: Args) -> Result<(), String> {
     if let Some(dir) = &out {
         write_file(&dir.join("result.json"), &json)?;
         if args.svg {
-            write_file(&dir.join("front.svg"), &figures::sweep_front(&result, args.color_by.as_deref())?)?;
+            write_file(
+                &dir.join("front.svg"),
+                &figures::sweep_front(&result, args.color_by.as_deref())?,
+            )?;
             write_file(&dir.join("shapes.svg"), &figures::sweep_shapes(&sweep, &result, 3)?)?;
         }
     }
@@ -72,12 +75,18 @@ fn print_summary(result: &SweepResult, out: Option<&Path>) {
 }
 
 /// Runs `work` on a rayon pool of `threads` workers, or on the global pool.
-pub(super) fn with_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T, String> {
+pub(super) fn with_threads<T: Send>(
+    threads: Option<usize>,
+    work: impl FnOnce() -> T + Send,
+) -> Result<T, String> {
     match threads {
         None => Ok(work()),
         Some(0) => Err("--threads: must be at least 1".into()),
         Some(n) => {
-            let pool = rayon::ThreadPoolBuilder::new().num_threads(n).build().map_err(|e| format!("--threads: {e}"))?;
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .map_err(|e| format!("--threads: {e}"))?;
             Ok(pool.install(work))
         }
     }

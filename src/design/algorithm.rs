@@ -41,13 +41,19 @@ pub fn config_document(problem: &DesignProblem, overrides: &Overrides) -> Result
         config.insert("seed".into(), seed.into());
     }
     if let Some(reference) = config.remove("hypervolume_reference") {
-        config.insert("hypervolume_reference".into(), reference_in_order(problem.objective_kinds(), &reference)?);
+        config.insert(
+            "hypervolume_reference".into(),
+            reference_in_order(problem.objective_kinds(), &reference)?,
+        );
     }
     if !termination.is_empty() {
         config.insert("termination".into(), Value::Object(termination));
     }
     if !problem.initial.is_empty() {
-        config.insert("initial".into(), serde_json::to_value(&problem.initial).map_err(|e| e.to_string())?);
+        config.insert(
+            "initial".into(),
+            serde_json::to_value(&problem.initial).map_err(|e| e.to_string())?,
+        );
     }
     Ok(Value::Object(config))
 }
@@ -57,10 +63,15 @@ fn reference_in_order(kinds: &[String], reference: &Value) -> Result<Value, Stri
     let field = "algorithm.hypervolume_reference";
     match reference {
         Value::Array(list) if list.len() == kinds.len() => Ok(reference.clone()),
-        Value::Array(list) => Err(format!("{field}: has {} numbers for {} objectives", list.len(), kinds.len())),
+        Value::Array(list) => {
+            Err(format!("{field}: has {} numbers for {} objectives", list.len(), kinds.len()))
+        }
         Value::Object(map) => {
             if let Some(unknown) = map.keys().find(|k| !kinds.contains(k)) {
-                return Err(format!("{field}.{unknown}: not one of the objectives ({})", kinds.join(", ")));
+                return Err(format!(
+                    "{field}.{unknown}: not one of the objectives ({})",
+                    kinds.join(", ")
+                ));
             }
             kinds
                 .iter()
@@ -79,7 +90,11 @@ mod tests {
     use serde_json::json;
 
     fn flat(_: &Value) -> Result<SimulatedDesign, SimulationFailure> {
-        Ok(SimulatedDesign { tip: Tip { x: 0.0, z: 0.0, angle_deg: 0.0 }, shape: vec![], objectives: Default::default() })
+        Ok(SimulatedDesign {
+            tip: Tip { x: 0.0, z: 0.0, angle_deg: 0.0 },
+            shape: vec![],
+            objectives: Default::default(),
+        })
     }
 
     fn problem(algorithm: Value) -> Result<DesignProblem, String> {
@@ -94,9 +109,10 @@ mod tests {
 
     #[test]
     fn moves_termination_applies_overrides_and_orders_the_reference() {
-        let p = problem(json!({"population": 100, "generations": 200, "seed": 1, "crossover_eta": 15,
+        let p =
+            problem(json!({"population": 100, "generations": 200, "seed": 1, "crossover_eta": 15,
             "initial": [{"m": 0.5}], "hypervolume_reference": {"cost": 5, "shape": 100}}))
-        .unwrap();
+            .unwrap();
         let overrides = Overrides { population: Some(8), generations: Some(3), seed: None };
         let config = config_document(&p, &overrides).unwrap();
         assert_eq!(
@@ -110,6 +126,9 @@ mod tests {
     fn a_reference_must_cover_the_objectives() {
         let p = problem(json!({"hypervolume_reference": {"shape": 1, "work": 0}})).unwrap();
         let err = config_document(&p, &Overrides::default()).unwrap_err();
-        assert_eq!(err, "algorithm.hypervolume_reference.work: not one of the objectives (shape, cost)");
+        assert_eq!(
+            err,
+            "algorithm.hypervolume_reference.work: not one of the objectives (shape, cost)"
+        );
     }
 }

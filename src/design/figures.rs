@@ -20,11 +20,12 @@ pub fn sweep_front(result: &SweepResult, color_by: Option<&str>) -> Result<Strin
         })?,
     };
     let kinds = &result.objectives;
-    let (x, y) = match (kinds.iter().position(|k| k == "cost"), kinds.iter().position(|k| k == "shape")) {
-        (Some(c), Some(s)) => (c, s),
-        _ if kinds.len() >= 2 => (0, 1),
-        _ => (0, 0),
-    };
+    let (x, y) =
+        match (kinds.iter().position(|k| k == "cost"), kinds.iter().position(|k| k == "shape")) {
+            (Some(c), Some(s)) => (c, s),
+            _ if kinds.len() >= 2 => (0, 1),
+            _ => (0, 0),
+        };
     let axis = &result.axes[axis_index];
     let series = axis
         .labels
@@ -45,8 +46,12 @@ pub fn sweep_front(result: &SweepResult, color_by: Option<&str>) -> Result<Strin
                 .collect(),
         })
         .collect();
-    let panel = Panel { x_label: objective_label(&kinds[x]), y_label: objective_label(&kinds[y]), series };
-    Ok(scatter::render(&[panel], &format!("Sweep: {} designs, coloured by {}", result.designs.len(), axis.name)))
+    let panel =
+        Panel { x_label: objective_label(&kinds[x]), y_label: objective_label(&kinds[y]), series };
+    Ok(scatter::render(
+        &[panel],
+        &format!("Sweep: {} designs, coloured by {}", result.designs.len(), axis.name),
+    ))
 }
 
 /// Pairwise projections of a front: one panel per pair of objectives.
@@ -73,7 +78,11 @@ pub fn front_projections(kinds: &[String], points: &[(Vec<f64>, String)], title:
             series: vec![Series {
                 label: "front".into(),
                 color: PALETTE[0].into(),
-                points: points.iter().enumerate().map(|(k, (v, tip))| ([k as f64, v[0]], tip.clone())).collect(),
+                points: points
+                    .iter()
+                    .enumerate()
+                    .map(|(k, (v, tip))| ([k as f64, v[0]], tip.clone()))
+                    .collect(),
             }],
         });
     }
@@ -82,10 +91,14 @@ pub fn front_projections(kinds: &[String], points: &[(Vec<f64>, String)], title:
 
 /// The `count` best designs of a sweep by its first objective, drawn with their target.
 pub fn sweep_shapes(sweep: &Sweep, result: &SweepResult, count: usize) -> Result<String, String> {
-    let mut ranked: Vec<_> = result.designs.iter().filter(|d| d.objective_values.is_some()).collect();
-    ranked.sort_by(|a, b| a.objective_values.as_ref().unwrap()[0].total_cmp(&b.objective_values.as_ref().unwrap()[0]));
+    let mut ranked: Vec<_> =
+        result.designs.iter().filter(|d| d.objective_values.is_some()).collect();
+    ranked.sort_by(|a, b| {
+        a.objective_values.as_ref().unwrap()[0].total_cmp(&b.objective_values.as_ref().unwrap()[0])
+    });
     ranked.truncate(count);
-    let documents: Vec<Value> = ranked.iter().map(|d| sweep.document(&d.index)).collect::<Result<_, _>>()?;
+    let documents: Vec<Value> =
+        ranked.iter().map(|d| sweep.document(&d.index)).collect::<Result<_, _>>()?;
     let pictures: Vec<BeamPicture> = ranked
         .iter()
         .zip(&documents)
@@ -96,11 +109,17 @@ pub fn sweep_shapes(sweep: &Sweep, result: &SweepResult, count: usize) -> Result
             shape: d.shape.as_deref().unwrap_or_default(),
         })
         .collect();
-    Ok(beam::render(&pictures, &format!("Best {} designs by {}", pictures.len(), result.objectives[0])))
+    Ok(beam::render(
+        &pictures,
+        &format!("Best {} designs by {}", pictures.len(), result.objectives[0]),
+    ))
 }
 
-/// Deformed shapes of given designs: (title, objective values, document, shape).
-pub fn design_shapes(kinds: &[String], designs: &[(String, Vec<f64>, Value, Vec<[f64; 2]>)], title: &str) -> String {
+/// A design to draw: title, objective values, complete simulation document, computed shape.
+pub type ShapeEntry = (String, Vec<f64>, Value, Vec<[f64; 2]>);
+
+/// Deformed shapes of given designs.
+pub fn design_shapes(kinds: &[String], designs: &[ShapeEntry], title: &str) -> String {
     let pictures: Vec<BeamPicture> = designs
         .iter()
         .map(|(name, values, document, shape)| BeamPicture {
@@ -115,7 +134,12 @@ pub fn design_shapes(kinds: &[String], designs: &[(String, Vec<f64>, Value, Vec<
 
 /// `f_shape 0.12 · f_cost 1.6 · f_work -1.5e-4`.
 pub fn caption(kinds: &[String], values: &[f64]) -> String {
-    kinds.iter().zip(values).map(|(k, v)| format!("f_{k} {}", short(*v))).collect::<Vec<_>>().join(" · ")
+    kinds
+        .iter()
+        .zip(values)
+        .map(|(k, v)| format!("f_{k} {}", short(*v)))
+        .collect::<Vec<_>>()
+        .join(" · ")
 }
 
 fn short(v: f64) -> String {

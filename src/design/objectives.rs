@@ -25,10 +25,9 @@ impl ObjectiveList {
         }
         let mut kinds: Vec<String> = Vec::with_capacity(specs.len());
         for (i, spec) in specs.iter().enumerate() {
-            let kind = spec
-                .get("kind")
-                .and_then(Value::as_str)
-                .ok_or_else(|| format!("{field}[{i}].kind: missing (one of {})", OBJECTIVE_KINDS.join(", ")))?;
+            let kind = spec.get("kind").and_then(Value::as_str).ok_or_else(|| {
+                format!("{field}[{i}].kind: missing (one of {})", OBJECTIVE_KINDS.join(", "))
+            })?;
             if !OBJECTIVE_KINDS.contains(&kind) {
                 return Err(format!(
                     "{field}[{i}].kind: unknown objective {kind:?} (expected one of {})",
@@ -67,8 +66,13 @@ pub struct Constraint {
 const TIP_QUANTITIES: [&str; 3] = ["tip.x", "tip.z", "tip.angle_deg"];
 
 impl Constraint {
-    pub fn validate(doc: ConstraintDocument, field: &str, objectives: &ObjectiveList) -> Result<Self, String> {
-        let known = TIP_QUANTITIES.contains(&doc.quantity.as_str()) || objectives.kinds.contains(&doc.quantity);
+    pub fn validate(
+        doc: ConstraintDocument,
+        field: &str,
+        objectives: &ObjectiveList,
+    ) -> Result<Self, String> {
+        let known = TIP_QUANTITIES.contains(&doc.quantity.as_str())
+            || objectives.kinds.contains(&doc.quantity);
         if !known {
             return Err(format!(
                 "{field}.quantity: {:?} is neither one of the objectives ({}) nor tip.x, tip.z, tip.angle_deg",
@@ -121,10 +125,15 @@ mod tests {
 
     #[test]
     fn objective_kinds_must_be_known_and_distinct() {
-        let list = ObjectiveList::parse(&[json!({"kind": "shape", "target": "ramp"}), json!({"kind": "cost"})], "objectives")
-            .unwrap();
+        let list = ObjectiveList::parse(
+            &[json!({"kind": "shape", "target": "ramp"}), json!({"kind": "cost"})],
+            "objectives",
+        )
+        .unwrap();
         assert_eq!(list.kinds, ["shape", "cost"]);
-        let err = ObjectiveList::parse(&[json!({"kind": "cost"}), json!({"kind": "cost"})], "objectives").unwrap_err();
+        let err =
+            ObjectiveList::parse(&[json!({"kind": "cost"}), json!({"kind": "cost"})], "objectives")
+                .unwrap_err();
         assert_eq!(err, "objectives[1].kind: objective cost is listed twice");
         let err = ObjectiveList::parse(&[json!({"kind": "speed"})], "objectives").unwrap_err();
         assert!(err.starts_with("objectives[0].kind: unknown objective \"speed\""), "{err}");
@@ -134,7 +143,8 @@ mod tests {
     #[test]
     fn constraints_give_one_inequality_per_bound() {
         let objectives = ObjectiveList::parse(&[json!({"kind": "cost"})], "objectives").unwrap();
-        let doc = ConstraintDocument { quantity: "tip.z".into(), min: Some(-0.01), max: Some(0.02) };
+        let doc =
+            ConstraintDocument { quantity: "tip.z".into(), min: Some(-0.01), max: Some(0.02) };
         let c = Constraint::validate(doc, "constraints[0]", &objectives).unwrap();
         let design = SimulatedDesign {
             tip: super::super::simulation::Tip { x: 0.01, z: 0.03, angle_deg: 0.0 },

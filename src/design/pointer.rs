@@ -10,7 +10,9 @@ pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, String> {
         return Err(format!("{pointer} is not a JSON pointer (it must start with '/')"));
     }
     match base.pointer(pointer) {
-        Some(Value::Number(n)) => n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number")),
+        Some(Value::Number(n)) => {
+            n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number"))
+        }
         Some(other) => Err(format!(
             "{pointer} does not resolve to a number in base (found {})",
             kind_of(other)
@@ -90,6 +92,9 @@ mod tests {
             dotted_path("/beam/segments/1/layers/2/magnetization/remanence"),
             "beam.segments[1].layers[2].magnetization.remanence"
         );
-        assert_eq!(dotted_path("/beam/materials/a~1b/youngs_modulus"), "beam.materials.a/b.youngs_modulus");
+        assert_eq!(
+            dotted_path("/beam/materials/a~1b/youngs_modulus"),
+            "beam.materials.a/b.youngs_modulus"
+        );
     }
 }

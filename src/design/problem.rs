@@ -87,11 +87,21 @@ impl DesignProblem {
             Some(Value::Array(entries)) => entries
                 .iter()
                 .enumerate()
-                .map(|(i, entry)| variables.point_from_named(entry, &format!("algorithm.initial[{i}]")))
+                .map(|(i, entry)| {
+                    variables.point_from_named(entry, &format!("algorithm.initial[{i}]"))
+                })
                 .collect::<Result<_, _>>()?,
             Some(_) => return Err("algorithm.initial: must be a list of designs".into()),
         };
-        let problem = Self { base: doc.base, variables, objectives, constraints, algorithm, initial, simulator };
+        let problem = Self {
+            base: doc.base,
+            variables,
+            objectives,
+            constraints,
+            algorithm,
+            initial,
+            simulator,
+        };
         problem.trial()?;
         Ok(problem)
     }
@@ -157,7 +167,13 @@ impl DesignProblem {
         }
         Ok(DesignReport {
             variables: self.variables.named(x),
-            objectives: self.objectives.kinds.iter().cloned().zip(values.into_iter().map(Value::from)).collect(),
+            objectives: self
+                .objectives
+                .kinds
+                .iter()
+                .cloned()
+                .zip(values.into_iter().map(Value::from))
+                .collect(),
             constraints,
             tip: design.tip,
             shape: design.shape,
@@ -229,9 +245,13 @@ mod tests {
         Ok(SimulatedDesign {
             tip: Tip { x: length, z: 0.0, angle_deg: 0.0 },
             shape: vec![[0.0, 0.0], [length, 0.0]],
-            objectives: [("shape".to_string(), Some(m * m)), ("cost".to_string(), Some(m)), ("work".to_string(), None)]
-                .into_iter()
-                .collect(),
+            objectives: [
+                ("shape".to_string(), Some(m * m)),
+                ("cost".to_string(), Some(m)),
+                ("work".to_string(), None),
+            ]
+            .into_iter()
+            .collect(),
         })
     }
 
@@ -264,7 +284,10 @@ mod tests {
     #[test]
     fn failed_and_invalid_designs_are_errors_for_the_optimiser() {
         let problem = DesignProblem::with_simulator(&document(), fake).unwrap();
-        assert_eq!(problem.evaluate(&[0.58, 0.015, 0.015]).unwrap_err(), "no equilibrium at stage 1");
+        assert_eq!(
+            problem.evaluate(&[0.58, 0.015, 0.015]).unwrap_err(),
+            "no equilibrium at stage 1"
+        );
         let err = problem.evaluate(&[0.3, -0.01, 0.04]).unwrap_err();
         assert_eq!(err, "variables[1] (/beam/segments/0/length): must be ≥ 0");
     }
@@ -274,7 +297,10 @@ mod tests {
         let mut doc = document();
         doc["objectives"] = json!([{"kind": "work"}]);
         let problem = DesignProblem::with_simulator(&doc, fake).unwrap();
-        assert_eq!(problem.evaluate(&[0.3, 0.015, 0.015]).unwrap_err(), "the simulation did not compute objective work");
+        assert_eq!(
+            problem.evaluate(&[0.3, 0.015, 0.015]).unwrap_err(),
+            "the simulation did not compute objective work"
+        );
     }
 
     #[test]
@@ -296,6 +322,10 @@ mod tests {
         let mut doc = document();
         doc["objective"] = json!([]);
         let err = DesignProblem::with_simulator(&doc, fake).unwrap_err();
-        assert!(err.starts_with("objective: unknown field `objective`") || err.contains("unknown field `objective`"), "{err}");
+        assert!(
+            err.starts_with("objective: unknown field `objective`")
+                || err.contains("unknown field `objective`"),
+            "{err}"
+        );
     }
 }

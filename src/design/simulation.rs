@@ -54,7 +54,9 @@ pub type Simulator = fn(&Value) -> Result<SimulatedDesign, SimulationFailure>;
 /// Simulates with the real model.
 pub fn simulate_with_model(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
     let result = model::simulate_json(document).map_err(|error| match error {
-        model::Error::Input(input) => SimulationFailure::Input { path: input.path, message: input.message },
+        model::Error::Input(input) => {
+            SimulationFailure::Input { path: input.path, message: input.message }
+        }
         model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
     })?;
     let value = serde_json::to_value(&result)

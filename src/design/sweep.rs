@@ -120,7 +120,9 @@ impl Sweep {
             axes.push(axis);
         }
         let sweep = Self { base: doc.base, axes, objectives, simulator };
-        if let Err(SimulationFailure::Input { path, message }) = sweep.simulate(&vec![0; sweep.axes.len()]) {
+        if let Err(SimulationFailure::Input { path, message }) =
+            sweep.simulate(&vec![0; sweep.axes.len()])
+        {
             return Err(format!("{} (in the first design)", sweep.trace(&path, &message)));
         }
         Ok(sweep)
@@ -180,8 +182,18 @@ impl Sweep {
     }
 
     fn evaluate(&self, index: &[usize]) -> SweepDesign {
-        let values = self.axes.iter().zip(index).map(|(a, &i)| (a.name.clone(), a.values[i].clone())).collect();
-        let label = self.axes.iter().zip(index).map(|(a, &i)| format!("{}={}", a.name, a.labels[i])).collect::<Vec<_>>();
+        let values = self
+            .axes
+            .iter()
+            .zip(index)
+            .map(|(a, &i)| (a.name.clone(), a.values[i].clone()))
+            .collect();
+        let label = self
+            .axes
+            .iter()
+            .zip(index)
+            .map(|(a, &i)| format!("{}={}", a.name, a.labels[i]))
+            .collect::<Vec<_>>();
         let mut design = SweepDesign {
             index: index.to_vec(),
             values,
@@ -200,7 +212,12 @@ impl Sweep {
         match outcome.and_then(|d| d.objective_values(&self.objectives.kinds).map(|v| (d, v))) {
             Ok((simulated, objective_values)) => {
                 design.objectives = Some(
-                    self.objectives.kinds.iter().cloned().zip(objective_values.iter().map(|&v| Value::from(v))).collect(),
+                    self.objectives
+                        .kinds
+                        .iter()
+                        .cloned()
+                        .zip(objective_values.iter().map(|&v| Value::from(v)))
+                        .collect(),
                 );
                 design.objective_values = Some(objective_values);
                 design.tip = Some(simulated.tip);
@@ -248,7 +265,10 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
                     ));
                 }
                 list.iter()
-                    .map(|v| v.as_f64().ok_or_else(|| format!("{field}.values[{k}]: entries must be numbers")))
+                    .map(|v| {
+                        v.as_f64()
+                            .ok_or_else(|| format!("{field}.values[{k}]: entries must be numbers"))
+                    })
                     .collect::<Result<_, _>>()?
             }
             _ => return Err(format!("{field}.values[{k}]: must be a number or a list of numbers")),
@@ -260,7 +280,11 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
     }
     let labels = match doc.labels {
         Some(labels) if labels.len() != doc.values.len() => {
-            return Err(format!("{field}.labels: has {} labels for {} values", labels.len(), doc.values.len()))
+            return Err(format!(
+                "{field}.labels: has {} labels for {} values",
+                labels.len(),
+                doc.values.len()
+            ))
         }
         Some(labels) => labels,
         None => doc.values.iter().map(Value::to_string).collect(),
@@ -271,7 +295,8 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
 /// Marks the designs no other successful design dominates (all objectives ≤, one <). The grid is
 /// small (hundreds), so the quadratic scan is plenty.
 fn mark_non_dominated(designs: &mut [SweepDesign]) {
-    let points: Vec<Option<Vec<f64>>> = designs.iter().map(|d| d.objective_values.clone()).collect();
+    let points: Vec<Option<Vec<f64>>> =
+        designs.iter().map(|d| d.objective_values.clone()).collect();
     for (design, point) in designs.iter_mut().zip(&points) {
         let Some(p) = point else { continue };
         design.non_dominated = !points.iter().flatten().any(|q| dominates(q, p));
@@ -298,9 +323,12 @@ mod tests {
         Ok(SimulatedDesign {
             tip: Tip { x: a, z: b, angle_deg: 0.0 },
             shape: vec![[0.0, 0.0]],
-            objectives: [("shape".to_string(), Some((a - 1.0).powi(2))), ("cost".to_string(), Some(a + b))]
-                .into_iter()
-                .collect(),
+            objectives: [
+                ("shape".to_string(), Some((a - 1.0).powi(2))),
+                ("cost".to_string(), Some(a + b)),
+            ]
+            .into_iter()
+            .collect(),
         })
     }
 
@@ -339,7 +367,10 @@ mod tests {
     fn axis_errors_name_the_field() {
         let mut doc = document();
         doc["axes"][1]["values"][0] = json!([1, 2, 3]);
-        assert_eq!(Sweep::with_simulator(&doc, fake).unwrap_err(), "axes[1].values[0]: has 3 entries for 2 paths");
+        assert_eq!(
+            Sweep::with_simulator(&doc, fake).unwrap_err(),
+            "axes[1].values[0]: has 3 entries for 2 paths"
+        );
         let mut doc = document();
         doc["axes"][0]["paths"][0] = json!("/c");
         assert_eq!(
@@ -348,6 +379,8 @@ mod tests {
         );
         let mut doc = document();
         doc["axes"][0]["steps"] = json!(3);
-        assert!(Sweep::with_simulator(&doc, fake).unwrap_err().starts_with("axes[0].steps: unknown field"));
+        assert!(Sweep::with_simulator(&doc, fake)
+            .unwrap_err()
+            .starts_with("axes[0].steps: unknown field"));
     }
 }

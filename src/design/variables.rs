@@ -59,7 +59,10 @@ impl VariableSet {
                 parse_real(document, base, &field)?
             };
             if set.variables.iter().any(|v| v.name() == variable.name()) {
-                return Err(format!("{field}.name: {:?} is used by another variable", variable.name()));
+                return Err(format!(
+                    "{field}.name: {:?} is used by another variable",
+                    variable.name()
+                ));
             }
             for pointer in &pointers {
                 if set.pointers.iter().flatten().any(|p| p == pointer) {
@@ -83,7 +86,11 @@ impl VariableSet {
     /// Writes the point `x` into `document`.
     pub fn apply(&self, x: &[f64], document: &mut Value) -> Result<(), String> {
         if x.len() != self.width() {
-            return Err(format!("a point has {} numbers, the variables need {}", x.len(), self.width()));
+            return Err(format!(
+                "a point has {} numbers, the variables need {}",
+                x.len(),
+                self.width()
+            ));
         }
         for (pointer, value) in self.pointers.iter().flatten().zip(x) {
             write_number(document, pointer, *value)?;
@@ -97,7 +104,10 @@ impl VariableSet {
         let mut offset = 0;
         for variable in &self.variables {
             let width = variable.width();
-            out.insert(variable.name().to_string(), named_value(variable, &x[offset..offset + width]));
+            out.insert(
+                variable.name().to_string(),
+                named_value(variable, &x[offset..offset + width]),
+            );
             offset += width;
         }
         out
@@ -109,7 +119,9 @@ impl VariableSet {
         for variable in &self.variables {
             match variable {
                 Variable::Real { min, max, .. } => x.push(0.5 * (min + max)),
-                Variable::Simplex { size, total, .. } => x.extend(std::iter::repeat(total / *size as f64).take(*size)),
+                Variable::Simplex { size, total, .. } => {
+                    x.extend(std::iter::repeat_n(total / *size as f64, *size))
+                }
             }
         }
         x
@@ -118,8 +130,12 @@ impl VariableSet {
     /// A design given by name (`{"M2": 0.3, "lengths": [1, 3, 1, 3]}`) as a flat point. Simplex
     /// entries are proportions, rescaled to the total, so fractions and lengths both work.
     pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, String> {
-        let object = named.as_object().ok_or_else(|| format!("{field}: must be an object of variable values"))?;
-        if let Some(unknown) = object.keys().find(|k| !self.variables.iter().any(|v| v.name() == k.as_str())) {
+        let object = named
+            .as_object()
+            .ok_or_else(|| format!("{field}: must be an object of variable values"))?;
+        if let Some(unknown) =
+            object.keys().find(|k| !self.variables.iter().any(|v| v.name() == k.as_str()))
+        {
             return Err(format!("{field}.{unknown}: no variable of that name"));
         }
         let mut x = Vec::with_capacity(self.width());
@@ -128,7 +144,9 @@ impl VariableSet {
             let value = object.get(name).ok_or_else(|| format!("{field}.{name}: missing"))?;
             match variable {
                 Variable::Real { min, max, .. } => {
-                    let v = value.as_f64().ok_or_else(|| format!("{field}.{name}: must be a number"))?;
+                    let v = value
+                        .as_f64()
+                        .ok_or_else(|| format!("{field}.{name}: must be a number"))?;
                     if !(*min..=*max).contains(&v) {
                         return Err(format!("{field}.{name}: {v} is outside [{min}, {max}]"));
                     }
@@ -138,13 +156,20 @@ impl VariableSet {
                     let shares: Vec<f64> = value
                         .as_array()
                         .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
-                        .ok_or_else(|| format!("{field}.{name}: must be a list of {size} numbers"))?;
+                        .ok_or_else(|| {
+                            format!("{field}.{name}: must be a list of {size} numbers")
+                        })?;
                     if shares.len() != *size {
-                        return Err(format!("{field}.{name}: has {} numbers, the simplex has {size}", shares.len()));
+                        return Err(format!(
+                            "{field}.{name}: has {} numbers, the simplex has {size}",
+                            shares.len()
+                        ));
                     }
                     let sum: f64 = shares.iter().sum();
                     if shares.iter().any(|s| !s.is_finite() || *s < 0.0) || sum <= 0.0 {
-                        return Err(format!("{field}.{name}: shares must be ≥ 0 with a positive sum"));
+                        return Err(format!(
+                            "{field}.{name}: shares must be ≥ 0 with a positive sum"
+                        ));
                     }
                     for (k, share) in shares.iter().enumerate() {
                         let fraction = share / sum;
@@ -162,10 +187,17 @@ impl VariableSet {
     }
 }
 
-fn parse_real(document: &Value, base: &Value, field: &str) -> Result<(Variable, Vec<String>), String> {
+fn parse_real(
+    document: &Value,
+    base: &Value,
+    field: &str,
+) -> Result<(Variable, Vec<String>), String> {
     let doc: RealDocument = deserialize(document, field)?;
     if !doc.min.is_finite() || !doc.max.is_finite() {
-        return Err(format!("{field}.min: bounds must be finite (got min {}, max {})", doc.min, doc.max));
+        return Err(format!(
+            "{field}.min: bounds must be finite (got min {}, max {})",
+            doc.min, doc.max
+        ));
     }
     if doc.max <= doc.min {
         return Err(format!("{field}.max: must be > min (got min {}, max {})", doc.min, doc.max));
@@ -174,7 +206,11 @@ fn parse_real(document: &Value, base: &Value, field: &str) -> Result<(Variable, 
     Ok((Variable::Real { name: doc.name, min: doc.min, max: doc.max }, vec![doc.path]))
 }
 
-fn parse_simplex(document: &Value, base: &Value, field: &str) -> Result<(Variable, Vec<String>), String> {
+fn parse_simplex(
+    document: &Value,
+    base: &Value,
+    field: &str,
+) -> Result<(Variable, Vec<String>), String> {
     let doc: SimplexDocument = deserialize(document, field)?;
     let size = doc.simplex.len();
     if size < 2 {
@@ -182,7 +218,8 @@ fn parse_simplex(document: &Value, base: &Value, field: &str) -> Result<(Variabl
     }
     let mut base_sum = 0.0;
     for (k, pointer) in doc.simplex.iter().enumerate() {
-        base_sum += resolve_number(base, pointer).map_err(|e| format!("{field}.simplex[{k}]: {e}"))?;
+        base_sum +=
+            resolve_number(base, pointer).map_err(|e| format!("{field}.simplex[{k}]: {e}"))?;
     }
     let total = doc.total.unwrap_or(base_sum);
     if !(total.is_finite() && total > 0.0) {
@@ -209,7 +246,10 @@ fn round_for_display(value: f64) -> f64 {
 }
 
 /// Deserialises `value` with errors prefixed by `field` and the path inside it.
-pub fn deserialize<T: serde::de::DeserializeOwned>(value: &Value, field: &str) -> Result<T, String> {
+pub fn deserialize<T: serde::de::DeserializeOwned>(
+    value: &Value,
+    field: &str,
+) -> Result<T, String> {
     serde_path_to_error::deserialize(value.clone()).map_err(|e| {
         let inner = e.path().to_string();
         let message = e.into_inner().to_string();
@@ -271,14 +311,23 @@ mod tests {
         assert_eq!(set.width(), 3);
         // The total defaults to the base's sum, 0.03.
         assert_eq!(set.centre(), vec![0.3, 0.015, 0.015]);
-        let x = set.point_from_named(&json!({"M": 0.5, "l": [1, 2]}), "algorithm.initial[0]").unwrap();
+        let x =
+            set.point_from_named(&json!({"M": 0.5, "l": [1, 2]}), "algorithm.initial[0]").unwrap();
         assert!((x[1] - 0.01).abs() < 1e-15 && (x[2] - 0.02).abs() < 1e-15, "{x:?}");
         let mut doc = base();
         set.apply(&[0.5, 0.005, 0.025], &mut doc).unwrap();
         assert_eq!(doc["beam"]["segments"][1]["length"], json!(0.025));
-        assert_eq!(doc["beam"]["segments"][0]["layers"][0]["magnetization"]["remanence"], json!(0.5));
-        assert_eq!(Value::Object(set.named(&[0.5, 0.005, 0.025])), json!({"M": 0.5, "l": [0.005, 0.025]}));
-        let err = set.point_from_named(&json!({"M": 0.9, "l": [1, 1]}), "algorithm.initial[1]").unwrap_err();
+        assert_eq!(
+            doc["beam"]["segments"][0]["layers"][0]["magnetization"]["remanence"],
+            json!(0.5)
+        );
+        assert_eq!(
+            Value::Object(set.named(&[0.5, 0.005, 0.025])),
+            json!({"M": 0.5, "l": [0.005, 0.025]})
+        );
+        let err = set
+            .point_from_named(&json!({"M": 0.9, "l": [1, 1]}), "algorithm.initial[1]")
+            .unwrap_err();
         assert_eq!(err, "algorithm.initial[1].M: 0.9 is outside [0, 0.6]");
         let err = set.point_from_named(&json!({"M": 0.1}), "algorithm.initial[0]").unwrap_err();
         assert_eq!(err, "algorithm.initial[0].l: missing");
@@ -287,7 +336,10 @@ mod tests {
     #[test]
     fn names_and_pointers_are_bound_once() {
         let p = "/beam/segments/0/length";
-        let docs = [json!({"name": "a", "path": p, "min": 0, "max": 1}), json!({"name": "b", "path": p, "min": 0, "max": 1})];
+        let docs = [
+            json!({"name": "a", "path": p, "min": 0, "max": 1}),
+            json!({"name": "b", "path": p, "min": 0, "max": 1}),
+        ];
         let err = VariableSet::parse(&docs, &base()).unwrap_err();
         assert!(err.starts_with("variables[1]: /beam/segments/0/length is already bound"), "{err}");
     }

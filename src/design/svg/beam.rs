@@ -37,13 +37,20 @@ pub fn render(pictures: &[BeamPicture], title: &str) -> String {
     // One scale for all cells, fitted to the box holding every shape and target.
     let mut bounds = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
     for picture in pictures {
-        let target = target_polyline(picture.document, beam_length(picture.document)).unwrap_or_default();
+        let target =
+            target_polyline(picture.document, beam_length(picture.document)).unwrap_or_default();
         for p in picture.shape.iter().chain(&target).chain(std::iter::once(&[0.0, 0.0])) {
-            bounds = [bounds[0].min(p[0]), bounds[1].max(p[0]), bounds[2].min(p[1]), bounds[3].max(p[1])];
+            bounds = [
+                bounds[0].min(p[0]),
+                bounds[1].max(p[0]),
+                bounds[2].min(p[1]),
+                bounds[3].max(p[1]),
+            ];
         }
     }
     let margin = 0.08 * length;
-    let (span_x, span_z) = (bounds[1] - bounds[0] + 2.0 * margin, bounds[3] - bounds[2] + 2.0 * margin);
+    let (span_x, span_z) =
+        (bounds[1] - bounds[0] + 2.0 * margin, bounds[3] - bounds[2] + 2.0 * margin);
     let scale = ((CELL_W - 40.0) / span_x).min((CELL_H - 70.0) / span_z);
     for (i, picture) in pictures.iter().enumerate() {
         let (row, col) = (i / PER_ROW, i % PER_ROW);
@@ -88,13 +95,19 @@ fn segments(document: &Value) -> Vec<SegmentView> {
                         .map(|layer| {
                             let material = layer["material"].as_str().map(|m| &materials[m]);
                             let remanence = layer["magnetization"]["remanence"].as_f64();
-                            let electro = material.is_some_and(|m| m.get("electrostriction").is_some());
+                            let electro =
+                                material.is_some_and(|m| m.get("electrostriction").is_some());
                             let color = match remanence {
-                                Some(b) => shade([200, 20, 20], 0.15 + 0.85 * (b / FULL_RED_REMANENCE)),
+                                Some(b) => {
+                                    shade([200, 20, 20], 0.15 + 0.85 * (b / FULL_RED_REMANENCE))
+                                }
                                 None if electro => "rgb(60,170,60)".to_string(),
                                 None => "rgb(60,110,200)".to_string(),
                             };
-                            LayerView { thickness: layer["thickness"].as_f64().unwrap_or(0.0), color }
+                            LayerView {
+                                thickness: layer["thickness"].as_f64().unwrap_or(0.0),
+                                color,
+                            }
                         })
                         .collect()
                 })
@@ -103,7 +116,13 @@ fn segments(document: &Value) -> Vec<SegmentView> {
         .collect()
 }
 
-fn draw_picture(svg: &mut Svg, picture: &BeamPicture, origin: [f64; 2], scale: f64, common_length: f64) {
+fn draw_picture(
+    svg: &mut Svg,
+    picture: &BeamPicture,
+    origin: [f64; 2],
+    scale: f64,
+    common_length: f64,
+) {
     let to_screen = |p: [f64; 2]| [origin[0] + p[0] * scale, origin[1] - p[1] * scale];
     // The clamp.
     svg.rect([origin[0] - 8.0, origin[1] - 14.0], [8.0, 28.0], "#bbb", "#555");
@@ -111,7 +130,11 @@ fn draw_picture(svg: &mut Svg, picture: &BeamPicture, origin: [f64; 2], scale: f
     let length: f64 = views.iter().map(|s| s.length).sum();
     let shape = picture.shape;
     if shape.len() >= 2 && length > 0.0 {
-        let thinnest = views.iter().flat_map(|s| s.layers.iter().map(|l| l.thickness)).filter(|t| *t > 0.0).fold(f64::INFINITY, f64::min);
+        let thinnest = views
+            .iter()
+            .flat_map(|s| s.layers.iter().map(|l| l.thickness))
+            .filter(|t| *t > 0.0)
+            .fold(f64::INFINITY, f64::min);
         // Band widths grow with the cube root of the thickness: a 520 µm patch reads as a patch,
         // a 30 µm film stays visible.
         let band = |t: f64| 0.008 * common_length * scale * (t / thinnest).cbrt();
@@ -195,7 +218,12 @@ mod tests {
     fn draws_one_band_per_layer_per_segment_and_the_target() {
         let doc = document();
         let shape: Vec<[f64; 2]> = (0..=30).map(|k| [k as f64 * 0.001, 0.0]).collect();
-        let picture = BeamPicture { title: "design".into(), caption: "f_shape 0.3".into(), document: &doc, shape: &shape };
+        let picture = BeamPicture {
+            title: "design".into(),
+            caption: "f_shape 0.3".into(),
+            document: &doc,
+            shape: &shape,
+        };
         let out = render(&[picture], "shapes");
         assert_eq!(out.matches("<polyline").count(), 4 + 1);
         assert!(out.contains("rgb(60,170,60)") && out.contains("rgb(60,110,200)"));

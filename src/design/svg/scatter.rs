@@ -47,7 +47,8 @@ pub fn render(panels: &[Panel], title: &str) -> String {
 }
 
 fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
-    let all: Vec<[f64; 2]> = panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+    let all: Vec<[f64; 2]> =
+        panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
     let x_axis = Scale::fit(all.iter().map(|p| p[0]), left + MARGIN_L, left + PANEL_W - 20.0);
     let y_axis = Scale::fit(all.iter().map(|p| p[1]), PANEL_H - MARGIN_B + 30.0, MARGIN_T);
     let (x0, x1) = (left + MARGIN_L, left + PANEL_W - 20.0);
@@ -63,8 +64,10 @@ fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
         svg.line([x0 - 5.0, y], [x0, y], "#444", 1.0);
         svg.text([x0 - 8.0, y + 4.0], &text, 11.0, "end", 0.0);
     }
-    let x_label = if x_axis.log { format!("{} (log)", panel.x_label) } else { panel.x_label.clone() };
-    let y_label = if y_axis.log { format!("{} (log)", panel.y_label) } else { panel.y_label.clone() };
+    let x_label =
+        if x_axis.log { format!("{} (log)", panel.x_label) } else { panel.x_label.clone() };
+    let y_label =
+        if y_axis.log { format!("{} (log)", panel.y_label) } else { panel.y_label.clone() };
     svg.text([(x0 + x1) / 2.0, y0 + 38.0], &x_label, 13.0, "middle", 0.0);
     svg.text([left + 16.0, (y0 + y1) / 2.0], &y_label, 13.0, "middle", -90.0);
     for series in &panel.series {
@@ -88,7 +91,9 @@ struct Scale {
 impl Scale {
     fn fit(values: impl Iterator<Item = f64>, from: f64, to: f64) -> Self {
         let finite: Vec<f64> = values.filter(|v| v.is_finite()).collect();
-        let (mut lo, mut hi) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let (mut lo, mut hi) = finite
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
         if finite.is_empty() {
             (lo, hi) = (0.0, 1.0);
         }
@@ -110,7 +115,9 @@ impl Scale {
     /// Tick values with their labels.
     fn ticks(&self) -> Vec<(f64, String)> {
         if self.log {
-            return (self.lo as i32..=self.hi as i32).map(|e| (10f64.powi(e), format!("1e{e}"))).collect();
+            return (self.lo as i32..=self.hi as i32)
+                .map(|e| (10f64.powi(e), format!("1e{e}")))
+                .collect();
         }
         let step = nice_step((self.hi - self.lo) / 5.0);
         let mut ticks = Vec::new();
@@ -140,9 +147,9 @@ fn nice_step(raw: f64) -> f64 {
 
 fn format_tick(value: f64, step: f64) -> String {
     let value = if value.abs() < step * 1e-9 { 0.0 } else { value };
-    if step >= 1.0 && step < 1e5 {
+    if (1.0..1e5).contains(&step) {
         format!("{value:.0}")
-    } else if step >= 1e-3 && step < 1.0 {
+    } else if (1e-3..1.0).contains(&step) {
         let digits = (-step.log10()).ceil() as usize;
         format!("{value:.digits$}")
     } else {
@@ -173,7 +180,11 @@ mod tests {
             color: color.into(),
             points: vec![([1.0, 2.0], "a".into()), ([f64::NAN, 1.0], "skipped".into())],
         };
-        let panel = Panel { x_label: "f_cost".into(), y_label: "f_shape".into(), series: vec![series("U=0", "red"), series("U=1", "blue")] };
+        let panel = Panel {
+            x_label: "f_cost".into(),
+            y_label: "f_shape".into(),
+            series: vec![series("U=0", "red"), series("U=1", "blue")],
+        };
         let out = render(&[panel], "front");
         assert_eq!(out.matches("<circle").count(), 2 + 2, "two points and two legend markers");
         assert!(out.contains(">U=1</text>"));

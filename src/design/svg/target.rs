@@ -7,18 +7,27 @@ use serde_json::Value;
 /// The target polyline of the first shape objective in `document`, for a beam of `length`.
 pub fn target_polyline(document: &Value, length: f64) -> Option<Vec<[f64; 2]>> {
     let objectives = document.get("objectives")?.as_array()?;
-    let spec = objectives.iter().find(|o| o.get("kind").and_then(Value::as_str) == Some("shape"))?;
+    let spec =
+        objectives.iter().find(|o| o.get("kind").and_then(Value::as_str) == Some("shape"))?;
     let target = spec.get("target")?;
     let panels: Vec<(f64, f64)> = match target {
-        Value::String(name) if name == "m-shape" => vec![(0.25, 60.0), (0.25, -60.0), (0.25, 60.0), (0.25, -60.0)],
-        Value::String(name) if name == "ramp" => vec![(1.0 / 3.0, 0.0), (1.0 / 3.0, 45.0), (1.0 / 3.0, 0.0)],
+        Value::String(name) if name == "m-shape" => {
+            vec![(0.25, 60.0), (0.25, -60.0), (0.25, 60.0), (0.25, -60.0)]
+        }
+        Value::String(name) if name == "ramp" => {
+            vec![(1.0 / 3.0, 0.0), (1.0 / 3.0, 45.0), (1.0 / 3.0, 0.0)]
+        }
         Value::Object(map) if map.contains_key("panels") => map["panels"]
             .as_array()?
             .iter()
             .map(|p| Some((p.get(0)?.as_f64()?, p.get(1)?.as_f64()?)))
             .collect::<Option<_>>()?,
         Value::Object(map) if map.contains_key("points") => {
-            return map["points"].as_array()?.iter().map(|p| Some([p.get(0)?.as_f64()?, p.get(1)?.as_f64()?])).collect();
+            return map["points"]
+                .as_array()?
+                .iter()
+                .map(|p| Some([p.get(0)?.as_f64()?, p.get(1)?.as_f64()?]))
+                .collect();
         }
         _ => return None,
     };
@@ -47,7 +56,9 @@ mod tests {
 
     #[test]
     fn ramp_and_custom_targets() {
-        let ramp = target_polyline(&json!({"objectives": [{"kind": "shape", "target": "ramp"}]}), 0.03).unwrap();
+        let ramp =
+            target_polyline(&json!({"objectives": [{"kind": "shape", "target": "ramp"}]}), 0.03)
+                .unwrap();
         assert!((ramp[3][1] - 0.01 * 45f64.to_radians().sin()).abs() < 1e-12);
         let doc = json!({"objectives": [{"kind": "shape", "target": {"points": [[0, 0], [0.01, 0.01]]}}]});
         assert_eq!(target_polyline(&doc, 0.03).unwrap(), vec![[0.0, 0.0], [0.01, 0.01]]);

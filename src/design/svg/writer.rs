@@ -32,8 +32,10 @@ impl Svg {
         if points.len() < 2 {
             return;
         }
-        let coords: Vec<String> = points.iter().map(|p| format!("{},{}", n(p[0]), n(p[1]))).collect();
-        let dash = if dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{dash}""#) };
+        let coords: Vec<String> =
+            points.iter().map(|p| format!("{},{}", n(p[0]), n(p[1]))).collect();
+        let dash =
+            if dash.is_empty() { String::new() } else { format!(r#" stroke-dasharray="{dash}""#) };
         let _ = writeln!(
             self.body,
             r#"<polyline points="{}" fill="none" stroke="{stroke}" stroke-width="{}" stroke-linejoin="round"{dash}/>"#,
@@ -43,7 +45,13 @@ impl Svg {
     }
 
     pub fn circle(&mut self, centre: [f64; 2], radius: f64, fill: &str, title: &str) {
-        let _ = write!(self.body, r#"<circle cx="{}" cy="{}" r="{}" fill="{fill}""#, n(centre[0]), n(centre[1]), n(radius));
+        let _ = write!(
+            self.body,
+            r#"<circle cx="{}" cy="{}" r="{}" fill="{fill}""#,
+            n(centre[0]),
+            n(centre[1]),
+            n(radius)
+        );
         if title.is_empty() {
             self.body.push_str("/>\n");
         } else {
@@ -99,8 +107,10 @@ pub fn shade(full: [u8; 3], t: f64) -> String {
 }
 
 /// Ten distinguishable colours for categories.
-pub const PALETTE: [&str; 10] =
-    ["#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"];
+pub const PALETTE: [&str; 10] = [
+    "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+    "#bcbd22", "#17becf",
+];
 
 fn n(value: f64) -> String {
     let rounded = (value * 100.0).round() / 100.0;
@@ -125,8 +135,11 @@ mod tests {
         svg.polyline(&[[0.0, 0.0], [10.5, 3.333]], "red", 1.0, "4 2");
         svg.text([5.0, 5.0], "f < 1 & g", 10.0, "middle", 0.0);
         let out = svg.finish();
-        assert!(out.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"100\" height=\"50\""));
-        assert!(out.contains(r#"points="0,0 10.5,3.33""#) && out.contains("stroke-dasharray=\"4 2\""));
+        assert!(out
+            .starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"100\" height=\"50\""));
+        assert!(
+            out.contains(r#"points="0,0 10.5,3.33""#) && out.contains("stroke-dasharray=\"4 2\"")
+        );
         assert!(out.contains("f &lt; 1 &amp; g"));
         assert!(out.trim_end().ends_with("</svg>"));
     }
