@@ -148,7 +148,10 @@ fn soft_hinge_folding_under_huge_compression_agrees_across_resolutions() {
         clamp_angle: 0.0,
         segments: vec![
             Segment { length: 0.0005, layers: vec![layer(1e-5)] },
-            Segment { length: 0.006_368_137_267_978_16, layers: vec![layer(2.533_862_704_333_83e-4)] },
+            Segment {
+                length: 0.006_368_137_267_978_16,
+                layers: vec![layer(2.533_862_704_333_83e-4)],
+            },
         ],
     };
     let mut scene = scene();
