@@ -85,22 +85,16 @@ struct Converged {
 
 impl<'c> Path<'c> {
     fn new(mesh: Mesh, sections: Vec<Section>, config: &'c SolverConfig, started: Instant) -> Self {
-        let quadrature_points = mesh.quadrature_points();
-        let stiffness: Vec<f64> =
-            mesh.elements.iter().map(|e| sections[e.segment].bending_stiffness).collect();
-        let max_ei = stiffness.iter().copied().fold(0.0, f64::max);
-        let min_h = mesh.elements.iter().map(|e| e.length).fold(f64::INFINITY, f64::min);
-        let assembly = mesh.new_assembly();
-        Self {
-            moment_scale: max_ei / mesh.length,
-            stiffness_scale: max_ei / min_h,
+        let mut path = Self {
+            moment_scale: 0.0,
+            stiffness_scale: 0.0,
+            assembly: mesh.new_assembly(),
             mesh,
             sections,
-            quadrature_points,
-            stiffness,
+            quadrature_points: Vec::new(),
+            stiffness: Vec::new(),
             config,
             started,
-            assembly,
             factor: Ldlt::empty(),
             loads: LoadState::default(),
             newton_iterations: 0,
@@ -110,7 +104,9 @@ impl<'c> Path<'c> {
             increments: 0,
             events: Vec::new(),
             steps: Vec::new(),
-        }
+        };
+        path.install_mesh();
+        path
     }
 
     fn context(&self) -> Context<'_> {
@@ -244,10 +240,8 @@ impl<'c> Path<'c> {
         theta: &mut Vec<f64>,
     ) -> Result<(), SolveError> {
         for _ in 0..MAX_REFINEMENTS {
-            let (estimate, mut flagged) = self.moment_jumps(theta);
+            let (estimate, flagged) = self.moment_jumps(theta);
             self.discretisation_error = estimate;
-            flagged.sort_unstable();
-            flagged.dedup();
             if flagged.is_empty()
                 || self.mesh.node_count() + flagged.len() * self.mesh.degree > MAX_REFINED_NODES
             {
@@ -289,6 +283,7 @@ impl<'c> Path<'c> {
         let min_h = self.mesh.elements.iter().map(|e| e.length).fold(f64::INFINITY, f64::min);
         let max_ei = self.stiffness.iter().copied().fold(0.0, f64::max);
         self.stiffness_scale = max_ei / min_h;
+        self.moment_scale = max_ei / self.mesh.length;
         self.assembly = self.mesh.new_assembly();
     }
 
