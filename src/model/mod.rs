@@ -5,6 +5,7 @@
 //! equilibrium path; [`objectives`] evaluates the shape, cost and work objectives on the solution;
 //! [`simulate`] glues the three into the result document.
 
+pub mod accuracy;
 pub mod banded;
 pub mod beam;
 pub mod config;
