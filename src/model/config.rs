@@ -60,7 +60,11 @@ pub struct SolverConfig {
 impl SolverConfig {
     /// Named presets: `fast`, `balanced` (the default) and `accurate`.
     pub fn preset(name: &str) -> Option<Self> {
-        // Chosen from `beamopt study accuracy` (README, "Accuracy and time").
+        // Chosen from `beamopt study accuracy` (docs/accuracy.md). On the case study: fast
+        // (cubic, one element per segment) 6.5e-5·L at about half balanced's time, and faster
+        // and 11× more accurate than quadratic elements at 16; balanced 2.1e-7·L; accurate
+        // 1.6e-11·L: 64 elements gave only 9.0e-10·L here and 6–8e-9·L on other length
+        // distributions and on the ramp case. The Newton tolerance changes no error beyond 1e-6.
         let balanced = Self {
             method: Method::FemP3,
             elements: 16,
@@ -72,11 +76,9 @@ impl SolverConfig {
             record_steps: false,
         };
         match name {
-            "fast" => {
-                Some(Self { method: Method::FemP2, elements: 16, tolerance: 1e-6, ..balanced })
-            }
+            "fast" => Some(Self { elements: 8, tolerance: 1e-6, ..balanced }),
             "balanced" => Some(balanced),
-            "accurate" => Some(Self { elements: 64, tolerance: 1e-10, ..balanced }),
+            "accurate" => Some(Self { elements: 128, tolerance: 1e-10, ..balanced }),
             _ => None,
         }
     }
