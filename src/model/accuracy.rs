@@ -158,8 +158,17 @@ impl Subject {
         self.beam.segments.iter().map(|s| s.length).sum()
     }
 
+    /// A grid cell: the mesh is fixed (no adaptive refinement), so that each row measures one
+    /// discretisation at one resolution; the presets rows use the presets as they are.
     fn config(&self, method: Method, elements: usize, tolerance: f64) -> SolverConfig {
-        SolverConfig { method, elements, tolerance, record_steps: false, ..self.base.clone() }
+        SolverConfig {
+            method,
+            elements,
+            tolerance,
+            refine_tolerance: 0.0,
+            record_steps: false,
+            ..self.base.clone()
+        }
     }
 
     fn shape_samples(&self) -> Vec<f64> {
@@ -421,7 +430,10 @@ pub fn measure_preset(
     reference: &Reference,
     timing: Timing,
 ) -> Row {
-    let config = subject.config(preset.method, preset.elements, preset.tolerance);
+    let config = SolverConfig {
+        refine_tolerance: preset.refine_tolerance,
+        ..subject.config(preset.method, preset.elements, preset.tolerance)
+    };
     measure(subject, &config, reference, timing)
 }
 

@@ -73,7 +73,7 @@ impl SolverConfig {
         let balanced = Self {
             method: Method::FemP3,
             elements: 16,
-            tolerance: 1e-8,
+            tolerance: 1e-6,
             max_iterations: 30,
             max_step_angle: 0.6,
             max_halvings: 12,
@@ -82,7 +82,9 @@ impl SolverConfig {
             record_steps: false,
         };
         match name {
-            "fast" => Some(Self { elements: 8, tolerance: 1e-6, ..balanced }),
+            "fast" => {
+                Some(Self { elements: 8, tolerance: 1e-4, refine_tolerance: 5e-2, ..balanced })
+            }
             "balanced" => Some(balanced),
             "accurate" => {
                 Some(Self { elements: 128, tolerance: 1e-10, refine_tolerance: 1e-4, ..balanced })

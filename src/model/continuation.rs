@@ -31,20 +31,35 @@ pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solut
     let started = Instant::now();
     let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
     let lengths: Vec<f64> = beam.segments.iter().map(|s| s.length).collect();
-    let fine = Mesh::new(config.method.degree(), config.elements, &lengths, beam.clamp_angle);
+    let density = mesh_density(&sections);
+    let fine =
+        Mesh::new(config.method.degree(), config.elements, &lengths, &density, beam.clamp_angle);
     let fine_points = fine.quadrature_points();
     let probe = Context { mesh: &fine, sections: &sections, quadrature_points: &fine_points };
     let closed_form =
         !effects::effects_of(beam, scene, &probe)?.iter().any(|e| e.depends_on_shape());
     // Without shape-dependent effects θ' = K_e + M_tip/EI is constant per segment: one linear
     // element per segment holds the exact solution.
-    let mesh = if closed_form { Mesh::new(1, 0, &lengths, beam.clamp_angle) } else { fine };
+    let mesh =
+        if closed_form { Mesh::new(1, 0, &lengths, &density, beam.clamp_angle) } else { fine };
     let path = Path::new(mesh, sections, config, started);
     let effects = {
         let context = path.context();
         effects::effects_of(beam, scene, &context)?
     };
     path.run(beam, scene, effects, closed_form)
+}
+
+/// Grading of the initial mesh towards flexible segments. Measured on case-study designs (P3, 16
+/// elements): 0 leaves 2.1e-6·L tip error at Υ = 1/3, 0.25 brings all three tested length
+/// distributions to ≤ 2.9e-7·L at the same node count; 0.5 is no better.
+const MESH_GRADING: f64 = 0.25;
+
+/// Elements per unit length of each segment, relative: flexible segments (the creases) carry the
+/// curvature, so they get more, as (EI_max / EI)^MESH_GRADING.
+fn mesh_density(sections: &[Section]) -> Vec<f64> {
+    let stiffest = sections.iter().map(|s| s.bending_stiffness).fold(0.0, f64::max);
+    sections.iter().map(|s| (stiffest / s.bending_stiffness).powf(MESH_GRADING)).collect()
 }
 
 /// Most refinement rounds at the end of one stage.

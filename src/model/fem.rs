@@ -136,16 +136,24 @@ impl ReferenceBasis {
 
 impl Mesh {
     /// Distributes about `elements` elements over the non-empty segments in proportion to their
-    /// length, at least one per segment, so that nodes fall on every segment boundary.
-    pub fn new(degree: usize, elements: usize, segment_lengths: &[f64], clamp_angle: f64) -> Self {
+    /// length times `density` (one weight per segment), at least one per segment, so that nodes
+    /// fall on every segment boundary.
+    pub fn new(
+        degree: usize,
+        elements: usize,
+        segment_lengths: &[f64],
+        density: &[f64],
+        clamp_angle: f64,
+    ) -> Self {
         let length: f64 = segment_lengths.iter().sum();
+        let weighted: f64 = segment_lengths.iter().zip(density).map(|(l, d)| l * d).sum();
         let mut list = Vec::new();
         let mut start = 0.0;
-        for (segment, &l) in segment_lengths.iter().enumerate() {
+        for (segment, (&l, &d)) in segment_lengths.iter().zip(density).enumerate() {
             if l <= 0.0 {
                 continue;
             }
-            let count = ((elements as f64 * l / length).round() as usize).max(1);
+            let count = ((elements as f64 * l * d / weighted).round() as usize).max(1);
             let h = l / count as f64;
             for k in 0..count {
                 list.push(Element { segment, start: start + k as f64 * h, length: h });
@@ -485,7 +493,7 @@ mod tests {
 
     #[test]
     fn mesh_puts_nodes_on_segment_boundaries_and_skips_empty_segments() {
-        let mesh = Mesh::new(2, 10, &[0.3, 0.0, 0.7], 0.0);
+        let mesh = Mesh::new(2, 10, &[0.3, 0.0, 0.7], &[1.0; 3], 0.0);
         assert!(mesh.elements.iter().all(|e| e.segment != 1));
         let nodes = mesh.node_positions();
         assert!(nodes.iter().any(|&s| (s - 0.3).abs() < 1e-15));
