@@ -2,7 +2,6 @@
 //! — closed form; magnetic only; the full case study), and each preset on the case study.
 use beamopt::model::config::SolverConfig;
 use beamopt::model::reference::CaseStudy;
-use beamopt::model::scene::Scene;
 use beamopt::model::solve::solve;
 use criterion::{criterion_group, criterion_main, Criterion};
 
@@ -10,9 +9,7 @@ fn scenes(c: &mut Criterion) {
     let case = CaseStudy::default();
     let beam = case.beam();
     let full = case.scene();
-    let electric =
-        Scene { magnetic_field: Default::default(), tip_force: [0.0, 0.0], ..full.clone() };
-    let magnetic = Scene { electric_field: 0.0, tip_force: [0.0, 0.0], ..full.clone() };
+    let (electric, magnetic) = (case.electric_only_scene(), case.magnetic_only_scene());
     let config = SolverConfig::default();
     let mut group = c.benchmark_group("effects");
     for (name, scene) in

@@ -5,7 +5,6 @@ use std::time::Instant;
 
 use beamopt::model::config::SolverConfig;
 use beamopt::model::reference::CaseStudy;
-use beamopt::model::scene::Scene;
 use beamopt::model::solve::solve;
 use serde::Serialize;
 
@@ -42,9 +41,7 @@ pub fn run(args: Args) -> Result<(), String> {
     let case = CaseStudy::default();
     let beam = case.beam();
     let full = case.scene();
-    let electric =
-        Scene { magnetic_field: Default::default(), tip_force: [0.0, 0.0], ..full.clone() };
-    let magnetic = Scene { electric_field: 0.0, tip_force: [0.0, 0.0], ..full.clone() };
+    let (electric, magnetic) = (case.electric_only_scene(), case.magnetic_only_scene());
     let reference_config = SolverConfig {
         elements: 512,
         tolerance: 1e-12,

@@ -407,6 +407,18 @@ impl Mesh {
         out
     }
 
+    /// Moves `element` forward to the element holding arc length `s` (clamped into [0, L]) and
+    /// returns the clamped `s`: lookups at ascending arc lengths cost O(elements) in all.
+    fn advance_to(&self, element: &mut usize, s: f64) -> f64 {
+        let s = s.clamp(0.0, self.length);
+        while *element + 1 < self.elements.len()
+            && self.elements[*element].start + self.elements[*element].length < s
+        {
+            *element += 1;
+        }
+        s
+    }
+
     /// Angles θ(s) at ascending arc lengths `s`.
     pub fn angles_at(&self, theta: &[f64], s: &[f64]) -> Vec<f64> {
         let mut values = vec![0.0; self.degree + 1];
@@ -414,12 +426,7 @@ impl Mesh {
         let mut e = 0;
         s.iter()
             .map(|&target| {
-                let target = target.clamp(0.0, self.length);
-                while e + 1 < self.elements.len()
-                    && self.elements[e].start + self.elements[e].length < target
-                {
-                    e += 1;
-                }
+                let target = self.advance_to(&mut e, target);
                 self.angle_in(theta, e, target, &mut values, &mut slopes)
             })
             .collect()
@@ -436,12 +443,7 @@ impl Mesh {
         let mut e = 0;
         s.iter()
             .map(|&target| {
-                let target = target.clamp(0.0, self.length);
-                while e + 1 < self.elements.len()
-                    && self.elements[e].start + self.elements[e].length < target
-                {
-                    e += 1;
-                }
+                let target = self.advance_to(&mut e, target);
                 let el = self.elements[e];
                 let xi = ((target - el.start) / el.length).clamp(0.0, 1.0);
                 lagrange(p, xi, &mut values, &mut slopes);

@@ -83,6 +83,17 @@ impl CaseStudy {
         Beam { width: 0.01, clamp_angle: 0.0, segments }
     }
 
+    /// The case-study scene with the electric field alone (no shape-dependent effect: a closed
+    /// form).
+    pub fn electric_only_scene(&self) -> Scene {
+        Scene { magnetic_field: MagneticField::default(), tip_force: [0.0, 0.0], ..self.scene() }
+    }
+
+    /// The case-study scene with the magnetic field alone.
+    pub fn magnetic_only_scene(&self) -> Scene {
+        Scene { electric_field: 0.0, tip_force: [0.0, 0.0], ..self.scene() }
+    }
+
     pub fn scene(&self) -> Scene {
         Scene {
             magnetic_field: MagneticField {
@@ -133,6 +144,17 @@ impl TipLoadElastica {
                 }],
             }],
         }
+    }
+
+    /// The case-study scene with the electric field alone (no shape-dependent effect: a closed
+    /// form).
+    pub fn electric_only_scene(&self) -> Scene {
+        Scene { magnetic_field: MagneticField::default(), tip_force: [0.0, 0.0], ..self.scene() }
+    }
+
+    /// The case-study scene with the magnetic field alone.
+    pub fn magnetic_only_scene(&self) -> Scene {
+        Scene { electric_field: 0.0, tip_force: [0.0, 0.0], ..self.scene() }
     }
 
     pub fn scene(&self) -> Scene {
