@@ -171,3 +171,13 @@ fn soft_hinge_folding_under_huge_compression_agrees_across_resolutions() {
         assert!((tip.x - tips[0].x).abs() < 1e-9 && (tip.z - tips[0].z).abs() < 1e-9);
     }
 }
+
+#[test]
+fn a_curl_beyond_double_precision_is_a_typed_error_not_noise() {
+    let beam = uniform_beam(0.01, 1e-9);
+    let mut scene = scene();
+    scene.tip_moment = 1e9;
+    let error = solve(&beam, &scene, &config(Method::FemP2, 8)).unwrap_err();
+    assert_eq!(error.stage, 0);
+    assert!(error.reason.contains("double precision"), "{error}");
+}

@@ -62,6 +62,9 @@ fn mesh_density(sections: &[Section]) -> Vec<f64> {
     sections.iter().map(|s| (stiffest / s.bending_stiffness).powf(MESH_GRADING)).collect()
 }
 
+/// Largest |θ| (rad) of an answer: beyond it an angle's rounding error exceeds 1e-10 rad.
+const MAX_ANGLE: f64 = 1e6;
+
 /// Most refinement rounds at the end of one stage.
 const MAX_REFINEMENTS: usize = 12;
 /// Refinement stops growing the mesh beyond this many nodes.
@@ -88,6 +91,8 @@ struct Path<'c> {
     /// Last estimate of the relative moment jump between elements (`moment_jumps`).
     discretisation_error: f64,
     increments: usize,
+    /// The stage being (or last) solved, for errors raised after the path.
+    last_stage: usize,
     events: Vec<Event>,
     steps: Vec<StepRecord>,
 }
@@ -117,6 +122,7 @@ impl<'c> Path<'c> {
             refinements: 0,
             discretisation_error: 0.0,
             increments: 0,
+            last_stage: 0,
             events: Vec::new(),
             steps: Vec::new(),
         };
@@ -166,6 +172,7 @@ impl<'c> Path<'c> {
                 }
                 continue;
             }
+            self.last_stage = stage_index;
             let start: Vec<f64> = active.iter().map(|&i| levels[i]).collect();
             let level_at = |fraction: f64, levels: &mut [f64; 5]| {
                 for (&i, &s) in active.iter().zip(&start) {
@@ -650,6 +657,18 @@ impl<'c> Path<'c> {
         preload_tip: Option<[f64; 2]>,
         closed_form: bool,
     ) -> Result<Solution, SolveError> {
+        let largest = theta.iter().fold(0.0f64, |m, t| m.max(t.abs()));
+        if !(largest <= MAX_ANGLE) {
+            return Err(SolveError {
+                kind: SolveErrorKind::NonFinite,
+                stage: self.last_stage,
+                fraction: 1.0,
+                reason: format!(
+                    "the beam turns through {largest:.3e} rad: beyond {MAX_ANGLE:.0e} rad double \
+                     precision cannot place the shape (check the loads and stiffnesses)"
+                ),
+            });
+        }
         let (max_residual, stable) = if closed_form {
             (0.0, true)
         } else {
