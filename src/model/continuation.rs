@@ -658,7 +658,7 @@ impl<'c> Path<'c> {
         closed_form: bool,
     ) -> Result<Solution, SolveError> {
         let largest = theta.iter().fold(0.0f64, |m, t| m.max(t.abs()));
-        if !(largest <= MAX_ANGLE) {
+        if theta.iter().any(|t| !t.is_finite()) || largest > MAX_ANGLE {
             return Err(SolveError {
                 kind: SolveErrorKind::NonFinite,
                 stage: self.last_stage,
