@@ -225,6 +225,10 @@ pub struct SolverDocument {
     pub max_halvings: Option<usize>,
     #[serde(default)]
     pub time_limit_ms: Option<u64>,
+    /// Largest accepted jump of the bending moment between elements (relative); 0 disables
+    /// adaptive refinement.
+    #[serde(default)]
+    pub refine_tolerance: Option<f64>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
@@ -584,6 +588,10 @@ impl SolverDocument {
             }
             config.time_limit_ms = time_limit_ms;
         }
+        if let Some(refine_tolerance) = self.refine_tolerance {
+            config.refine_tolerance =
+                check_non_negative("solver.refine_tolerance", refine_tolerance)?;
+        }
         Ok(config)
     }
 }
@@ -940,6 +948,25 @@ mod tests {
         assert_eq!(config.tolerance, fast.tolerance);
         let config = Simulation::from_json(&without("/solver")).expect("valid").solver;
         assert_eq!(config, SolverConfig::default());
+    }
+
+    #[test]
+    fn refine_tolerance_override() {
+        let solver = |v: Value| with("/solver", v);
+        fails(&solver(json!({"refine_tolerance": -1e-3})), "solver.refine_tolerance", "≥ 0");
+        let config = |v: Value| Simulation::from_json(&solver(v)).expect("valid").solver;
+        let accurate = SolverConfig::preset("accurate").expect("preset");
+        assert_eq!(
+            config(json!({"preset": "accurate"})).refine_tolerance,
+            accurate.refine_tolerance
+        );
+        assert_eq!(
+            config(json!({"preset": "accurate", "refine_tolerance": 0.0})).refine_tolerance,
+            0.0
+        );
+        assert_eq!(config(json!({"refine_tolerance": 2e-3})).refine_tolerance, 2e-3);
+        let check = SolverDocument { refine_tolerance: Some(f64::NAN), ..Default::default() };
+        assert_eq!(check.validate().expect_err("NaN").path, "solver.refine_tolerance");
     }
 
     #[test]
