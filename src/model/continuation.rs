@@ -669,6 +669,10 @@ impl<'c> Path<'c> {
                 ),
             });
         }
+        if !closed_form {
+            // Reported whether or not refinement is on.
+            self.discretisation_error = self.moment_jumps(&theta).0;
+        }
         let (max_residual, stable) = if closed_form {
             (0.0, true)
         } else {
