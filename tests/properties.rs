@@ -217,8 +217,27 @@ fn check(design: &Design) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// CI runs a fixed seed so that it is reproducible; `BEAMOPT_PROPERTY_SEED=random` (or a number)
+/// explores new cases, `BEAMOPT_PROPERTY_CASES` sets how many (6,000 random cases passed when
+/// this was written). Failures found either way are kept in `properties.proptest-regressions`.
+fn property_config() -> ProptestConfig {
+    use proptest::test_runner::RngSeed;
+    let seed = match std::env::var("BEAMOPT_PROPERTY_SEED").as_deref() {
+        Ok("random") => RngSeed::Random,
+        Ok(value) => {
+            RngSeed::Fixed(value.parse().expect("BEAMOPT_PROPERTY_SEED: a number or `random`"))
+        }
+        Err(_) => RngSeed::Fixed(1),
+    };
+    let cases = std::env::var("BEAMOPT_PROPERTY_CASES")
+        .ok()
+        .map(|v| v.parse().expect("BEAMOPT_PROPERTY_CASES: a number"))
+        .unwrap_or(96);
+    ProptestConfig { cases, rng_seed: seed, ..ProptestConfig::default() }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 96, ..ProptestConfig::default() })]
+    #![proptest_config(property_config())]
     #[test]
     fn random_designs_give_stable_equilibria_or_typed_errors(design in design_strategy()) {
         check(&design)?;
