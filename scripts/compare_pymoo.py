@@ -8,6 +8,12 @@ final hypervolume (reference point 1.1 in every objective) and the time per gene
 evaluation.
 
     python3 scripts/compare_pymoo.py [--seeds 10] [--generations 250] [--population 100] [--problems zdt1,...]
+                                     [--save runs.json] [--reuse-pymoo runs.json]
+
+`--save` writes every run of both tools; `--reuse-pymoo` takes pymoo's runs from such a file
+(same population and generations; pymoo is the slow side) instead of running pymoo again. The
+table also gives the Mann-Whitney U test's two-sided p-value of the hypervolumes
+(normal approximation), to tell a real difference from seed noise.
 
 Overhead, both sides, is (total run time - time inside the problem's evaluation) / generations, on
 one core: beamopt runs with one evaluation thread; pymoo's `_evaluate` is wrapped with a timer.
@@ -100,6 +106,25 @@ def run_pymoo(name, n_var, n_obj, args):
     return runs
 
 
+def mann_whitney_p(a, b):
+    """Two-sided p-value of the Mann-Whitney U test (normal approximation, ties averaged)."""
+    pooled = sorted([(v, 0) for v in a] + [(v, 1) for v in b])
+    ranks = [0.0] * len(pooled)
+    i = 0
+    while i < len(pooled):
+        j = i
+        while j + 1 < len(pooled) and pooled[j + 1][0] == pooled[i][0]:
+            j += 1
+        for k in range(i, j + 1):
+            ranks[k] = (i + j) / 2 + 1
+        i = j + 1
+    n1, n2 = len(a), len(b)
+    u = sum(r for r, (_, side) in zip(ranks, pooled) if side == 0) - n1 * (n1 + 1) / 2
+    sigma = (n1 * n2 * (n1 + n2 + 1) / 12) ** 0.5
+    z = (u - n1 * n2 / 2) / sigma if sigma > 0 else 0.0
+    return statistics.NormalDist().cdf(-abs(z)) * 2
+
+
 def summary(runs, key):
     values = sorted(r[key] for r in runs)
     return statistics.median(values), values[0], values[-1]
@@ -111,31 +136,50 @@ def main():
     parser.add_argument("--generations", type=int, default=250)
     parser.add_argument("--population", type=int, default=100)
     parser.add_argument("--problems", default=",".join(PROBLEMS))
+    parser.add_argument("--save", help="write every run of both tools to this JSON file")
+    parser.add_argument("--reuse-pymoo", help="take pymoo's runs from a file written by --save")
     args = parser.parse_args()
     ensure_venv()
     subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=ROOT, check=True)
     import pymoo
+
+    stored = {}
+    if args.reuse_pymoo:
+        saved = json.loads(Path(args.reuse_pymoo).read_text())
+        if (saved["population"], saved["generations"]) != (args.population, args.generations):
+            sys.exit(f"{args.reuse_pymoo}: population and generations differ from this run's")
+        stored = {name: row["pymoo"] for name, row in saved["problems"].items()}
 
     rows = []
     for name in args.problems.split(","):
         pymoo_name, n_var, n_obj = PROBLEMS[name]
         print(f"{name}: beamopt ...", file=sys.stderr)
         ours = run_beamopt(name, n_var, args)
-        print(f"{name}: pymoo ...", file=sys.stderr)
-        theirs = run_pymoo(pymoo_name, n_var, n_obj, args)
+        theirs = [r for r in stored.get(name, []) if r["seed"] <= args.seeds]
+        if len(theirs) < args.seeds:
+            print(f"{name}: pymoo ...", file=sys.stderr)
+            theirs = run_pymoo(pymoo_name, n_var, n_obj, args)
         rows.append((name, n_var, ours, theirs))
+    if args.save:
+        problems = {name: {"beamopt": ours, "pymoo": theirs} for name, _, ours, theirs in rows}
+        Path(args.save).write_text(json.dumps({
+            "pymoo_version": pymoo.__version__, "population": args.population,
+            "generations": args.generations, "problems": problems,
+        }, indent=1))
 
     print(f"NSGA-II, population {args.population}, {args.generations} generations, seeds 1-{args.seeds}; "
           f"pymoo {pymoo.__version__}. Hypervolume: median (min-max), reference 1.1 in every objective. "
           "Overhead: time per generation excluding evaluation, one core.\n")
-    print("| problem | n | HV beamopt | HV pymoo | IGD beamopt | IGD pymoo | overhead beamopt | overhead pymoo | ratio |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| problem | n | HV beamopt | HV pymoo | HV p-value | IGD beamopt | IGD pymoo | overhead beamopt | overhead pymoo | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for name, n_var, ours, theirs in rows:
         hv_o, hv_t = summary(ours, "hypervolume"), summary(theirs, "hypervolume")
         igd_o, igd_t = summary(ours, "igd")[0], summary(theirs, "igd")[0]
         ov_o, ov_t = summary(ours, "overhead_seconds_per_generation")[0], summary(theirs, "overhead_seconds_per_generation")[0]
         print(f"| {name} | {n_var} | {hv_o[0]:.4f} ({hv_o[1]:.4f}-{hv_o[2]:.4f}) "
-              f"| {hv_t[0]:.4f} ({hv_t[1]:.4f}-{hv_t[2]:.4f}) | {igd_o:.4f} | {igd_t:.4f} "
+              f"| {hv_t[0]:.4f} ({hv_t[1]:.4f}-{hv_t[2]:.4f}) "
+              f"| {mann_whitney_p([r['hypervolume'] for r in ours], [r['hypervolume'] for r in theirs]):.2f} "
+              f"| {igd_o:.4f} | {igd_t:.4f} "
               f"| {ov_o * 1e3:.3f} ms | {ov_t * 1e3:.2f} ms | 1/{ov_t / ov_o:.0f} |")
 
 

@@ -64,13 +64,18 @@ pub(crate) fn compare_constrained(
 /// Zhang et al. 2015): in lexicographic order no point can dominate an earlier one, so each point
 /// joins the first front none of whose members dominates it (fronts are nested, hence the binary
 /// search). With one or two objectives only a front's last member needs checking, so the sort is
-/// O(N log N); with more it is O(M N²) at worst, usually far less. Infeasible points follow, one
-/// front per distinct violation, smallest first (Deb's constrained domination).
+/// O(N log N). With three, each front keeps its members' (f2, f3) staircase (see [`Staircase`]),
+/// so asking whether a front dominates a point is a binary search: O(N log² N) in all, where the
+/// plain scan is O(M N²) when one front holds everything (late in a run, the usual case). With
+/// more objectives a front's members are scanned. Infeasible points follow, one front per distinct
+/// violation, smallest first (Deb's constrained domination).
 #[derive(Default)]
 pub(crate) struct Sorter {
     /// Feasible indices in lexicographic order of objectives, then infeasible ones by violation.
     sorted: Vec<usize>,
     fronts: Vec<Vec<usize>>,
+    /// With three objectives, each front's staircase.
+    staircases: Vec<Staircase>,
     /// Rank of each point (0 = first front).
     pub ranks: Vec<usize>,
     /// Indices grouped front by front; front `f` is `order[starts[f]..starts[f + 1]]`.
@@ -88,29 +93,30 @@ impl Sorter {
         objectives: &[f64],
         violations: Option<&[f64]>,
     ) {
-        let Sorter { sorted, fronts, ranks, order, starts } = self;
+        let Sorter { sorted, fronts, staircases, ranks, order, starts } = self;
         let row = |i: usize| &objectives[i * width..(i + 1) * width];
         let violation = |i: usize| violations.map_or(0.0, |v| v[i]);
         fronts.iter_mut().for_each(Vec::clear);
+        staircases.iter_mut().for_each(|s| s.steps.clear());
         let mut front_count = 0;
 
         sorted.clear();
         sorted.extend((0..count).filter(|&i| violation(i) == 0.0));
         sorted.sort_by(|&a, &b| lexicographic(row(a), row(b)).then(a.cmp(&b)));
         for &p in sorted.iter() {
-            let dominated_by = |front: &[usize]| {
-                if width <= 2 {
-                    // Members of a front, in lexicographic order, have non-increasing last
-                    // objective: the last member is the only candidate dominator.
-                    front.last().is_some_and(|&q| compare(row(q), row(p)) == Ordering::Less)
-                } else {
-                    front.iter().rev().any(|&q| compare(row(q), row(p)) == Ordering::Less)
+            let dominated_by = |f: usize| match width {
+                // Members of a front, in lexicographic order, have non-increasing last
+                // objective: the last member is the only candidate dominator.
+                0..=2 => {
+                    fronts[f].last().is_some_and(|&q| compare(row(q), row(p)) == Ordering::Less)
                 }
+                3 => staircases[f].dominates(row(p), row),
+                _ => fronts[f].iter().rev().any(|&q| compare(row(q), row(p)) == Ordering::Less),
             };
             let (mut low, mut high) = (0, front_count);
             while low < high {
                 let middle = (low + high) / 2;
-                if dominated_by(&fronts[middle]) {
+                if dominated_by(middle) {
                     low = middle + 1;
                 } else {
                     high = middle;
@@ -121,8 +127,14 @@ impl Sorter {
                 if fronts.len() < front_count {
                     fronts.push(Vec::new());
                 }
+                if width == 3 && staircases.len() < front_count {
+                    staircases.push(Staircase::default());
+                }
             }
             fronts[low].push(p);
+            if width == 3 {
+                staircases[low].insert(p, row(p));
+            }
         }
 
         sorted.clear();
@@ -158,6 +170,37 @@ impl Sorter {
 
     pub fn front(&self, f: usize) -> &[usize] {
         &self.order[self.starts[f]..self.starts[f + 1]]
+    }
+}
+
+/// The members of a three-objective front that no other member beats in (f2, f3): f2 increasing,
+/// f3 strictly decreasing. Points arrive in lexicographic order, so every member q has
+/// q.f1 ≤ p.f1 for a newcomer p; q then dominates p exactly when q ≤ p in f2 and f3 and q ≠ p. If
+/// any member does, the step with the largest f2 ≤ p.f2 (the lowest f3 there) does too.
+#[derive(Default)]
+struct Staircase {
+    /// (f2, f3, index of the point).
+    steps: Vec<(f64, f64, usize)>,
+}
+
+impl Staircase {
+    fn dominates<'a>(&self, p: &[f64], row: impl Fn(usize) -> &'a [f64]) -> bool {
+        let below = self.steps.partition_point(|s| s.0 <= p[1]);
+        below > 0 && {
+            let (_, f3, q) = self.steps[below - 1];
+            f3 <= p[2] && row(q) != p
+        }
+    }
+
+    /// Adds member `p`, dropping the steps it beats in (f2, f3); nothing if a step beats it.
+    fn insert(&mut self, index: usize, p: &[f64]) {
+        let below = self.steps.partition_point(|s| s.0 <= p[1]);
+        if below > 0 && self.steps[below - 1].1 <= p[2] {
+            return;
+        }
+        let start = self.steps.partition_point(|s| s.0 < p[1]);
+        let end = start + self.steps[start..].partition_point(|s| s.1 >= p[2]);
+        self.steps.splice(start..end, [(p[1], p[2], index)]);
     }
 }
 
@@ -199,14 +242,31 @@ mod tests {
         #![proptest_config(ProptestConfig::with_cases(200))]
         // Small integer grids make ties and duplicates common.
         #[test]
-        fn matches_brute_force(points in prop::collection::vec(prop::collection::vec(0..5i32, 3), 0..40),
-                               width in 1usize..=3) {
+        fn matches_brute_force(points in prop::collection::vec(prop::collection::vec(0..5i32, 4), 0..40),
+                               width in 1usize..=4) {
             let points: Vec<Vec<f64>> = points.iter().map(|p| p[..width].iter().map(|&v| v as f64).collect()).collect();
             let fronts = non_dominated_sort(&points);
             let mut ranks = vec![usize::MAX; points.len()];
             for (r, front) in fronts.iter().enumerate() {
                 for &i in front {
                     prop_assert_eq!(ranks[i], usize::MAX, "index {} in two fronts", i);
+                    ranks[i] = r;
+                }
+            }
+            prop_assert_eq!(ranks, brute_force_ranks(&points));
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(100))]
+        // Larger three-objective sets: long staircases, with steps replaced and ties in f2 or f3.
+        #[test]
+        fn three_objectives_match_brute_force(points in prop::collection::vec(prop::collection::vec(0..12i32, 3), 0..150)) {
+            let points: Vec<Vec<f64>> = points.iter().map(|p| p.iter().map(|&v| v as f64).collect()).collect();
+            let fronts = non_dominated_sort(&points);
+            let mut ranks = vec![usize::MAX; points.len()];
+            for (r, front) in fronts.iter().enumerate() {
+                for &i in front {
                     ranks[i] = r;
                 }
             }
