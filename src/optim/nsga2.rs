@@ -184,7 +184,7 @@ pub fn optimize<P: Problem>(
         failures,
         elapsed_seconds: 0.0,
     };
-    state.population = engine.survival.select(evaluated, config.population);
+    state.population = engine.survival.select(evaluated, config.population, &mut state.rng);
     record_hypervolume(&mut state);
     engine.run(state, &config.termination, started, true, on_generation)
 }
@@ -385,7 +385,7 @@ impl<'p, P: Problem> Engine<'p, P> {
         let offspring = self.evaluate(children, generation, &mut state.failures);
         let mut candidates = std::mem::take(&mut state.population);
         candidates.extend(offspring);
-        state.population = self.survival.select(candidates, size);
+        state.population = self.survival.select(candidates, size, &mut state.rng);
         state.generation = generation;
         record_hypervolume(state);
     }

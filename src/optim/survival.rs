@@ -26,8 +26,15 @@ pub(crate) struct Survival {
 
 impl Survival {
     /// Keeps the best `survivors` of `candidates`, in front order, with their rank and crowding
-    /// distance set (crowding computed over each whole front, as Deb et al. and pymoo do).
-    pub fn select(&mut self, mut candidates: Vec<Individual>, survivors: usize) -> Vec<Individual> {
+    /// distance set (crowding computed over each whole front, as Deb et al. and pymoo do). Ties
+    /// in crowding on the splitting front are broken at random with `rng` (pymoo's
+    /// `randomized_argsort`), so no position in the population is favoured.
+    pub fn select(
+        &mut self,
+        mut candidates: Vec<Individual>,
+        survivors: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Individual> {
         let count = candidates.len();
         let width = candidates.first().map_or(0, |c| c.objectives.len());
         self.objectives.clear();
@@ -57,9 +64,11 @@ impl Survival {
             if chosen.len() + front.len() <= survivors {
                 chosen.extend_from_slice(front);
             } else {
-                // The splitting front: most isolated first; a stable sort keeps ties deterministic.
+                // The splitting front: most isolated first. Shuffled first, so that the stable
+                // sort leaves ties (the extremes, at least) in random order.
                 let start = chosen.len();
                 chosen.extend_from_slice(front);
+                chosen[start..].shuffle(rng);
                 let crowding = &self.crowding;
                 chosen[start..].sort_by(|&a, &b| crowding[b].total_cmp(&crowding[a]));
                 chosen.truncate(survivors);
@@ -206,10 +215,30 @@ mod tests {
             individual(&[5.0, 5.0], 0.0),
             individual(&[0.0, 0.0], 1.0),
         ];
-        let kept = Survival::default().select(candidates, 3);
-        let kept: Vec<&[f64]> = kept.iter().map(|i| i.objectives.as_slice()).collect();
-        // Front 0 has four points; the two extremes and (2,2), more isolated than (1,3.9).
+        use rand::SeedableRng;
+        let kept = Survival::default().select(candidates, 3, &mut ChaCha8Rng::seed_from_u64(1));
+        let mut kept: Vec<&[f64]> = kept.iter().map(|i| i.objectives.as_slice()).collect();
+        // Front 0 has four points; the two extremes (in either order) and (2,2), more isolated
+        // than (1,3.9).
+        kept[..2].sort_by(|a, b| a[0].total_cmp(&b[0]));
         assert_eq!(kept, vec![&[0.0, 4.0][..], &[4.0, 0.0], &[2.0, 2.0]]);
+    }
+
+    #[test]
+    fn crowding_ties_are_broken_at_random() {
+        use rand::SeedableRng;
+        // Evenly spaced: the three middle points tie in crowding; one of them survives.
+        let line: Vec<Individual> =
+            (0..5).map(|k| individual(&[k as f64, 4.0 - k as f64], 0.0)).collect();
+        let mut survival = Survival::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut middles_kept = [0; 3];
+        for _ in 0..60 {
+            let kept = survival.select(line.clone(), 3, &mut rng);
+            let middle = kept.iter().find(|i| i.crowding != BOUNDARY_CROWDING).unwrap();
+            middles_kept[middle.objectives[0] as usize - 1] += 1;
+        }
+        assert!(middles_kept.iter().all(|&n| n >= 10), "{middles_kept:?}");
     }
 
     #[test]
