@@ -1,10 +1,11 @@
 //! NSGA-II (Deb et al. 2002), real-coded: the configuration, the generation loop, termination,
 //! and resuming from a [`Checkpoint`].
 //!
-//! One generation: binary tournament → SBX → polynomial mutation → parallel evaluation → (μ+λ)
-//! survival by constrained non-dominated rank and crowding. Every random draw happens here, on the
-//! calling thread, in a fixed order; rayon only evaluates, and results are collected in order, so a
-//! seed gives the same run whatever the number of threads.
+//! One generation: binary tournament → SBX → polynomial mutation (of 90% of the children, as in
+//! pymoo) → parallel evaluation → (μ+λ) survival by constrained non-dominated rank and crowding
+//! (crowding ties broken at random). Every random draw happens here, on the calling thread, in a
+//! fixed order; rayon only evaluates, and results are collected in order, so a seed gives the same
+//! run whatever the number of threads.
 
 use std::collections::HashSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -18,7 +19,7 @@ use serde::{Deserialize, Serialize};
 use super::checkpoint::CHECKPOINT_VERSION;
 pub use super::checkpoint::{Checkpoint, Failure};
 use super::hypervolume::hypervolume_of;
-use super::operators::{polynomial_mutation, sbx, Layout};
+use super::operators::{polynomial_mutation, sbx, Layout, MUTATED_CHILDREN};
 use super::problem::{Evaluation, Problem};
 use super::survival::{tournament, Survival};
 
@@ -38,7 +39,8 @@ pub struct Nsga2Config {
     pub crossover_probability: f64,
     /// Polynomial mutation distribution index η_m. Default 20.
     pub mutation_eta: f64,
-    /// Per-gene mutation probability; `None` is 1/n for n numbers in a point. Default `None`.
+    /// Per-gene mutation probability in a mutated child (nine children in ten are, as with
+    /// pymoo's `PM`); `None` is 1/n for n numbers in a point. Default `None`.
     pub mutation_probability: Option<f64>,
     /// How the rest of the initial population (after `initial`) is drawn. Default random.
     pub initialization: Initialization,
@@ -368,6 +370,7 @@ impl<'p, P: Problem> Engine<'p, P> {
                         lower,
                         upper,
                         config.mutation_eta,
+                        MUTATED_CHILDREN,
                         self.mutation_probability,
                         &mut state.rng,
                     );

@@ -255,19 +255,29 @@ pub(crate) fn sbx(
     }
 }
 
-/// Polynomial mutation in place (pymoo's `PM`, Deb's bounded form): each gene with `probability`,
-/// perturbation distribution index `eta`, clipped to the bounds.
+/// Share of children that polynomial mutation touches at all: pymoo's `PM(prob=0.9)`, against
+/// which the operators are validated. The others keep their crossover genes, which spares
+/// converging designs some disruption (measurable on ZDT4, see docs/optimizer.md).
+pub(crate) const MUTATED_CHILDREN: f64 = 0.9;
+
+/// Polynomial mutation in place (pymoo's `PM`, Deb's bounded form): with `child_probability` the
+/// genome is mutated, then each gene with `gene_probability`, perturbation distribution index
+/// `eta`, clipped to the bounds.
 pub(crate) fn polynomial_mutation(
     genes: &mut [f64],
     lower: &[f64],
     upper: &[f64],
     eta: f64,
-    probability: f64,
+    child_probability: f64,
+    gene_probability: f64,
     rng: &mut ChaCha8Rng,
 ) {
+    if rng.gen::<f64>() >= child_probability {
+        return;
+    }
     let power = Power::new(eta + 1.0);
     for k in 0..genes.len() {
-        if rng.gen::<f64>() >= probability || lower[k] == upper[k] {
+        if rng.gen::<f64>() >= gene_probability || lower[k] == upper[k] {
             continue;
         }
         let (y, range) = (genes[k], upper[k] - lower[k]);
@@ -343,7 +353,7 @@ mod tests {
             let (a, b) = (&mut first[0], &mut second[0]);
             for _ in 0..20 {
                 sbx(a, b, &layout.lower, &layout.upper, 2.0, 1.0, &mut rng);
-                polynomial_mutation(a, &layout.lower, &layout.upper, 5.0, 0.5, &mut rng);
+                polynomial_mutation(a, &layout.lower, &layout.upper, 5.0, 1.0, 0.5, &mut rng);
                 let mut x = vec![0.0; n];
                 layout.to_point(a, &mut x);
                 prop_assert!(layout.check_point(&x, "x").is_ok(), "{:?}: {:?}", x, layout.check_point(&x, "x"));
@@ -396,6 +406,30 @@ mod tests {
         assert!(err.starts_with("p[5]: 'b' = 3 is outside"), "{err}");
         let err = layout.check_point(&[0.0, 1.0, 1.0, 0.5, 0.4, 0.5], "p").unwrap_err();
         assert!(err.contains("must sum to 3"), "{err}");
+    }
+
+    #[test]
+    fn mutation_leaves_a_tenth_of_children_alone() {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let parent = vec![0.5; 4];
+        let untouched = (0..2000)
+            .filter(|_| {
+                let mut child = parent.clone();
+                let (lower, upper) = (&[0.0; 4], &[1.0; 4]);
+                polynomial_mutation(
+                    &mut child,
+                    lower,
+                    upper,
+                    20.0,
+                    MUTATED_CHILDREN,
+                    1.0,
+                    &mut rng,
+                );
+                child == parent
+            })
+            .count();
+        // Binomial(2000, 0.1): mean 200, standard deviation 13.4.
+        assert!((150..250).contains(&untouched), "{untouched} of 2000 unmutated");
     }
 
     #[test]
