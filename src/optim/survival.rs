@@ -60,6 +60,7 @@ impl Survival {
                 &mut self.crowding,
                 &mut self.unique,
                 &mut self.by_objective,
+                rng,
             );
             if chosen.len() + front.len() <= survivors {
                 chosen.extend_from_slice(front);
@@ -86,7 +87,9 @@ impl Survival {
 
 /// Crowding distance (pymoo's convention): per objective, the gap between a point's neighbours
 /// normalised by the front's range; extremes get [`BOUNDARY_CROWDING`]; exact duplicates after the
-/// first get 0, so that copies are the first to go.
+/// first get 0, so that copies are the first to go. Points that tie in an objective (common at a
+/// bound, e.g. DTLZ2's f3 = 0 when x1 is clipped to 0) are ordered at random, as pymoo's front
+/// order leaves them, rather than always giving the boundary to the same one of them.
 fn assign_crowding(
     objectives: &[f64],
     width: usize,
@@ -94,6 +97,7 @@ fn assign_crowding(
     crowding: &mut [f64],
     unique: &mut Vec<usize>,
     by_objective: &mut Vec<usize>,
+    rng: &mut ChaCha8Rng,
 ) {
     let row = |i: usize| &objectives[i * width..(i + 1) * width];
     unique.clear();
@@ -115,6 +119,7 @@ fn assign_crowding(
     for &i in unique.iter() {
         crowding[i] = 0.0;
     }
+    unique.shuffle(rng);
     for m in 0..width {
         by_objective.clear();
         by_objective.extend_from_slice(unique);
@@ -196,13 +201,40 @@ mod tests {
         let objectives = [0.0, 4.0, 1.0, 3.0, 3.0, 1.0, 4.0, 0.0, 1.0, 3.0];
         let mut crowding = vec![-1.0; 5];
         let (mut u, mut b) = (vec![], vec![]);
-        assign_crowding(&objectives, 2, &[0, 1, 2, 3, 4], &mut crowding, &mut u, &mut b);
+        let mut rng = rand::SeedableRng::seed_from_u64(2);
+        assign_crowding(&objectives, 2, &[0, 1, 2, 3, 4], &mut crowding, &mut u, &mut b, &mut rng);
         assert_eq!(crowding[0], BOUNDARY_CROWDING);
         assert_eq!(crowding[3], BOUNDARY_CROWDING);
         // Point 1: neighbours 0 and 2 in both objectives: 3/4 + 3/4.
         assert!((crowding[1] - 1.5).abs() < 1e-12);
         assert!((crowding[2] - 1.5).abs() < 1e-12);
         assert_eq!(crowding[4], 0.0, "the duplicate of point 1");
+    }
+
+    #[test]
+    fn tied_extremes_share_the_boundary_at_random() {
+        use rand::SeedableRng;
+        // Points 0 and 1 tie at the lowest f3; either may hold that boundary.
+        let objectives =
+            [1.0, 3.0, 0.0, 3.0, 1.0, 0.0, 2.0, 2.0, 1.0, 0.0, 4.0, 2.0, 4.0, 0.0, 2.0];
+        let (mut crowding, mut u, mut b) = (vec![0.0; 5], vec![], vec![]);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut boundary_held = [0; 2];
+        for _ in 0..40 {
+            assign_crowding(
+                &objectives,
+                3,
+                &[0, 1, 2, 3, 4],
+                &mut crowding,
+                &mut u,
+                &mut b,
+                &mut rng,
+            );
+            assert_eq!([crowding[3], crowding[4]], [BOUNDARY_CROWDING; 2]);
+            assert!((crowding[0] == BOUNDARY_CROWDING) != (crowding[1] == BOUNDARY_CROWDING));
+            boundary_held[usize::from(crowding[1] == BOUNDARY_CROWDING)] += 1;
+        }
+        assert!(boundary_held.iter().all(|&n| n >= 8), "{boundary_held:?}");
     }
 
     #[test]
