@@ -87,9 +87,9 @@ impl Survival {
 
 /// Crowding distance (pymoo's convention): per objective, the gap between a point's neighbours
 /// normalised by the front's range; extremes get [`BOUNDARY_CROWDING`]; exact duplicates after the
-/// first get 0, so that copies are the first to go. Points that tie in an objective (common at a
-/// bound, e.g. DTLZ2's f3 = 0 when x1 is clipped to 0) are ordered at random, as pymoo's front
-/// order leaves them, rather than always giving the boundary to the same one of them.
+/// first get 0, so that copies are the first to go. Points that tie in an objective are ordered
+/// at random, as pymoo's front order leaves them, rather than lexicographically, which always gave
+/// a tied extreme's boundary (and the larger gap) to the same one of them.
 fn assign_crowding(
     objectives: &[f64],
     width: usize,
