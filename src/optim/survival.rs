@@ -26,8 +26,15 @@ pub(crate) struct Survival {
 
 impl Survival {
     /// Keeps the best `survivors` of `candidates`, in front order, with their rank and crowding
-    /// distance set (crowding computed over each whole front, as Deb et al. and pymoo do).
-    pub fn select(&mut self, mut candidates: Vec<Individual>, survivors: usize) -> Vec<Individual> {
+    /// distance set (crowding computed over each whole front, as Deb et al. and pymoo do). Ties
+    /// in crowding on the splitting front are broken at random with `rng` (pymoo's
+    /// `randomized_argsort`), so no position in the population is favoured.
+    pub fn select(
+        &mut self,
+        mut candidates: Vec<Individual>,
+        survivors: usize,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Individual> {
         let count = candidates.len();
         let width = candidates.first().map_or(0, |c| c.objectives.len());
         self.objectives.clear();
@@ -53,13 +60,16 @@ impl Survival {
                 &mut self.crowding,
                 &mut self.unique,
                 &mut self.by_objective,
+                rng,
             );
             if chosen.len() + front.len() <= survivors {
                 chosen.extend_from_slice(front);
             } else {
-                // The splitting front: most isolated first; a stable sort keeps ties deterministic.
+                // The splitting front: most isolated first. Shuffled first, so that the stable
+                // sort leaves ties (the extremes, at least) in random order.
                 let start = chosen.len();
                 chosen.extend_from_slice(front);
+                chosen[start..].shuffle(rng);
                 let crowding = &self.crowding;
                 chosen[start..].sort_by(|&a, &b| crowding[b].total_cmp(&crowding[a]));
                 chosen.truncate(survivors);
@@ -77,7 +87,9 @@ impl Survival {
 
 /// Crowding distance (pymoo's convention): per objective, the gap between a point's neighbours
 /// normalised by the front's range; extremes get [`BOUNDARY_CROWDING`]; exact duplicates after the
-/// first get 0, so that copies are the first to go.
+/// first get 0, so that copies are the first to go. Points that tie in an objective are ordered
+/// at random, as pymoo's front order leaves them, rather than lexicographically, which always gave
+/// a tied extreme's boundary (and the larger gap) to the same one of them.
 fn assign_crowding(
     objectives: &[f64],
     width: usize,
@@ -85,6 +97,7 @@ fn assign_crowding(
     crowding: &mut [f64],
     unique: &mut Vec<usize>,
     by_objective: &mut Vec<usize>,
+    rng: &mut ChaCha8Rng,
 ) {
     let row = |i: usize| &objectives[i * width..(i + 1) * width];
     unique.clear();
@@ -106,6 +119,7 @@ fn assign_crowding(
     for &i in unique.iter() {
         crowding[i] = 0.0;
     }
+    unique.shuffle(rng);
     for m in 0..width {
         by_objective.clear();
         by_objective.extend_from_slice(unique);
@@ -187,13 +201,40 @@ mod tests {
         let objectives = [0.0, 4.0, 1.0, 3.0, 3.0, 1.0, 4.0, 0.0, 1.0, 3.0];
         let mut crowding = vec![-1.0; 5];
         let (mut u, mut b) = (vec![], vec![]);
-        assign_crowding(&objectives, 2, &[0, 1, 2, 3, 4], &mut crowding, &mut u, &mut b);
+        let mut rng = rand::SeedableRng::seed_from_u64(2);
+        assign_crowding(&objectives, 2, &[0, 1, 2, 3, 4], &mut crowding, &mut u, &mut b, &mut rng);
         assert_eq!(crowding[0], BOUNDARY_CROWDING);
         assert_eq!(crowding[3], BOUNDARY_CROWDING);
         // Point 1: neighbours 0 and 2 in both objectives: 3/4 + 3/4.
         assert!((crowding[1] - 1.5).abs() < 1e-12);
         assert!((crowding[2] - 1.5).abs() < 1e-12);
         assert_eq!(crowding[4], 0.0, "the duplicate of point 1");
+    }
+
+    #[test]
+    fn tied_extremes_share_the_boundary_at_random() {
+        use rand::SeedableRng;
+        // Points 0 and 1 tie at the lowest f3; either may hold that boundary.
+        let objectives =
+            [1.0, 3.0, 0.0, 3.0, 1.0, 0.0, 2.0, 2.0, 1.0, 0.0, 4.0, 2.0, 4.0, 0.0, 2.0];
+        let (mut crowding, mut u, mut b) = (vec![0.0; 5], vec![], vec![]);
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        let mut boundary_held = [0; 2];
+        for _ in 0..40 {
+            assign_crowding(
+                &objectives,
+                3,
+                &[0, 1, 2, 3, 4],
+                &mut crowding,
+                &mut u,
+                &mut b,
+                &mut rng,
+            );
+            assert_eq!([crowding[3], crowding[4]], [BOUNDARY_CROWDING; 2]);
+            assert!((crowding[0] == BOUNDARY_CROWDING) != (crowding[1] == BOUNDARY_CROWDING));
+            boundary_held[usize::from(crowding[1] == BOUNDARY_CROWDING)] += 1;
+        }
+        assert!(boundary_held.iter().all(|&n| n >= 8), "{boundary_held:?}");
     }
 
     #[test]
@@ -206,10 +247,30 @@ mod tests {
             individual(&[5.0, 5.0], 0.0),
             individual(&[0.0, 0.0], 1.0),
         ];
-        let kept = Survival::default().select(candidates, 3);
-        let kept: Vec<&[f64]> = kept.iter().map(|i| i.objectives.as_slice()).collect();
-        // Front 0 has four points; the two extremes and (2,2), more isolated than (1,3.9).
+        use rand::SeedableRng;
+        let kept = Survival::default().select(candidates, 3, &mut ChaCha8Rng::seed_from_u64(1));
+        let mut kept: Vec<&[f64]> = kept.iter().map(|i| i.objectives.as_slice()).collect();
+        // Front 0 has four points; the two extremes (in either order) and (2,2), more isolated
+        // than (1,3.9).
+        kept[..2].sort_by(|a, b| a[0].total_cmp(&b[0]));
         assert_eq!(kept, vec![&[0.0, 4.0][..], &[4.0, 0.0], &[2.0, 2.0]]);
+    }
+
+    #[test]
+    fn crowding_ties_are_broken_at_random() {
+        use rand::SeedableRng;
+        // Evenly spaced: the three middle points tie in crowding; one of them survives.
+        let line: Vec<Individual> =
+            (0..5).map(|k| individual(&[k as f64, 4.0 - k as f64], 0.0)).collect();
+        let mut survival = Survival::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let mut middles_kept = [0; 3];
+        for _ in 0..60 {
+            let kept = survival.select(line.clone(), 3, &mut rng);
+            let middle = kept.iter().find(|i| i.crowding != BOUNDARY_CROWDING).unwrap();
+            middles_kept[middle.objectives[0] as usize - 1] += 1;
+        }
+        assert!(middles_kept.iter().all(|&n| n >= 10), "{middles_kept:?}");
     }
 
     #[test]
