@@ -1,11 +1,12 @@
-//! Following the equilibrium path: load stages, increments, Newton, stability and events.
+//! Following the equilibrium path: load stages, increments, stability and events.
 //!
-//! Each increment starts from the previous solution. An increment is halved when Newton fails or
-//! when any nodal angle would move by more than `max_step_angle` (a jump to a far branch); after
-//! `max_halvings` the path is taken to have passed a limit point and the beam *snaps*: the energy
-//! is minimised at that load from the last state. A converged state whose tangent stiffness has a
-//! negative eigenvalue lies on an unstable branch (past a bifurcation): the solver perturbs it
-//! along the critical mode and minimises onto the stable branch.
+//! Each increment starts from a secant prediction of the previous solution. An increment is halved
+//! when Newton fails, when any nodal angle would move by more than `max_step_angle` (a jump to a
+//! far branch), or when the converged state is unstable: halving locates the critical load. After
+//! `max_halvings` the solver leaves the unstable branch along the critical mode, or (no nearby
+//! equilibrium: a limit point) minimises the energy at that load, and reports a bifurcation or a
+//! snap. The correctors are in [`newton`]; mesh refinement at the end of each stage in
+//! [`refinement`].
 
 use std::time::Instant;
 
@@ -19,10 +20,11 @@ use crate::model::scene::{Input, Scene};
 use crate::model::solve::{Diagnostics, Event, EventKind, Solution, StepRecord};
 use crate::model::stability;
 
+mod newton;
+mod refinement;
+
 /// Hard cap on accepted plus rejected increments of one simulation.
 const MAX_INCREMENTS: usize = 20_000;
-/// Largest angle update of one Newton iteration (rad); larger steps are scaled down.
-const NEWTON_STEP_CAP: f64 = 1.0;
 /// Amplitude of the perturbation along the critical mode (rad, largest nodal value).
 const MODE_PERTURBATION: f64 = 0.05;
 
@@ -64,11 +66,6 @@ fn mesh_density(sections: &[Section]) -> Vec<f64> {
 
 /// Largest |θ| (rad) of an answer: beyond it an angle's rounding error exceeds 1e-10 rad.
 const MAX_ANGLE: f64 = 1e6;
-
-/// Most refinement rounds at the end of one stage.
-const MAX_REFINEMENTS: usize = 12;
-/// Refinement stops growing the mesh beyond this many nodes.
-const MAX_REFINED_NODES: usize = 8193;
 
 /// The discrete problem and the state of the path.
 struct Path<'c> {
@@ -225,90 +222,6 @@ impl<'c> Path<'c> {
         self.finish(theta, preload_tip, closed_form)
     }
 
-    /// Largest jump of the bending moment between neighbouring elements (and against M_tip at
-    /// the tip) relative to the largest moment, and the elements next to jumps above tolerance.
-    fn moment_jumps(&self, theta: &[f64]) -> (f64, Vec<usize>) {
-        let ends = self.mesh.end_moments(theta, &self.stiffness, &self.loads.eigen_curvature);
-        let largest = ends.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
-        // A floor keeps a beam with (nearly) no moment from amplifying round-off.
-        let scale = largest + 1e-9 * self.moment_scale;
-        let tolerance = self.config.refine_tolerance;
-        let mut worst = 0.0f64;
-        let mut flagged = Vec::new();
-        for e in 0..ends.len() {
-            let next = if e + 1 < ends.len() { ends[e + 1][0] } else { self.loads.tip_moment };
-            let jump = (ends[e][1] - next).abs() / scale;
-            worst = worst.max(jump);
-            if jump > tolerance {
-                flagged.push(e);
-                if e + 1 < ends.len() {
-                    flagged.push(e + 1);
-                }
-            }
-        }
-        flagged.dedup();
-        (worst, flagged)
-    }
-
-    /// Refines the mesh where the moment jumps exceed `refine_tolerance` and re-solves the state
-    /// at the current loads from the interpolated one, until the estimate is met, the mesh is at
-    /// its size cap, or Newton no longer converges (the last good mesh is kept).
-    fn refine(
-        &mut self,
-        beam: &Beam,
-        scene: &Scene,
-        effects: &mut Vec<Box<dyn Effect>>,
-        levels: &[f64; 5],
-        theta: &mut Vec<f64>,
-    ) -> Result<(), SolveError> {
-        for _ in 0..MAX_REFINEMENTS {
-            let (estimate, flagged) = self.moment_jumps(theta);
-            self.discretisation_error = estimate;
-            if flagged.is_empty()
-                || self.mesh.node_count() + flagged.len() * self.mesh.degree > MAX_REFINED_NODES
-            {
-                return Ok(());
-            }
-            let mesh = self.mesh.split(&flagged);
-            let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
-            let previous_mesh = std::mem::replace(&mut self.mesh, mesh);
-            let previous_effects = std::mem::take(effects);
-            self.install_mesh();
-            *effects = effects::effects_of(beam, scene, &self.context())?;
-            self.set_loads(effects, levels);
-            // Energy descent rather than Newton: on an unresolved layer the refined answer can
-            // be far from the interpolated one, and descent stays in its basin.
-            let mut trial = interpolated;
-            match self.minimise(&mut trial) {
-                Some(_) => {
-                    *theta = trial;
-                    self.refinements += 1;
-                }
-                None => {
-                    self.mesh = previous_mesh;
-                    self.install_mesh();
-                    *effects = previous_effects;
-                    self.set_loads(effects, levels);
-                    return Ok(());
-                }
-            }
-        }
-        self.discretisation_error = self.moment_jumps(theta).0;
-        Ok(())
-    }
-
-    /// Rebuilds everything that depends on the mesh.
-    fn install_mesh(&mut self) {
-        self.quadrature_points = self.mesh.quadrature_points();
-        self.stiffness =
-            self.mesh.elements.iter().map(|e| self.sections[e.segment].bending_stiffness).collect();
-        let min_h = self.mesh.elements.iter().map(|e| e.length).fold(f64::INFINITY, f64::min);
-        let max_ei = self.stiffness.iter().copied().fold(0.0, f64::max);
-        self.stiffness_scale = max_ei / min_h;
-        self.moment_scale = max_ei / self.mesh.length;
-        self.assembly = self.mesh.new_assembly();
-    }
-
     /// θ of the exact piecewise-circular solution (linear elements, one per segment).
     fn exact_arcs(&self, theta: &mut [f64]) {
         for (e, el) in self.mesh.elements.iter().enumerate() {
@@ -442,52 +355,6 @@ impl<'c> Path<'c> {
         Ok(())
     }
 
-    /// Newton on ∇Π = 0 from `theta` (changed in place). `None` when it fails to converge, yields
-    /// non-finite values, or wanders more than twice `max_step_angle` from `start`.
-    fn newton(&mut self, theta: &mut [f64], start: &[f64]) -> Option<Converged> {
-        let cfg = self.config;
-        let mut step = vec![0.0; theta.len() - 1];
-        for iteration in 1..=cfg.max_iterations {
-            self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
-            if !self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
-                return None;
-            }
-            for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
-                *s = -g;
-            }
-            self.factor.solve_in_place(&mut step);
-            let size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
-            if !size.is_finite() {
-                return None;
-            }
-            let scale = if size > NEWTON_STEP_CAP { NEWTON_STEP_CAP / size } else { 1.0 };
-            for (t, s) in theta[1..].iter_mut().zip(&step) {
-                *t += scale * s;
-            }
-            self.newton_iterations += 1;
-            if max_difference(theta, start) > 2.0 * cfg.max_step_angle {
-                return None;
-            }
-            if size < cfg.tolerance {
-                if max_difference(theta, start) > cfg.max_step_angle {
-                    return None;
-                }
-                return Some(Converged {
-                    iterations: iteration,
-                    negative_pivots: self.factor.negative_pivots(),
-                });
-            }
-        }
-        None
-    }
-
-    /// True when the lowest eigenvalue of the tangent stiffness at `theta` is negative only by
-    /// round-off.
-    fn is_marginally_stable(&mut self, theta: &[f64]) -> bool {
-        self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
-        stability::lowest_eigenvalue(&self.assembly.hessian) > -1e-9 * self.stiffness_scale
-    }
-
     /// `theta` is an unstable equilibrium found within the smallest increment past the stable
     /// `previous` state: perturb it along the critical mode and minimise onto a stable branch.
     /// The event is a bifurcation when the stable state stays near `previous` (the new branch
@@ -534,91 +401,6 @@ impl<'c> Path<'c> {
             ),
         });
         Ok(())
-    }
-
-    /// Damped Newton descent of the energy at the current loads to a stable minimum: the Hessian
-    /// is shifted to positive definite where it is not, steps are capped and backtracked until the
-    /// energy decreases. Returns the iterations, or `None` if no stable minimum was reached.
-    fn minimise(&mut self, theta: &mut [f64]) -> Option<usize> {
-        let n = theta.len() - 1;
-        let mut step = vec![0.0; n];
-        let mut candidate = theta.to_vec();
-        for iteration in 1..=400 {
-            self.mesh.assemble(theta, &self.stiffness, &self.loads, true, &mut self.assembly);
-            let energy = self.assembly.energy;
-            if !energy.is_finite() {
-                return None;
-            }
-            let positive_definite =
-                self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor)
-                    && self.factor.negative_pivots() == 0;
-            let mut saddle_mode = None;
-            if !positive_definite {
-                let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
-                // Just enough shift to make the model convex: a larger one would crawl.
-                let shift = -2.0 * lambda + 1e-12 * self.stiffness_scale;
-                if !self.assembly.hessian.factor_shifted_into(-shift, &mut self.factor) {
-                    return None;
-                }
-                saddle_mode = Some(mode);
-            }
-            for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
-                *s = -g;
-            }
-            self.factor.solve_in_place(&mut step);
-            let mut size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
-            if !size.is_finite() {
-                return None;
-            }
-            if positive_definite && size < self.config.tolerance {
-                for (t, s) in theta[1..].iter_mut().zip(&step) {
-                    *t += s;
-                }
-                self.newton_iterations += iteration;
-                return Some(iteration);
-            }
-            if let (Some(mode), true) = (&saddle_mode, size < 1e-6) {
-                // At (or next to) a saddle the gradient vanishes: descend along negative curvature.
-                let peak = mode.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                step.iter_mut().zip(mode).for_each(|(s, v)| *s = MODE_PERTURBATION * v / peak);
-                size = MODE_PERTURBATION;
-            }
-            if size > 0.5 {
-                step.iter_mut().for_each(|s| *s *= 0.5 / size);
-                size = 0.5;
-            }
-            if positive_definite && size < 1e-4 {
-                for (t, s) in theta[1..].iter_mut().zip(&step) {
-                    *t += s;
-                }
-                continue;
-            }
-            let slope: f64 = step.iter().zip(&self.assembly.gradient).map(|(s, g)| s * g).sum();
-            let mut t = 1.0;
-            loop {
-                candidate[0] = theta[0];
-                for i in 0..n {
-                    candidate[i + 1] = theta[i + 1] + t * step[i];
-                }
-                self.mesh.assemble(
-                    &candidate,
-                    &self.stiffness,
-                    &self.loads,
-                    true,
-                    &mut self.assembly,
-                );
-                let trial = self.assembly.energy;
-                if trial.is_finite() && trial <= energy + 1e-4 * t * slope.min(0.0) {
-                    break;
-                }
-                t *= 0.5;
-                if t < 1e-10 {
-                    return None;
-                }
-            }
-            theta.copy_from_slice(&candidate);
-        }
-        None
     }
 
     fn tip_position(&self, theta: &[f64]) -> [f64; 2] {
