@@ -146,17 +146,6 @@ impl TipLoadElastica {
         }
     }
 
-    /// The case-study scene with the electric field alone (no shape-dependent effect: a closed
-    /// form).
-    pub fn electric_only_scene(&self) -> Scene {
-        Scene { magnetic_field: MagneticField::default(), tip_force: [0.0, 0.0], ..self.scene() }
-    }
-
-    /// The case-study scene with the magnetic field alone.
-    pub fn magnetic_only_scene(&self) -> Scene {
-        Scene { electric_field: 0.0, tip_force: [0.0, 0.0], ..self.scene() }
-    }
-
     pub fn scene(&self) -> Scene {
         Scene {
             magnetic_field: MagneticField::default(),
