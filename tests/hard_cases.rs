@@ -50,7 +50,7 @@ fn compressive_tip_force_buckles_onto_the_stable_elastica() {
 }
 
 #[test]
-fn a_solver_that_only_follows_newton_would_stay_straight() {
+fn below_the_critical_load_the_column_stays_straight_and_stable() {
     // Below the critical load the straight column is stable and no event is reported.
     let beam = uniform_beam(1.0, 1.0);
     let mut scene = scene();
