@@ -39,6 +39,8 @@ struct ReferenceBasis {
     /// slopes[q * (p + 1) + k] = dN_k/dξ (ξ_q)
     slopes: Vec<f64>,
     points: Vec<f64>,
+    /// 1 / Π_{m≠k} (x_k − x_m) of the equispaced nodes: N_k(ξ) = this · Π_{m≠k} (ξ − x_m).
+    inverse_denominators: Vec<f64>,
 }
 
 /// Loads at one point of the path, laid out for assembly.
@@ -130,7 +132,11 @@ impl ReferenceBasis {
             let (v, s) = (&mut values[r.clone()], &mut slopes[r]);
             lagrange(p, xi, v, s);
         }
-        Self { weights, values, slopes, points: xs }
+        let node = |k: usize| k as f64 / p as f64;
+        let inverse_denominators = (0..=p)
+            .map(|k| 1.0 / (0..=p).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>())
+            .collect();
+        Self { weights, values, slopes, points: xs, inverse_denominators }
     }
 }
 
@@ -330,45 +336,40 @@ impl Mesh {
     }
 
     /// Angle at arc length `s` interpolated in element `e`.
-    fn angle_in(
-        &self,
-        theta: &[f64],
-        e: usize,
-        s: f64,
-        values: &mut [f64],
-        slopes: &mut [f64],
-    ) -> f64 {
+    fn angle_in(&self, theta: &[f64], e: usize, s: f64) -> f64 {
         let el = self.elements[e];
         let p = self.degree;
         let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
-        lagrange(p, xi, values, slopes);
-        (0..=p).map(|k| values[k] * theta[e * p + k]).sum()
+        // Lagrange form with the constant denominators precomputed: no divisions on this path
+        // (it runs five times for every output point of every evaluation).
+        let mut differences = [0.0; 4];
+        for (m, d) in differences.iter_mut().enumerate().take(p + 1) {
+            *d = xi - m as f64 / p as f64;
+        }
+        (0..=p)
+            .map(|k| {
+                let product: f64 = (0..=p).filter(|&m| m != k).map(|m| differences[m]).product();
+                self.basis.inverse_denominators[k] * product * theta[e * p + k]
+            })
+            .sum()
     }
 
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
     /// a circular arc), 5-point Gauss otherwise.
-    fn chord(
-        &self,
-        theta: &[f64],
-        e: usize,
-        a: f64,
-        b: f64,
-        values: &mut [f64],
-        slopes: &mut [f64],
-    ) -> [f64; 2] {
+    fn chord(&self, theta: &[f64], e: usize, a: f64, b: f64) -> [f64; 2] {
         if b <= a {
             return [0.0, 0.0];
         }
         if self.degree == 1 {
-            let ta = self.angle_in(theta, e, a, values, slopes);
-            let tb = self.angle_in(theta, e, b, values, slopes);
+            let ta = self.angle_in(theta, e, a);
+            let tb = self.angle_in(theta, e, b);
             return arc_chord(ta, tb, b - a);
         }
-        let (xs, ws) = gauss_legendre(5);
         let mut sum = [0.0, 0.0];
+        let (xs, ws) = gauss_legendre(5);
         for (x, w) in xs.iter().zip(&ws) {
             let s = a + x * (b - a);
-            let (sin, cos) = self.angle_in(theta, e, s, values, slopes).sin_cos();
+            let (sin, cos) = self.angle_in(theta, e, s).sin_cos();
             sum[0] += w * cos;
             sum[1] += w * sin;
         }
@@ -377,8 +378,6 @@ impl Mesh {
 
     /// Positions r(s) at ascending arc lengths `s` (clamped into [0, L]).
     pub fn positions_at(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
-        let mut values = vec![0.0; self.degree + 1];
-        let mut slopes = vec![0.0; self.degree + 1];
         let mut out = Vec::with_capacity(s.len());
         let mut e = 0;
         let mut origin = [0.0, 0.0];
@@ -388,20 +387,12 @@ impl Mesh {
                 && self.elements[e].start + self.elements[e].length <= target
             {
                 let el = self.elements[e];
-                let c =
-                    self.chord(theta, e, el.start, el.start + el.length, &mut values, &mut slopes);
+                let c = self.chord(theta, e, el.start, el.start + el.length);
                 origin = [origin[0] + c[0], origin[1] + c[1]];
                 e += 1;
             }
             let el = self.elements[e];
-            let c = self.chord(
-                theta,
-                e,
-                el.start,
-                target.min(el.start + el.length),
-                &mut values,
-                &mut slopes,
-            );
+            let c = self.chord(theta, e, el.start, target.min(el.start + el.length));
             out.push([origin[0] + c[0], origin[1] + c[1]]);
         }
         out
@@ -421,13 +412,11 @@ impl Mesh {
 
     /// Angles θ(s) at ascending arc lengths `s`.
     pub fn angles_at(&self, theta: &[f64], s: &[f64]) -> Vec<f64> {
-        let mut values = vec![0.0; self.degree + 1];
-        let mut slopes = vec![0.0; self.degree + 1];
         let mut e = 0;
         s.iter()
             .map(|&target| {
                 let target = self.advance_to(&mut e, target);
-                self.angle_in(theta, e, target, &mut values, &mut slopes)
+                self.angle_in(theta, e, target)
             })
             .collect()
     }
