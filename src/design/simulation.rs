@@ -1,16 +1,18 @@
 //! Running one design: a complete simulation document goes to the model, and what the design layer
 //! needs comes back — objective values in the problem's order, the tip and the deformed shape.
 //!
-//! The result is read through its serialised form (documents.md, "Simulation result"), whose
-//! field names are the contract, so this bridge does not depend on the model's internal structs.
+//! The model's public result (`model::SimulationResult`) is mapped field by field; the names are
+//! those of documents.md ("Simulation result").
 
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::model;
+use crate::model::objectives::ObjectiveKind;
 
 /// Names of the objective kinds, as they appear in documents and results.
-pub const OBJECTIVE_KINDS: [&str; 3] = ["shape", "cost", "work"];
+pub const OBJECTIVE_KINDS: [&str; 3] =
+    [ObjectiveKind::Shape.name(), ObjectiveKind::Cost.name(), ObjectiveKind::Work.name()];
 
 /// The tip of the deformed beam.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -59,10 +61,12 @@ pub fn simulate_with_model(document: &Value) -> Result<SimulatedDesign, Simulati
         }
         model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
     })?;
-    let value = serde_json::to_value(&result)
-        .map_err(|e| SimulationFailure::Solve(format!("unreadable simulation result: {e}")))?;
-    serde_json::from_value(value)
-        .map_err(|e| SimulationFailure::Solve(format!("unreadable simulation result: {e}")))
+    let objectives = ObjectiveKind::ALL
+        .into_iter()
+        .filter_map(|kind| result.objectives.get(kind).map(|v| (kind.name().to_string(), Some(v))))
+        .collect();
+    let tip = Tip { x: result.tip.x, z: result.tip.z, angle_deg: result.tip.angle_deg };
+    Ok(SimulatedDesign { tip, shape: result.shape, objectives })
 }
 
 impl SimulatedDesign {

@@ -54,7 +54,9 @@ pub enum ObjectiveKind {
 }
 
 impl ObjectiveKind {
-    pub fn name(self) -> &'static str {
+    pub const ALL: [ObjectiveKind; 3] = [Self::Shape, Self::Cost, Self::Work];
+
+    pub const fn name(self) -> &'static str {
         match self {
             Self::Shape => "shape",
             Self::Cost => "cost",
