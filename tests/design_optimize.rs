@@ -3,13 +3,15 @@
 //! documents.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 use serde_json::{json, Value};
 
-fn example(name: &str) -> Value {
-    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+mod common;
+use common::{example_document as example, stderr_of as stderr};
+
+fn run(args: &[&str], stdin_document: &Value) -> Output {
+    common::run_beamopt(args, &stdin_document.to_string())
 }
 
 fn small_problem() -> Value {
@@ -17,23 +19,6 @@ fn small_problem() -> Value {
     doc["base"]["solver"] = json!({"preset": "fast"});
     doc["algorithm"]["initial"] = json!([doc["algorithm"]["initial"][0]]);
     doc
-}
-
-fn run(args: &[&str], stdin_document: &Value) -> Output {
-    use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_beamopt"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    child.stdin.take().unwrap().write_all(stdin_document.to_string().as_bytes()).unwrap();
-    child.wait_with_output().unwrap()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
 fn json_of(output: &Output) -> Value {

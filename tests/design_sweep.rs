@@ -1,13 +1,15 @@
 //! `beamopt sweep` end to end: the real binary on a 2×2 grid cut from the parameter-study
 //! example, and the error paths of sweep documents.
 
-use std::process::{Command, Output};
+use std::process::Output;
 
 use serde_json::{json, Value};
 
-fn example(name: &str) -> Value {
-    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+mod common;
+use common::{example_document as example, stderr_of as stderr};
+
+fn run(args: &[&str], stdin_document: &Value) -> Output {
+    common::run_beamopt(args, &stdin_document.to_string())
 }
 
 /// The parameter study cut to M ∈ {0.1, 0.6} × Υ ∈ {1, 1/3}.
@@ -22,23 +24,6 @@ fn small_sweep() -> Value {
     doc["axes"] = json!([upsilon, m]);
     doc["base"]["solver"] = json!({"preset": "fast"});
     doc
-}
-
-fn run(args: &[&str], stdin_document: &Value) -> Output {
-    use std::io::Write;
-    let mut child = Command::new(env!("CARGO_BIN_EXE_beamopt"))
-        .args(args)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    child.stdin.take().unwrap().write_all(stdin_document.to_string().as_bytes()).unwrap();
-    child.wait_with_output().unwrap()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
 }
 
 #[test]

@@ -1,31 +1,21 @@
 //! `beamopt simulate` end to end: the real binary on the example, on stdin, and on bad documents
 //! whose errors must name the field.
 
-use std::io::Write;
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 use serde_json::{json, Value};
 
-const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/m-shape-design.json");
+mod common;
 
 fn beamopt(args: &[&str], stdin: Option<&str>) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_beamopt"))
-        .args(args)
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the binary starts");
-    {
-        let mut pipe = child.stdin.take().expect("stdin");
-        pipe.write_all(stdin.unwrap_or("").as_bytes()).expect("stdin written");
-    }
-    child.wait_with_output().expect("the binary ends")
+    common::run_beamopt(args, stdin.unwrap_or(""))
 }
 
 fn example() -> Value {
-    serde_json::from_str(&std::fs::read_to_string(EXAMPLE).expect("example")).expect("JSON")
+    common::example_document("m-shape-design.json")
 }
+
+const EXAMPLE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/m-shape-design.json");
 
 fn assert_result_document(out: &Output) -> Value {
     assert!(out.status.success(), "stderr: {}", String::from_utf8_lossy(&out.stderr));

@@ -99,3 +99,29 @@ pub fn elastica_tip(alpha: f64) -> (f64, f64, f64) {
 fn add(y: [f64; 4], k: [f64; 4], h: f64) -> [f64; 4] {
     [y[0] + h * k[0], y[1] + h * k[1], y[2] + h * k[2], y[3] + h * k[3]]
 }
+
+/// Runs the real `beamopt` binary with `args`, writing `stdin` to its standard input.
+pub fn run_beamopt(args: &[&str], stdin: &str) -> std::process::Output {
+    use std::io::Write;
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_beamopt"))
+        .args(args)
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    child.stdin.take().expect("stdin").write_all(stdin.as_bytes()).expect("stdin written");
+    child.wait_with_output().expect("the binary ends")
+}
+
+/// The standard error of a finished command, as text.
+pub fn stderr_of(output: &std::process::Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// A document of `examples/`.
+pub fn example_document(name: &str) -> serde_json::Value {
+    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
+    serde_json::from_str(&std::fs::read_to_string(path).expect("example")).expect("JSON")
+}
