@@ -6,12 +6,12 @@ use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use beamopt::design::algorithm::{config_document, Overrides};
-use beamopt::design::{figures, DesignProblem, DesignReport};
-use beamopt::optim::{self, Checkpoint, Control, Generation, Individual, Nsga2Config, RunResult};
+use beamopt::design::algorithm::Overrides;
+use beamopt::design::run::{parse_checkpoint, result_document, PreparedRun, ResultDocument};
+use beamopt::design::{figures, DesignProblem};
+use beamopt::optim::{self, Checkpoint, Control, Generation, Nsga2Config};
 use indicatif::{ProgressBar, ProgressStyle};
-use serde::Serialize;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 use super::sweep::{output_dir, with_threads, write_file};
 
@@ -46,54 +46,12 @@ pub struct Args {
     pub svg: bool,
 }
 
-/// The result document of an optimisation.
-#[derive(Serialize)]
-struct ResultDocument {
-    objectives: Vec<String>,
-    front: Vec<FrontDesign>,
-    /// Hypervolume of the front after each generation.
-    hypervolume: Vec<f64>,
-    failures: Vec<FailureRecord>,
-    evaluations: usize,
-    generations: usize,
-    stopped_by: String,
-    elapsed_seconds: f64,
-    checkpoint: Checkpoint,
-}
-
-#[derive(Serialize)]
-struct FrontDesign {
-    variables: Map<String, Value>,
-    objectives: Map<String, Value>,
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    constraints: Vec<f64>,
-    #[serde(flatten)]
-    simulated: Option<Simulated>,
-    /// Set if the design could not be simulated again for its shape (never expected: evaluations are pure).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    failure: Option<String>,
-}
-
-#[derive(Serialize)]
-struct Simulated {
-    tip: beamopt::design::Tip,
-    shape: Vec<[f64; 2]>,
-}
-
-#[derive(Serialize)]
-struct FailureRecord {
-    generation: usize,
-    variables: Map<String, Value>,
-    reason: String,
-}
-
 pub fn run(args: Args) -> Result<(), String> {
     let text = super::input::read_document(&args.file)?;
-    let problem = DesignProblem::from_text(&text)?;
+    let document: Value = serde_json::from_str(&text).map_err(|e| format!("(document): {e}"))?;
     let overrides =
         Overrides { population: args.population, generations: args.generations, seed: args.seed };
-    let config_json = config_document(&problem, &overrides)?;
-    let config: Nsga2Config = parse_config(&config_json)?;
+    let PreparedRun { problem, config } = PreparedRun::from_json(&document, &overrides)?;
     let checkpoint = match &args.resume {
         Some(path) => Some(read_checkpoint(path)?),
         None => None,
@@ -138,25 +96,12 @@ pub fn run(args: Args) -> Result<(), String> {
     Ok(())
 }
 
-fn parse_config(config: &Value) -> Result<Nsga2Config, String> {
-    serde_path_to_error::deserialize(config.clone()).map_err(|e| {
-        let path = e.path().to_string();
-        let path = path.strip_prefix("termination.").unwrap_or(&path).to_string();
-        format!("algorithm.{path}: {}", e.into_inner())
-    })
-}
-
 fn read_checkpoint(path: &std::path::Path) -> Result<Checkpoint, String> {
     let text =
         std::fs::read_to_string(path).map_err(|e| format!("--resume {}: {e}", path.display()))?;
-    let mut value: Value =
+    let value: Value =
         serde_json::from_str(&text).map_err(|e| format!("--resume {}: {e}", path.display()))?;
-    // A result document carries its checkpoint; accept either.
-    if let Some(inner) = value.get_mut("checkpoint") {
-        value = inner.take();
-    }
-    serde_json::from_value(value)
-        .map_err(|e| format!("--resume {}: not a checkpoint: {e}", path.display()))
+    parse_checkpoint(value).map_err(|e| format!("--resume {}: {e}", path.display()))
 }
 
 fn progress_bar(json: bool, config: &Nsga2Config, _kinds: &[String]) -> ProgressBar {
@@ -188,67 +133,12 @@ fn progress_message(g: &Generation, kinds: &[String]) -> String {
     parts.join(" · ")
 }
 
-fn result_document(problem: &DesignProblem, result: RunResult, elapsed: f64) -> ResultDocument {
-    use rayon::prelude::*;
-    let kinds = problem.objective_kinds().to_vec();
-    let feasible: Vec<&Individual> = result.front.iter().filter(|i| i.failure.is_none()).collect();
-    // Shapes are not part of an evaluation's answer; simulating the front again is cheap and exact.
-    let front = feasible
-        .par_iter()
-        .map(|individual| {
-            let report: Result<DesignReport, String> = problem.report(&individual.x);
-            let (simulated, failure) = match report {
-                Ok(r) => (Some(Simulated { tip: r.tip, shape: r.shape }), None),
-                Err(reason) => (None, Some(reason)),
-            };
-            FrontDesign {
-                variables: problem.named_variables(&individual.x),
-                objectives: kinds
-                    .iter()
-                    .cloned()
-                    .zip(individual.objectives.iter().map(|&v| Value::from(v)))
-                    .collect(),
-                constraints: individual.constraints.clone(),
-                simulated,
-                failure,
-            }
-        })
-        .collect();
-    let failures = result
-        .failures
-        .iter()
-        .map(|f| FailureRecord {
-            generation: f.generation,
-            variables: problem.named_variables(&f.x),
-            reason: f.reason.clone(),
-        })
-        .collect();
-    ResultDocument {
-        objectives: kinds,
-        front,
-        hypervolume: result.hypervolume_history,
-        failures,
-        evaluations: result.evaluations,
-        generations: result.generations,
-        stopped_by: format!("{:?}", result.stopped_by).to_lowercase(),
-        elapsed_seconds: elapsed,
-        checkpoint: result.checkpoint,
-    }
-}
-
-fn objective_vector(design: &FrontDesign, kinds: &[String]) -> Vec<f64> {
-    kinds
-        .iter()
-        .map(|k| design.objectives.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN))
-        .collect()
-}
-
 fn front_svg(document: &ResultDocument) -> String {
     let points: Vec<(Vec<f64>, String)> = document
         .front
         .iter()
         .map(|d| {
-            let values = objective_vector(d, &document.objectives);
+            let values = d.objective_vector(&document.objectives);
             let tip = figures::caption(&document.objectives, &values);
             (values, tip)
         })
@@ -266,9 +156,10 @@ fn shapes_svg(problem: &DesignProblem, document: &ResultDocument) -> Result<Stri
     let kinds = &document.objectives;
     let mut chosen: Vec<(String, usize)> = Vec::new();
     for (k, kind) in kinds.iter().enumerate() {
-        let best = document.front.iter().enumerate().filter(|(_, d)| d.simulated.is_some()).min_by(
-            |a, b| objective_vector(a.1, kinds)[k].total_cmp(&objective_vector(b.1, kinds)[k]),
-        );
+        let best =
+            document.front.iter().enumerate().filter(|(_, d)| d.shape.is_some()).min_by(|a, b| {
+                a.1.objective_vector(kinds)[k].total_cmp(&b.1.objective_vector(kinds)[k])
+            });
         if let Some((index, _)) = best {
             match chosen.iter_mut().find(|(_, i)| *i == index) {
                 Some((title, _)) => title.push_str(&format!(", {kind}")),
@@ -280,8 +171,8 @@ fn shapes_svg(problem: &DesignProblem, document: &ResultDocument) -> Result<Stri
     for (title, index) in chosen {
         let design = &document.front[index];
         let x = problem.point_from_named(&Value::Object(design.variables.clone()), "front")?;
-        let simulated = design.simulated.as_ref().map(|s| s.shape.clone()).unwrap_or_default();
-        designs.push((title, objective_vector(design, kinds), problem.document(&x)?, simulated));
+        let simulated = design.shape.clone().unwrap_or_default();
+        designs.push((title, design.objective_vector(kinds), problem.document(&x)?, simulated));
     }
     Ok(figures::design_shapes(kinds, &designs, "Designs of the front"))
 }
@@ -301,11 +192,11 @@ fn print_summary(document: &ResultDocument, out: Option<&std::path::Path>) {
     }
     for (k, kind) in document.objectives.iter().enumerate() {
         let best = document.front.iter().min_by(|a, b| {
-            objective_vector(a, &document.objectives)[k]
-                .total_cmp(&objective_vector(b, &document.objectives)[k])
+            a.objective_vector(&document.objectives)[k]
+                .total_cmp(&b.objective_vector(&document.objectives)[k])
         });
         if let Some(design) = best {
-            let values = objective_vector(design, &document.objectives);
+            let values = design.objective_vector(&document.objectives);
             println!(
                 "best {kind}: {}  {}",
                 figures::caption(&document.objectives, &values),

@@ -10,6 +10,7 @@ pub mod figures;
 pub mod objectives;
 pub mod pointer;
 pub mod problem;
+pub mod run;
 pub mod simulation;
 pub mod svg;
 pub mod sweep;

@@ -1,0 +1,152 @@
+//! Running an optimisation of a problem document, shared by `beamopt optimize` and the service:
+//! the optimiser's configuration from the document (with overrides), checkpoints read back, and
+//! the result document that `optimize --json` prints and `GET /v1/jobs/{id}/result` returns.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use serde_json::{Map, Value};
+
+use super::algorithm::{config_document, Overrides};
+use super::problem::DesignProblem;
+use super::simulation::Tip;
+use crate::optim::{Checkpoint, Individual, Nsga2Config, RunResult};
+
+/// A problem document made ready to run: the validated problem and its optimiser settings.
+pub struct PreparedRun {
+    pub problem: DesignProblem,
+    pub config: Nsga2Config,
+}
+
+impl PreparedRun {
+    /// Validates `document` and builds the optimiser configuration from its `algorithm` section.
+    pub fn from_json(document: &Value, overrides: &Overrides) -> Result<Self, String> {
+        let problem = DesignProblem::from_json(document)?;
+        let config = parse_config(&config_document(&problem, overrides)?)?;
+        Ok(Self { problem, config })
+    }
+}
+
+/// The optimiser configuration from its JSON form, errors named as in the problem document.
+pub fn parse_config(config: &Value) -> Result<Nsga2Config, String> {
+    serde_path_to_error::deserialize(config.clone()).map_err(|e| {
+        let path = e.path().to_string();
+        let path = path.strip_prefix("termination.").unwrap_or(&path).to_string();
+        format!("algorithm.{path}: {}", e.into_inner())
+    })
+}
+
+/// A checkpoint from JSON: a checkpoint itself, or a result document that carries one.
+pub fn parse_checkpoint(mut value: Value) -> Result<Checkpoint, String> {
+    if let Some(inner) = value.get_mut("checkpoint") {
+        value = inner.take();
+    }
+    serde_json::from_value(value).map_err(|e| format!("not a checkpoint: {e}"))
+}
+
+/// The result document of an optimisation.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ResultDocument {
+    pub objectives: Vec<String>,
+    pub front: Vec<FrontDesign>,
+    /// Hypervolume of the front after each generation.
+    pub hypervolume: Vec<f64>,
+    pub failures: Vec<FailureRecord>,
+    pub evaluations: usize,
+    pub generations: usize,
+    pub stopped_by: String,
+    pub elapsed_seconds: f64,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub checkpoint: Option<Checkpoint>,
+}
+
+/// One design of a front: its variables by name, its objectives by kind, and (when simulated
+/// again for the report) its tip and shape.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrontDesign {
+    pub variables: Map<String, Value>,
+    pub objectives: Map<String, Value>,
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub constraints: Vec<f64>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub tip: Option<Tip>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shape: Option<Vec<[f64; 2]>>,
+    /// Set if the design could not be simulated again (never expected: evaluations are pure).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub failure: Option<String>,
+}
+
+/// A failed evaluation, by generation.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct FailureRecord {
+    pub generation: usize,
+    pub variables: Map<String, Value>,
+    pub reason: String,
+}
+
+impl FrontDesign {
+    /// The design's objective values in the order of `kinds` (NaN where one is missing).
+    pub fn objective_vector(&self, kinds: &[String]) -> Vec<f64> {
+        kinds
+            .iter()
+            .map(|k| self.objectives.get(k).and_then(Value::as_f64).unwrap_or(f64::NAN))
+            .collect()
+    }
+}
+
+/// A front design from an individual, without simulating it again.
+pub fn front_design(problem: &DesignProblem, individual: &Individual) -> FrontDesign {
+    FrontDesign {
+        variables: problem.named_variables(&individual.x),
+        objectives: problem
+            .objective_kinds()
+            .iter()
+            .cloned()
+            .zip(individual.objectives.iter().map(|&v| Value::from(v)))
+            .collect(),
+        constraints: individual.constraints.clone(),
+        tip: None,
+        shape: None,
+        failure: None,
+    }
+}
+
+/// The result document of a finished run. The feasible front is simulated again, in parallel,
+/// for tips and shapes (cheap and exact: evaluations are pure).
+pub fn result_document(problem: &DesignProblem, result: RunResult, elapsed: f64) -> ResultDocument {
+    let feasible: Vec<&Individual> = result.front.iter().filter(|i| i.failure.is_none()).collect();
+    let front = feasible
+        .par_iter()
+        .map(|individual| {
+            let mut design = front_design(problem, individual);
+            match problem.report(&individual.x) {
+                Ok(report) => {
+                    design.tip = Some(report.tip);
+                    design.shape = Some(report.shape);
+                }
+                Err(reason) => design.failure = Some(reason),
+            }
+            design
+        })
+        .collect();
+    let failures = result
+        .failures
+        .iter()
+        .map(|f| FailureRecord {
+            generation: f.generation,
+            variables: problem.named_variables(&f.x),
+            reason: f.reason.clone(),
+        })
+        .collect();
+    ResultDocument {
+        objectives: problem.objective_kinds().to_vec(),
+        front,
+        hypervolume: result.hypervolume_history,
+        failures,
+        evaluations: result.evaluations,
+        generations: result.generations,
+        stopped_by: format!("{:?}", result.stopped_by).to_lowercase(),
+        elapsed_seconds: elapsed,
+        checkpoint: Some(result.checkpoint),
+    }
+}
