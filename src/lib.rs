@@ -15,3 +15,4 @@
 pub mod design;
 pub mod model;
 pub mod optim;
+pub mod store;
