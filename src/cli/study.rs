@@ -8,14 +8,9 @@
 use std::fmt::Write as _;
 use std::io::Write as _;
 use std::path::PathBuf;
-use std::time::Instant;
 
-use serde::Serialize;
-
-use beamopt::model::accuracy::{self, Plan, Row, Subject, SubjectStudy, SHAPE_POINTS};
-use beamopt::model::config::SolverConfig;
-use beamopt::model::document::Simulation;
-use beamopt::model::objectives::{Objective, Target};
+use beamopt::design::accuracy_study::{study, subject_from_document, AccuracyReport};
+use beamopt::model::accuracy::{Plan, Row, Subject, SubjectStudy};
 
 #[path = "study_plot.rs"]
 mod plot;
@@ -45,73 +40,22 @@ pub fn run(command: Command) -> Result<(), String> {
     }
 }
 
-/// Tip-error bounds (relative to L) the suggested presets must meet.
-const PRESET_BOUNDS: [(&str, f64); 3] = [("fast", 1e-4), ("balanced", 1e-6), ("accurate", 1e-9)];
-
-#[derive(Serialize)]
-struct Report {
-    studies: Vec<SubjectStudy>,
-    presets: Vec<PresetRow>,
-    suggestions: Vec<Suggestion>,
-    quick: bool,
-    elapsed_s: f64,
-}
-
-#[derive(Serialize)]
-struct PresetRow {
-    subject: String,
-    preset: &'static str,
-    row: Row,
-}
-
-#[derive(Serialize)]
-struct Suggestion {
-    subject: String,
-    preset: &'static str,
-    tip_bound: f64,
-    /// The fastest measured row within the bound, if any.
-    row: Option<Row>,
-}
-
 fn accuracy_study(
     file: Option<String>,
     out: PathBuf,
     json: bool,
     quick: bool,
 ) -> Result<(), String> {
-    let started = Instant::now();
     let plan = if quick { Plan::quick() } else { Plan::full() };
     let subjects = match &file {
         Some(path) => vec![subject_from_file(path)?],
         None => vec![Subject::case_study(), Subject::elastica()],
     };
-    let mut studies = Vec::new();
-    let mut presets = Vec::new();
-    let mut suggestions = Vec::new();
-    for subject in &subjects {
-        let study = accuracy::run(subject, &plan)
-            .map_err(|e| format!("{}: the reference solution failed: {e}", subject.name))?;
-        for name in SolverConfig::PRESETS {
-            let Some(preset) = SolverConfig::preset(name) else { continue };
-            let row = accuracy::measure_preset(subject, &preset, &study.reference, plan.timing);
-            presets.push(PresetRow { subject: subject.name.clone(), preset: name, row });
-        }
-        for (preset, tip_bound) in PRESET_BOUNDS {
-            suggestions.push(Suggestion {
-                subject: subject.name.clone(),
-                preset,
-                tip_bound,
-                row: accuracy::fastest_within(&study.rows, tip_bound).cloned(),
-            });
-        }
-        studies.push(study);
-    }
-    let svg = plot::accuracy_svg(&studies);
+    let report = study(&subjects, quick, |_| {})?;
+    let svg = plot::accuracy_svg(&report.studies);
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let svg_path = out.join("accuracy.svg");
     std::fs::write(&svg_path, svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;
-    let report =
-        Report { studies, presets, suggestions, quick, elapsed_s: started.elapsed().as_secs_f64() };
     let text = if json {
         serde_json::to_string_pretty(&report).map_err(|e| format!("writing the study: {e}"))?
     } else {
@@ -128,24 +72,7 @@ fn subject_from_file(path: &str) -> Result<Subject, String> {
     let text = super::input::read_document(path)?;
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| format!("{path}: not JSON: {e}"))?;
-    let simulation = Simulation::from_json(&value).map_err(|e| format!("{path}: {e}"))?;
-    let (target, shape_points) = simulation
-        .objectives
-        .iter()
-        .find_map(|o| match o {
-            Objective::Shape { target, points } => Some((target.clone(), *points)),
-            _ => None,
-        })
-        .unwrap_or((Target::MShape, SHAPE_POINTS));
-    Ok(Subject {
-        name: path.to_string(),
-        beam: simulation.beam,
-        scene: simulation.scene,
-        base: simulation.solver,
-        target,
-        shape_points,
-        exact: None,
-    })
+    subject_from_document(&value, path).map_err(|e| format!("{path}: {e}"))
 }
 
 fn sci(value: f64) -> String {
@@ -156,7 +83,7 @@ fn optional(value: Option<f64>) -> String {
     value.map_or_else(|| "—".into(), sci)
 }
 
-fn markdown(report: &Report, plan: &Plan, svg_path: &str) -> String {
+fn markdown(report: &AccuracyReport, plan: &Plan, svg_path: &str) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "# Accuracy against time{}\n", if report.quick { " (quick)" } else { "" });
     let _ = writeln!(

@@ -5,6 +5,7 @@
 //! ([`variables`], [`pointer`]); [`simulation`] runs it through the model; [`problem`] and
 //! [`sweep`] validate their documents once, with errors that name the field.
 
+pub mod accuracy_study;
 pub mod algorithm;
 pub mod figures;
 pub mod objectives;
@@ -18,4 +19,4 @@ pub mod variables;
 
 pub use problem::{DesignProblem, DesignReport};
 pub use simulation::{SimulatedDesign, SimulationFailure, Tip};
-pub use sweep::{Sweep, SweepDesign, SweepResult};
+pub use sweep::{Sweep, SweepDesign, SweepProgress, SweepResult};

@@ -76,6 +76,14 @@ pub struct SweepDesign {
     pub objective_values: Option<Vec<f64>>,
 }
 
+/// How far a sweep has come.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct SweepProgress {
+    pub done: usize,
+    pub total: usize,
+    pub failures: usize,
+}
+
 /// The sweep's result document.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepResult {
@@ -140,19 +148,43 @@ impl Sweep {
     /// Evaluates every design of the grid on rayon's pool; designs come back in grid order (the
     /// last axis varying fastest).
     pub fn run(&self) -> SweepResult {
+        let never = std::sync::atomic::AtomicBool::new(false);
+        self.run_with(|_| {}, &never).expect("never cancelled")
+    }
+
+    /// As [`run`](Self::run), in batches: `progress` sees the counts after each batch, and a
+    /// set `cancelled` stops at the next batch (`None`). The result does not depend on the batch
+    /// size or the number of threads.
+    pub fn run_with(
+        &self,
+        mut progress: impl FnMut(SweepProgress),
+        cancelled: &std::sync::atomic::AtomicBool,
+    ) -> Option<SweepResult> {
         let started = std::time::Instant::now();
-        let mut designs: Vec<SweepDesign> =
-            (0..self.size()).into_par_iter().map(|k| self.evaluate(&self.grid_index(k))).collect();
+        let total = self.size();
+        let batch = (rayon::current_num_threads() * 8).max(1);
+        let mut designs: Vec<SweepDesign> = Vec::with_capacity(total);
+        let mut failures = 0;
+        for first in (0..total).step_by(batch) {
+            if cancelled.load(std::sync::atomic::Ordering::Relaxed) {
+                return None;
+            }
+            let end = (first + batch).min(total);
+            let done: Vec<SweepDesign> =
+                (first..end).into_par_iter().map(|k| self.evaluate(&self.grid_index(k))).collect();
+            failures += done.iter().filter(|d| d.failure.is_some()).count();
+            designs.extend(done);
+            progress(SweepProgress { done: designs.len(), total, failures });
+        }
         mark_non_dominated(&mut designs);
-        let failed = designs.iter().filter(|d| d.failure.is_some()).count();
-        SweepResult {
+        Some(SweepResult {
             objectives: self.objectives.kinds.clone(),
             axes: self.axes.clone(),
             evaluated: designs.len(),
-            failed,
+            failed: failures,
             designs,
             elapsed_seconds: started.elapsed().as_secs_f64(),
-        }
+        })
     }
 
     fn grid_index(&self, mut k: usize) -> Vec<usize> {
