@@ -1,0 +1,336 @@
+//! Running one claimed attempt of a job. The computation runs on rayon; its per-generation (or
+//! per-batch) callback hands records to this async side through a bounded channel, which stores
+//! them, fenced by the lease. A heartbeat renews the lease meanwhile. Whatever stops the run —
+//! a client's cancel, shutdown, a lost lease — is raised in one flag that the callback reads at
+//! the next generation boundary.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use serde_json::{json, Value};
+use tokio::sync::mpsc;
+use tokio_util::sync::CancellationToken;
+
+use super::panic_message;
+use crate::design::accuracy_study::{study, subject_from_document};
+use crate::design::algorithm::Overrides;
+use crate::design::run::{parse_checkpoint, result_document, PreparedRun};
+use crate::design::{Sweep, SweepProgress};
+use crate::optim::{self, Control, Generation};
+use crate::store::{
+    Ack, Claimed, FrontMatrix, FrontRow, GenerationRecord, JobKind, Lease, Outcome, Store,
+    StoreError,
+};
+
+pub(super) struct Context {
+    pub store: Arc<dyn Store>,
+    pub pool: Option<Arc<rayon::ThreadPool>>,
+    pub lease_duration: Duration,
+    pub shutdown: CancellationToken,
+}
+
+/// Why a run is being stopped (0: it is not).
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug)]
+#[repr(u8)]
+enum Stop {
+    Running = 0,
+    Cancelled = 1,
+    Shutdown = 2,
+    /// The lease was lost: write nothing more.
+    Lost = 3,
+}
+
+#[derive(Clone, Default)]
+struct StopFlag(Arc<AtomicU8>);
+
+impl StopFlag {
+    fn get(&self) -> Stop {
+        match self.0.load(Ordering::Acquire) {
+            0 => Stop::Running,
+            1 => Stop::Cancelled,
+            2 => Stop::Shutdown,
+            _ => Stop::Lost,
+        }
+    }
+
+    /// Raises the flag; a stronger reason (lost > shutdown > cancelled) is never lowered.
+    fn raise(&self, stop: Stop) {
+        self.0.fetch_max(stop as u8, Ordering::AcqRel);
+    }
+}
+
+/// What the computation sends to the async side.
+enum Message {
+    Generation { record: GenerationRecord, checkpoint: Value, progress: Value },
+    Progress(Value),
+    Finished(Result<Value, String>),
+}
+
+/// Runs the attempt to its end and records the outcome.
+pub(super) async fn run(context: &Context, claimed: Claimed) {
+    let lease = claimed.lease.clone();
+    let stop = StopFlag::default();
+    let (send, receive) = mpsc::channel(8);
+    let spawned = match claimed.job.kind {
+        JobKind::Optimization => spawn_optimization(context, &claimed, stop.clone(), send),
+        JobKind::Sweep => spawn_sweep(context, &claimed, stop.clone(), send),
+        JobKind::Accuracy => spawn_accuracy(context, &claimed, send),
+    };
+    if let Err(error) = spawned {
+        finish(context, &lease, Outcome::Failed { error }).await;
+        return;
+    }
+    let heartbeat = tokio::spawn(heartbeat(
+        context.store.clone(),
+        lease.clone(),
+        context.lease_duration,
+        stop.clone(),
+    ));
+    let finished = record(context, &lease, &stop, receive).await;
+    heartbeat.abort();
+    let outcome = match (stop.get(), finished) {
+        (Stop::Lost, _) => {
+            tracing::warn!(job = %lease.job, attempt = lease.attempt, "lease lost; the attempt's results are dropped");
+            return;
+        }
+        (Stop::Shutdown, _) => Outcome::Released,
+        (Stop::Cancelled, Ok(result)) => {
+            Outcome::Cancelled { result: Some(mark_cancelled(result)) }
+        }
+        (Stop::Cancelled, Err(_)) => Outcome::Cancelled { result: None },
+        (Stop::Running, Ok(result)) => Outcome::Succeeded { result },
+        (Stop::Running, Err(error)) => Outcome::Failed { error },
+    };
+    finish(context, &lease, outcome).await;
+}
+
+/// Stores what the computation sends until it finishes; shutdown raises the stop flag.
+async fn record(
+    context: &Context,
+    lease: &Lease,
+    stop: &StopFlag,
+    mut receive: mpsc::Receiver<Message>,
+) -> Result<Value, String> {
+    loop {
+        let message = tokio::select! {
+            message = receive.recv() => message,
+            _ = context.shutdown.cancelled(), if stop.get() < Stop::Shutdown => {
+                stop.raise(Stop::Shutdown);
+                continue;
+            }
+        };
+        let Some(message) = message else {
+            return Err("internal error: the computation ended without a result".into());
+        };
+        let written = match message {
+            Message::Finished(result) => return result,
+            Message::Generation { record, checkpoint, progress } => {
+                if stop.get() == Stop::Lost {
+                    continue;
+                }
+                metrics::gauge!("beamopt_generation_front_size").set(record.front.len() as f64);
+                context.store.record_generation(lease, &record, &checkpoint, &progress).await
+            }
+            Message::Progress(progress) => {
+                if stop.get() == Stop::Lost {
+                    continue;
+                }
+                context.store.record_progress(lease, &progress).await
+            }
+        };
+        acknowledge(written, stop, lease);
+    }
+}
+
+fn acknowledge(written: Result<Ack, StoreError>, stop: &StopFlag, lease: &Lease) {
+    match written {
+        Ok(ack) if ack.cancel_requested => stop.raise(Stop::Cancelled),
+        Ok(_) => {}
+        Err(StoreError::Fenced) => stop.raise(Stop::Lost),
+        Err(error) => {
+            // The database is unreachable: stop; the lease expires and the job resumes from
+            // its last stored checkpoint elsewhere or later.
+            tracing::error!(job = %lease.job, %error, "storing failed; giving the attempt up");
+            stop.raise(Stop::Lost);
+        }
+    }
+}
+
+async fn heartbeat(store: Arc<dyn Store>, lease: Lease, duration: Duration, stop: StopFlag) {
+    let mut interval = tokio::time::interval(duration / 3);
+    interval.tick().await;
+    loop {
+        interval.tick().await;
+        match store.renew(&lease, duration).await {
+            Ok(ack) if ack.cancel_requested => stop.raise(Stop::Cancelled),
+            Ok(_) => {}
+            Err(StoreError::Fenced) => {
+                stop.raise(Stop::Lost);
+                return;
+            }
+            Err(error) => {
+                tracing::warn!(job = %lease.job, %error, "lease renewal failed; retrying")
+            }
+        }
+    }
+}
+
+async fn finish(context: &Context, lease: &Lease, outcome: Outcome) {
+    let name = match &outcome {
+        Outcome::Succeeded { .. } => "succeeded",
+        Outcome::Cancelled { .. } => "cancelled",
+        Outcome::Failed { .. } => "failed",
+        Outcome::Released => "released",
+    };
+    if let Outcome::Failed { error } = &outcome {
+        tracing::warn!(job = %lease.job, %error, "attempt failed");
+    }
+    match context.store.finish(lease, outcome).await {
+        Ok(()) => {
+            tracing::info!(job = %lease.job, attempt = lease.attempt, outcome = name, "attempt ended")
+        }
+        Err(error) => {
+            tracing::warn!(job = %lease.job, %error, "could not record the attempt's end")
+        }
+    }
+}
+
+fn mark_cancelled(mut result: Value) -> Value {
+    if result.get("stopped_by").is_some() {
+        result["stopped_by"] = json!("cancelled");
+    }
+    result
+}
+
+fn spawn_on(pool: &Option<Arc<rayon::ThreadPool>>, work: impl FnOnce() + Send + 'static) {
+    match pool {
+        Some(pool) => pool.spawn(work),
+        None => rayon::spawn(work),
+    }
+}
+
+/// Runs `work` on the pool and sends its answer (a panic becomes an error).
+fn spawn_computation(
+    context: &Context,
+    send: mpsc::Sender<Message>,
+    work: impl FnOnce(&mpsc::Sender<Message>) -> Result<Value, String> + Send + 'static,
+) {
+    spawn_on(&context.pool, move || {
+        let result = catch_unwind(AssertUnwindSafe(|| work(&send)))
+            .unwrap_or_else(|panic| Err(format!("internal error: {}", panic_message(&*panic))));
+        let _ = send.blocking_send(Message::Finished(result));
+    });
+}
+
+fn spawn_optimization(
+    context: &Context,
+    claimed: &Claimed,
+    stop: StopFlag,
+    send: mpsc::Sender<Message>,
+) -> Result<(), String> {
+    let document = claimed.run_document.clone();
+    let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
+    spawn_computation(context, send, move |send| {
+        let PreparedRun { problem, config } =
+            PreparedRun::from_json(&document, &Overrides::default())?;
+        let generations = config.termination.generations;
+        let started = Instant::now();
+        let on_generation = |g: &Generation| {
+            let state = g.checkpoint();
+            let rows = g
+                .front
+                .iter()
+                .filter(|i| i.failure.is_none())
+                .map(|i| FrontRow { x: i.x.clone(), objectives: i.objectives.clone() })
+                .collect();
+            let record = GenerationRecord {
+                generation: g.generation as u64,
+                evaluations: g.evaluations as u64,
+                hypervolume: g.hypervolume,
+                elapsed_seconds: g.elapsed.as_secs_f64(),
+                front: FrontMatrix::new(rows),
+            };
+            let progress = json!({
+                "generation": g.generation,
+                "generations": generations,
+                "evaluations": g.evaluations,
+                "failures": state.failures.len(),
+                "hypervolume": g.hypervolume,
+            });
+            metrics::counter!("beamopt_evaluations_total").absolute(g.evaluations as u64);
+            let checkpoint = serde_json::to_value(&state).unwrap_or(Value::Null);
+            let _ = send.blocking_send(Message::Generation { record, checkpoint, progress });
+            if stop.get() == Stop::Running {
+                Control::Continue
+            } else {
+                Control::Stop
+            }
+        };
+        let run = match checkpoint {
+            Some(state) => {
+                optim::resume(&problem, state, config.termination.clone(), on_generation)
+            }
+            None => optim::optimize(&problem, &config, on_generation),
+        }?;
+        if stop.get() == Stop::Lost || stop.get() == Stop::Shutdown {
+            return Ok(Value::Null); // not recorded: the job resumes from its checkpoint
+        }
+        let elapsed = run.checkpoint.elapsed_seconds.max(started.elapsed().as_secs_f64());
+        let mut document = result_document(&problem, run, elapsed);
+        document.checkpoint = None;
+        serde_json::to_value(&document).map_err(|e| format!("internal error: {e}"))
+    });
+    Ok(())
+}
+
+fn spawn_sweep(
+    context: &Context,
+    claimed: &Claimed,
+    stop: StopFlag,
+    send: mpsc::Sender<Message>,
+) -> Result<(), String> {
+    let document = claimed.run_document.clone();
+    spawn_computation(context, send, move |send| {
+        let sweep = Sweep::from_json(&document)?;
+        let cancelled = AtomicBool::new(false);
+        let mut last_sent = Instant::now();
+        let on_progress = |p: SweepProgress| {
+            if stop.get() != Stop::Running {
+                cancelled.store(true, Ordering::Relaxed);
+            }
+            // Progress at most every 0.5 s: events go out every second at the latest.
+            if last_sent.elapsed() >= Duration::from_millis(500) || p.done == p.total {
+                last_sent = Instant::now();
+                let _ = send.blocking_send(Message::Progress(json!(p)));
+            }
+        };
+        match sweep.run_with(on_progress, &cancelled) {
+            Some(result) => {
+                serde_json::to_value(&result).map_err(|e| format!("internal error: {e}"))
+            }
+            None => Err("stopped".into()),
+        }
+    });
+    Ok(())
+}
+
+fn spawn_accuracy(
+    context: &Context,
+    claimed: &Claimed,
+    send: mpsc::Sender<Message>,
+) -> Result<(), String> {
+    // See `submit::accuracy_document`.
+    let document = claimed.run_document["simulation"].clone();
+    let quick = claimed.run_document["quick"].as_bool().unwrap_or(false);
+    spawn_computation(context, send, move |send| {
+        let subject = subject_from_document(&document, "design")?;
+        let report = study(std::slice::from_ref(&subject), quick, |done| {
+            let _ = send
+                .blocking_send(Message::Progress(json!({"done": done, "total": 1, "failures": 0})));
+        })?;
+        serde_json::to_value(&report).map_err(|e| format!("internal error: {e}"))
+    });
+    Ok(())
+}

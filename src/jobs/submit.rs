@@ -1,0 +1,288 @@
+//! A submitted document becomes a job: its kind is read from its shape (a problem document has
+//! `variables`, a sweep document `axes`), it is validated in full (with the trial simulation, on
+//! rayon) so that a bad document is refused at once with the fields named, never failed later,
+//! and references to other jobs (`algorithm.initial: {"job": id}`) are resolved.
+
+use std::sync::Arc;
+
+use serde_json::{json, Value};
+use uuid::Uuid;
+
+use super::{on_rayon, Layout};
+use crate::design::accuracy_study::subject_from_document;
+use crate::design::algorithm::Overrides;
+use crate::design::run::PreparedRun;
+use crate::design::Sweep;
+use crate::store::{JobKind, JobStatus, NewJob, Store, StoreError};
+
+/// Bounds on what one job may ask for (the service's configurable limits).
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobLimits {
+    pub population: usize,
+    /// population × generations.
+    pub evaluations: usize,
+    pub sweep_designs: usize,
+    pub queued_per_tenant: usize,
+    pub max_attempts: u32,
+}
+
+impl Default for JobLimits {
+    fn default() -> Self {
+        Self {
+            population: 10_000,
+            evaluations: 100_000_000,
+            sweep_designs: 1_000_000,
+            queued_per_tenant: 1_000,
+            max_attempts: 3,
+        }
+    }
+}
+
+/// Why a document was refused.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Refusal {
+    /// 422: the document is invalid or over a limit; `field` as in the CLI's messages.
+    Invalid { field: String, message: String },
+    /// The store could not be read.
+    Store(String),
+}
+
+impl Refusal {
+    fn invalid(field: &str, message: impl Into<String>) -> Self {
+        Self::Invalid { field: field.to_string(), message: message.into() }
+    }
+
+    /// From a core error `"field.path: message"`.
+    pub fn from_core(error: &str) -> Self {
+        let (field, message) = split_field(error);
+        Self::Invalid { field, message }
+    }
+}
+
+impl From<StoreError> for Refusal {
+    fn from(error: StoreError) -> Self {
+        Self::Store(error.to_string())
+    }
+}
+
+/// Splits a core error `"beam.segments[3].length: must be > 0"` into field and message; a
+/// message without a field is about the whole document.
+pub fn split_field(error: &str) -> (String, String) {
+    match error.split_once(": ") {
+        Some((field, message))
+            if !field.is_empty() && !field.contains(char::is_whitespace)
+                || field.starts_with("variables[") =>
+        {
+            (field.to_string(), message.to_string())
+        }
+        _ => ("(document)".to_string(), error.to_string()),
+    }
+}
+
+/// A validated job, ready to store.
+pub struct Submission {
+    pub kind: JobKind,
+    pub run_document: Value,
+    pub layout: Value,
+    pub progress: Value,
+}
+
+impl Submission {
+    pub fn into_new_job(
+        self,
+        tenant: &str,
+        document: Value,
+        label: Option<String>,
+        idempotency: Option<(String, String)>,
+        limits: &JobLimits,
+    ) -> NewJob {
+        NewJob {
+            id: Uuid::new_v4(),
+            tenant: tenant.to_string(),
+            kind: self.kind,
+            label,
+            document,
+            run_document: self.run_document,
+            layout: self.layout,
+            progress: self.progress,
+            max_attempts: limits.max_attempts,
+            idempotency,
+            max_queued: limits.queued_per_tenant,
+        }
+    }
+}
+
+/// Validates a job document (an optimisation or a sweep) of `tenant`.
+pub async fn job_document(
+    store: &Arc<dyn Store>,
+    tenant: &str,
+    document: &Value,
+    limits: &JobLimits,
+) -> Result<Submission, Refusal> {
+    let Some(object) = document.as_object() else {
+        return Err(Refusal::invalid(
+            "(document)",
+            "must be an object (a problem or sweep document)",
+        ));
+    };
+    if object.contains_key("variables") {
+        let run_document = resolve_initial(store, tenant, document).await?;
+        optimization(run_document, limits.clone()).await
+    } else if object.contains_key("axes") {
+        sweep(document.clone(), limits.clone()).await
+    } else {
+        Err(Refusal::invalid(
+            "(document)",
+            "a job needs a problem document (with `variables`) or a sweep document (with `axes`)",
+        ))
+    }
+}
+
+/// Validates a simulation document for an accuracy study; `quick` runs the small grid.
+pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submission, Refusal> {
+    let run_document = json!({"simulation": document, "quick": quick});
+    let checked = document.clone();
+    on_rayon(None, move || subject_from_document(&checked, "design").map(|_| ()))
+        .await
+        .map_err(Refusal::Store)?
+        .map_err(|e| Refusal::from_core(&e))?;
+    Ok(Submission {
+        kind: JobKind::Accuracy,
+        run_document,
+        layout: Value::Null,
+        progress: json!({"done": 0, "total": 1, "failures": 0}),
+    })
+}
+
+async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
+    let checked = run_document.clone();
+    let prepared = on_rayon(None, move || PreparedRun::from_json(&checked, &Overrides::default()))
+        .await
+        .map_err(Refusal::Store)?
+        .map_err(|e| Refusal::from_core(&e))?;
+    let config = &prepared.config;
+    if config.population > limits.population {
+        return Err(Refusal::invalid(
+            "algorithm.population",
+            format!("at most {} (got {})", limits.population, config.population),
+        ));
+    }
+    let evaluations = match (config.termination.generations, config.termination.evaluations) {
+        (Some(g), Some(e)) => (g.saturating_mul(config.population)).min(e),
+        (Some(g), None) => g.saturating_mul(config.population),
+        (None, Some(e)) => e,
+        (None, None) => usize::MAX,
+    };
+    if evaluations > limits.evaluations {
+        return Err(Refusal::invalid(
+            "algorithm.generations",
+            format!(
+                "population × generations must be at most {} (got {})",
+                limits.evaluations,
+                if evaluations == usize::MAX {
+                    "no bound".to_string()
+                } else {
+                    evaluations.to_string()
+                }
+            ),
+        ));
+    }
+    let layout = serde_json::to_value(Layout::of(&prepared.problem))
+        .map_err(|e| Refusal::Store(e.to_string()))?;
+    Ok(Submission {
+        kind: JobKind::Optimization,
+        run_document,
+        layout,
+        progress: json!({
+            "generation": 0,
+            "generations": config.termination.generations,
+            "evaluations": 0,
+            "failures": 0,
+            "hypervolume": null,
+        }),
+    })
+}
+
+async fn sweep(document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
+    let checked = document.clone();
+    let sweep = on_rayon(None, move || Sweep::from_json(&checked))
+        .await
+        .map_err(Refusal::Store)?
+        .map_err(|e| Refusal::from_core(&e))?;
+    let total = sweep.size();
+    if total > limits.sweep_designs {
+        return Err(Refusal::invalid(
+            "axes",
+            format!("the sweep has {total} designs, at most {} are allowed", limits.sweep_designs),
+        ));
+    }
+    Ok(Submission {
+        kind: JobKind::Sweep,
+        run_document: document,
+        layout: Value::Null,
+        progress: json!({"done": 0, "total": total, "failures": 0}),
+    })
+}
+
+/// `algorithm.initial: {"job": id}`: the final front of one of the tenant's own optimisations
+/// becomes the list of initial designs.
+async fn resolve_initial(
+    store: &Arc<dyn Store>,
+    tenant: &str,
+    document: &Value,
+) -> Result<Value, Refusal> {
+    const FIELD: &str = "algorithm.initial.job";
+    let Some(reference) = document.pointer("/algorithm/initial").and_then(Value::as_object) else {
+        return Ok(document.clone());
+    };
+    if reference.len() != 1 || !reference.contains_key("job") {
+        return Err(Refusal::invalid(
+            "algorithm.initial",
+            "must be a list of designs or {\"job\": ID}",
+        ));
+    }
+    let id = reference["job"]
+        .as_str()
+        .and_then(|s| Uuid::parse_str(s).ok())
+        .ok_or_else(|| Refusal::invalid(FIELD, "must be a job id (a UUID)"))?;
+    let job = store
+        .job(tenant, id)
+        .await?
+        .ok_or_else(|| Refusal::invalid(FIELD, format!("no job {id}")))?;
+    if job.kind != JobKind::Optimization || job.status != JobStatus::Succeeded {
+        return Err(Refusal::invalid(
+            FIELD,
+            format!(
+                "job {id} is a {} that is {}: only a succeeded optimisation has a final front",
+                job.kind.as_str(),
+                job.status.as_str()
+            ),
+        ));
+    }
+    let result = store.result(tenant, id).await?.unwrap_or(Value::Null);
+    let designs: Vec<Value> = result["front"]
+        .as_array()
+        .map(|front| front.iter().map(|d| d["variables"].clone()).collect())
+        .unwrap_or_default();
+    let mut resolved = document.clone();
+    resolved["algorithm"]["initial"] = Value::Array(designs);
+    Ok(resolved)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split_field;
+
+    #[test]
+    fn core_errors_split_into_field_and_message() {
+        assert_eq!(
+            split_field("beam.segments[3].layers[1].thickness: must be > 0 (got -3e-05)"),
+            ("beam.segments[3].layers[1].thickness".into(), "must be > 0 (got -3e-05)".into())
+        );
+        assert_eq!(
+            split_field("variables[0] (/beam/x): must be a number"),
+            ("variables[0] (/beam/x)".into(), "must be a number".into())
+        );
+        assert_eq!(split_field("no field here"), ("(document)".into(), "no field here".into()));
+    }
+}
