@@ -13,6 +13,7 @@
 //! other, of HTTP, async or databases. The command-line front end lives in the binary (`src/cli`).
 
 pub mod design;
+pub mod http;
 pub mod jobs;
 pub mod model;
 pub mod optim;

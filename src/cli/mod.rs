@@ -9,6 +9,7 @@ mod bench;
 mod bench_solver;
 mod input;
 mod optimize;
+mod serve;
 mod simulate;
 mod study;
 mod sweep;
@@ -26,6 +27,10 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// The REST service: job queue, workers, stored and streamed Pareto fronts.
+    Serve(serve::ServeArgs),
+    /// A worker that runs queued jobs from a shared database and serves no HTTP.
+    Worker(serve::WorkerCommandArgs),
     /// Simulate one design: prints the result document.
     Simulate(simulate::Args),
     /// Optimise a problem document with NSGA-II.
@@ -44,6 +49,8 @@ enum Command {
 pub fn run() -> ExitCode {
     let cli = Cli::parse();
     let outcome = match cli.command {
+        Command::Serve(args) => serve::serve(args),
+        Command::Worker(args) => serve::worker(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Sweep(args) => sweep::run(args),

@@ -4,6 +4,7 @@
 //! CPU work (validation with its trial simulation, optimisations, sweeps, studies) runs on rayon,
 //! never on the async runtime's threads: [`on_rayon`] hands a closure over and awaits its answer.
 
+pub mod designs;
 pub mod layout;
 pub mod submit;
 pub mod worker;

@@ -300,6 +300,12 @@ pub trait Store: Send + Sync + 'static {
     async fn attempts(&self, job: Uuid) -> StoreResult<Vec<AttemptRecord>>;
 
     // Operations.
+    /// At start: jobs that a previous process of this single-owner store left `running` are
+    /// treated as expired (that process is gone), so they resume at once. Shared stores wait
+    /// for leases to expire instead.
+    async fn reclaim_orphans(&self) -> StoreResult<u64> {
+        Ok(0)
+    }
     async fn ready(&self) -> StoreResult<()>;
     async fn counts(&self) -> StoreResult<Counts>;
     /// Wakes on every stored change of a job (its id), to push events without polling; a

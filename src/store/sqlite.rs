@@ -615,6 +615,15 @@ impl Store for SqliteStore {
             .collect()
     }
 
+    async fn reclaim_orphans(&self) -> StoreResult<u64> {
+        let mut tx = self.write().await?;
+        let done = sqlx::query("UPDATE jobs SET lease_expires_at = 0 WHERE status = 'running'")
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(done.rows_affected())
+    }
+
     async fn ready(&self) -> StoreResult<()> {
         let applied: i64 =
             sqlx::query_scalar("SELECT COUNT(*) FROM _sqlx_migrations WHERE success = 1")

@@ -1,0 +1,300 @@
+//! Stored fronts and their designs: the front of a generation (with tips, and shapes on
+//! request), as a picture, and each design simulated in full, as a document and as a picture.
+
+use std::sync::Arc;
+
+use axum::extract::{Path, Query, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use serde_json::{json, Value};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use uuid::Uuid;
+
+use super::auth::Tenant;
+use super::error::{ApiError, Problem};
+use super::jobs::find_job;
+use super::AppState;
+use crate::design::figures;
+use crate::jobs::designs::JobDesigns;
+use crate::jobs::{on_rayon, Layout};
+use crate::store::{GenerationRecord, JobKind};
+
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(get_front))
+        .routes(routes!(get_front_svg))
+        .routes(routes!(get_design))
+        .routes(routes!(get_design_document))
+        .routes(routes!(get_design_svg))
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(super) struct FrontQuery {
+    /// A stored generation (default: the latest).
+    #[param(minimum = 1)]
+    generation: Option<u64>,
+    /// `shape` adds each design's deformed shape.
+    include: Option<String>,
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(super) struct GenerationQuery {
+    /// A stored generation (default: the latest).
+    #[param(minimum = 1)]
+    generation: Option<u64>,
+}
+
+/// A stored front.
+#[derive(Serialize, ToSchema)]
+pub(super) struct Front {
+    generation: u64,
+    evaluations: u64,
+    /// Objective kinds, in order.
+    objectives: Vec<String>,
+    hypervolume: f64,
+    /// Ordered by the first objective: `k` is stable for a stored generation.
+    #[schema(value_type = Vec<Object>)]
+    designs: Vec<Value>,
+}
+
+/// A job's stored front: its layout, the generation, and the job's problem.
+struct StoredFront {
+    layout: Layout,
+    record: GenerationRecord,
+    designs: Arc<JobDesigns>,
+}
+
+async fn stored_front(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+    generation: Option<u64>,
+) -> Result<StoredFront, ApiError> {
+    let job = find_job(state, tenant, id).await?;
+    if job.kind != JobKind::Optimization {
+        return Err(ApiError::Conflict(format!(
+            "job {id} is a {}: only optimisations have fronts; see /v1/jobs/{id}/result",
+            job.kind.as_str()
+        )));
+    }
+    let (run_document, layout) = state
+        .store
+        .run_document(&tenant.0, id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))?;
+    let layout = Layout::from_json(&layout)
+        .ok_or_else(|| ApiError::Internal(format!("job {id}: stored layout unreadable")))?;
+    let record = state.store.front(id, generation).await?.ok_or_else(|| {
+        ApiError::NotFound(match generation {
+            Some(g) => format!("job {id} has no stored generation {g}"),
+            None => format!("job {id} has no stored generation yet"),
+        })
+    })?;
+    let designs = state.designs.job(id, &run_document).await.map_err(ApiError::Internal)?;
+    Ok(StoredFront { layout, record, designs })
+}
+
+/// The latest stored front, or an earlier generation's.
+#[utoipa::path(get, path = "/v1/jobs/{id}/front", tag = "fronts", params(("id" = Uuid, Path), FrontQuery),
+    responses(
+        (status = 200, body = Front),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, description = "No such job or generation", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not an optimisation", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_front(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+    Query(query): Query<FrontQuery>,
+) -> Result<Json<Front>, ApiError> {
+    let with_shape = match query.include.as_deref() {
+        None | Some("") => false,
+        Some("shape") => true,
+        Some(other) => {
+            return Err(ApiError::BadRequest(format!(
+                "include: only `shape` is known (got {other:?})"
+            )))
+        }
+    };
+    let front = stored_front(&state, &tenant, id, query.generation).await?;
+    let points = front.record.front.rows.iter().map(|r| r.x.clone()).collect();
+    let reports = front.designs.reports(points).await.map_err(ApiError::Internal)?;
+    let designs = front
+        .record
+        .front
+        .rows
+        .iter()
+        .zip(reports)
+        .enumerate()
+        .map(|(k, (row, report))| {
+            let mut design = front.layout.design(k, row);
+            design["tip"] = json!(report.tip);
+            if with_shape {
+                design["shape"] = json!(report.shape);
+            }
+            design
+        })
+        .collect();
+    Ok(Json(Front {
+        generation: front.record.generation,
+        evaluations: front.record.evaluations,
+        objectives: front.layout.objectives.clone(),
+        hypervolume: front.record.hypervolume,
+        designs,
+    }))
+}
+
+fn svg(body: String) -> Response {
+    ([(header::CONTENT_TYPE, "image/svg+xml")], body).into_response()
+}
+
+/// The front as a picture: one panel per pair of objectives.
+#[utoipa::path(get, path = "/v1/jobs/{id}/front.svg", tag = "fronts", params(("id" = Uuid, Path), GenerationQuery),
+    responses(
+        (status = 200, content_type = "image/svg+xml", body = String),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_front_svg(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+    Query(query): Query<GenerationQuery>,
+) -> Result<Response, ApiError> {
+    let front = stored_front(&state, &tenant, id, query.generation).await?;
+    let kinds = front.layout.objectives.clone();
+    let points: Vec<(Vec<f64>, String)> = front
+        .record
+        .front
+        .rows
+        .iter()
+        .map(|r| (r.objectives.clone(), figures::caption(&kinds, &r.objectives)))
+        .collect();
+    let title =
+        format!("Pareto front of generation {}: {} designs", front.record.generation, points.len());
+    Ok(svg(figures::front_projections(&kinds, &points, &title)))
+}
+
+/// Design `k` of a front and its complete simulation document.
+async fn design_document(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+    k: usize,
+    generation: Option<u64>,
+) -> Result<(StoredFront, usize, Value), ApiError> {
+    let front = stored_front(state, tenant, id, generation).await?;
+    let count = front.record.front.len();
+    let Some(row) = front.record.front.rows.get(k) else {
+        return Err(ApiError::NotFound(format!(
+            "generation {} of job {id} has {count} designs (k = 0 to {})",
+            front.record.generation,
+            count.saturating_sub(1)
+        )));
+    };
+    let document = front.designs.problem.document(&row.x).map_err(ApiError::Internal)?;
+    Ok((front, k, document))
+}
+
+/// A design simulated in full: tip, shape, objectives, events and every load step.
+#[utoipa::path(get, path = "/v1/jobs/{id}/designs/{k}", tag = "fronts",
+    params(("id" = Uuid, Path), ("k" = usize, Path, description = "Index in the front"), GenerationQuery),
+    responses(
+        (status = 200, body = Object),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_design(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path((id, k)): Path<(Uuid, usize)>,
+    Query(query): Query<GenerationQuery>,
+) -> Result<Json<Value>, ApiError> {
+    let (front, k, mut document) =
+        design_document(&state, &tenant, id, k, query.generation).await?;
+    document["output"]["every_step"] = json!(true);
+    let simulated = on_rayon(None, move || {
+        crate::model::simulate_json(&document).map(|r| serde_json::to_value(r))
+    })
+    .await
+    .map_err(ApiError::Internal)?
+    .map_err(|e| ApiError::Internal(format!("design {k} of job {id} no longer simulates: {e}")))?
+    .map_err(|e| ApiError::Internal(e.to_string()))?;
+    let row = &front.record.front.rows[k];
+    let mut design = front.layout.design(k, row);
+    design["generation"] = json!(front.record.generation);
+    if let (Some(design), Value::Object(fields)) = (design.as_object_mut(), simulated) {
+        for (key, value) in fields {
+            // The stored objectives are the ones the optimiser ranked; the simulation's are equal.
+            design.entry(key).or_insert(value);
+        }
+    }
+    Ok(Json(design))
+}
+
+/// A design's simulation document, to run with `beamopt simulate`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/designs/{k}/document", tag = "fronts",
+    params(("id" = Uuid, Path), ("k" = usize, Path), GenerationQuery),
+    responses(
+        (status = 200, body = Object),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_design_document(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path((id, k)): Path<(Uuid, usize)>,
+    Query(query): Query<GenerationQuery>,
+) -> Result<Json<Value>, ApiError> {
+    let (_, _, document) = design_document(&state, &tenant, id, k, query.generation).await?;
+    Ok(Json(document))
+}
+
+/// A design's deformed shape over the target.
+#[utoipa::path(get, path = "/v1/jobs/{id}/designs/{k}/shape.svg", tag = "fronts",
+    params(("id" = Uuid, Path), ("k" = usize, Path), GenerationQuery),
+    responses(
+        (status = 200, content_type = "image/svg+xml", body = String),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_design_svg(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path((id, k)): Path<(Uuid, usize)>,
+    Query(query): Query<GenerationQuery>,
+) -> Result<Response, ApiError> {
+    let (front, k, document) = design_document(&state, &tenant, id, k, query.generation).await?;
+    let row = front.record.front.rows[k].clone();
+    let report = front.designs.reports(vec![row.x.clone()]).await.map_err(ApiError::Internal)?;
+    let kinds = front.layout.objectives.clone();
+    let title = format!("Design {k} of generation {}", front.record.generation);
+    let entry = (title.clone(), row.objectives.clone(), document, report[0].shape.clone());
+    Ok(svg(figures::design_shapes(&kinds, &[entry], &title)))
+}

@@ -1,0 +1,303 @@
+//! `/v1/jobs`: submit, list, read, cancel and delete jobs; their documents, hypervolume
+//! history and final results.
+
+use axum::extract::{Path, Query, State};
+use axum::http::{header, HeaderMap, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+use utoipa::{IntoParams, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+use uuid::Uuid;
+
+use super::auth::Tenant;
+use super::body::JsonDocument;
+use super::error::{ApiError, Problem};
+use super::AppState;
+use crate::jobs::submit;
+use crate::store::{Change, Created, GenerationSummary, Job, JobQuery, JobStatus};
+
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(submit_job, list_jobs))
+        .routes(routes!(get_job, delete_job))
+        .routes(routes!(get_document))
+        .routes(routes!(get_generations))
+        .routes(routes!(get_result))
+        .routes(routes!(cancel_job))
+}
+
+/// The job, or 404 (also for another tenant's job: its existence is not revealed).
+pub(super) async fn find_job(state: &AppState, tenant: &Tenant, id: Uuid) -> Result<Job, ApiError> {
+    state.store.job(&tenant.0, id).await?.ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(super) struct SubmitQuery {
+    /// A name to show in lists.
+    label: Option<String>,
+}
+
+fn created(job: Job, status: StatusCode) -> Response {
+    let location = format!("/v1/jobs/{}", job.id);
+    (status, [(header::LOCATION, location)], Json(job)).into_response()
+}
+
+/// Queue an optimisation (a problem document, with `variables`) or a sweep (with `axes`).
+#[utoipa::path(post, path = "/v1/jobs", tag = "jobs",
+    params(SubmitQuery, ("Idempotency-Key" = Option<String>, Header, description = "Repeat a submission safely: the same key and body give the same job")),
+    request_body(content = Object, content_type = "application/json", description = "A problem or sweep document"),
+    responses(
+        (status = 202, description = "Queued", body = Job, headers(("Location" = String, description = "The job's URL"))),
+        (status = 200, description = "Already submitted with this Idempotency-Key", body = Job),
+        (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
+        (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Idempotency-Key reused with another body", body = Problem, content_type = "application/problem+json"),
+        (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
+        (status = 415, description = "Not JSON content", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid document or over a limit", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn submit_job(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Query(query): Query<SubmitQuery>,
+    headers: HeaderMap,
+    JsonDocument(document): JsonDocument,
+) -> Result<Response, ApiError> {
+    let idempotency = match headers.get("idempotency-key") {
+        None => None,
+        Some(key) => {
+            let key =
+                key.to_str().ok().filter(|k| !k.is_empty() && k.len() <= 255).ok_or_else(|| {
+                    ApiError::BadRequest(
+                        "Idempotency-Key: 1 to 255 visible ASCII characters".into(),
+                    )
+                })?;
+            let hash = Sha256::digest(document.to_string().as_bytes());
+            Some((key.to_string(), format!("{hash:x}")))
+        }
+    };
+    let limits = &state.limits.jobs;
+    let submission = submit::job_document(&state.store, &tenant.0, &document, limits).await?;
+    let label = query.label.filter(|l| !l.is_empty()).map(|l| l.chars().take(200).collect());
+    let new_job = submission.into_new_job(&tenant.0, document, label, idempotency, limits);
+    match state.store.create_job(new_job).await? {
+        Created::New(job) => {
+            state.wake_workers.notify_waiters();
+            metrics::counter!("beamopt_jobs_submitted_total").increment(1);
+            Ok(created(job, StatusCode::ACCEPTED))
+        }
+        Created::Existing(job) => Ok(created(job, StatusCode::OK)),
+        Created::KeyReused => {
+            Err(ApiError::Conflict("this Idempotency-Key was used for another body".into()))
+        }
+        Created::QueueFull => Err(ApiError::invalid(
+            "(queue)",
+            format!("queued jobs per tenant: at most {}", limits.queued_per_tenant),
+        )),
+    }
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(super) struct ListQuery {
+    /// Only jobs with this status.
+    status: Option<JobStatus>,
+    /// Jobs per page, 1 to 100 (default 20).
+    #[param(minimum = 1, maximum = 100)]
+    limit: Option<i64>,
+    /// `next_cursor` of the previous page.
+    cursor: Option<String>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub(super) struct JobList {
+    jobs: Vec<Job>,
+    /// Pass as `cursor` for the next page; null on the last page.
+    next_cursor: Option<String>,
+}
+
+/// The caller's jobs, newest first.
+#[utoipa::path(get, path = "/v1/jobs", tag = "jobs", params(ListQuery),
+    responses(
+        (status = 200, body = JobList),
+        (status = 400, description = "Malformed query", body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn list_jobs(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Query(query): Query<ListQuery>,
+) -> Result<Json<JobList>, ApiError> {
+    let limit = query.limit.unwrap_or(20);
+    if !(1..=100).contains(&limit) {
+        return Err(ApiError::BadRequest(format!("limit: must be 1 to 100 (got {limit})")));
+    }
+    let before = match &query.cursor {
+        None => None,
+        Some(c) => Some(
+            c.parse::<i64>()
+                .map_err(|_| ApiError::BadRequest("cursor: not a cursor of this service".into()))?,
+        ),
+    };
+    let job_query = JobQuery { status: query.status, limit: limit as usize, before };
+    let (jobs, next) = state.store.list_jobs(&tenant.0, &job_query).await?;
+    Ok(Json(JobList { jobs, next_cursor: next.map(|n| n.to_string()) }))
+}
+
+/// A job: status, progress, attempts, times.
+#[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 200, body = Job),
+        (status = 400, description = "Malformed id", body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_job(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<Json<Job>, ApiError> {
+    Ok(Json(find_job(&state, &tenant, id).await?))
+}
+
+/// Delete a finished or cancelled job and everything stored for it.
+#[utoipa::path(delete, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 204, description = "Deleted"),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Still queued or running", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn delete_job(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<StatusCode, ApiError> {
+    match state.store.delete_job(&tenant.0, id).await? {
+        Change::Done(_) => {
+            state.designs.forget(id);
+            Ok(StatusCode::NO_CONTENT)
+        }
+        Change::NotFound => Err(ApiError::NotFound(format!("no job {id}"))),
+        Change::Conflict(status) => Err(ApiError::Conflict(format!(
+            "job {id} is {}: cancel it first, or wait until it has finished",
+            status.as_str()
+        ))),
+    }
+}
+
+/// Stop a queued or running job (a running one at its next generation).
+#[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 202, description = "Cancelled, or cancelling at the next generation", body = Job),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Already finished", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn cancel_job(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<Response, ApiError> {
+    match state.store.request_cancel(&tenant.0, id).await? {
+        Change::Done(job) => Ok((StatusCode::ACCEPTED, Json(job)).into_response()),
+        Change::NotFound => Err(ApiError::NotFound(format!("no job {id}"))),
+        Change::Conflict(status) => Err(ApiError::Conflict(format!(
+            "job {id} has already {}",
+            match status {
+                JobStatus::Succeeded => "succeeded",
+                JobStatus::Failed => "failed",
+                _ => "been cancelled",
+            }
+        ))),
+    }
+}
+
+/// The document as submitted.
+#[utoipa::path(get, path = "/v1/jobs/{id}/document", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 200, body = Object),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_document(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<Json<Value>, ApiError> {
+    let document = state.store.document(&tenant.0, id).await?;
+    document.map(Json).ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
+}
+
+/// Hypervolume history: one entry per stored generation.
+#[utoipa::path(get, path = "/v1/jobs/{id}/generations", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 200, body = Vec<GenerationSummary>),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_generations(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<Json<Vec<GenerationSummary>>, ApiError> {
+    find_job(&state, &tenant, id).await?;
+    Ok(Json(state.store.generations(id).await?))
+}
+
+/// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep
+/// --json`, or `beamopt study accuracy --json`.
+#[utoipa::path(get, path = "/v1/jobs/{id}/result", tag = "jobs", params(("id" = Uuid, Path)),
+    responses(
+        (status = 200, body = Object),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, description = "Not finished, or finished without a result", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_result(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Path(id): Path<Uuid>,
+) -> Result<Json<Value>, ApiError> {
+    let job = find_job(&state, &tenant, id).await?;
+    if !job.status.is_finished() {
+        return Err(ApiError::Conflict(format!(
+            "job {id} is {}: no result yet",
+            job.status.as_str()
+        )));
+    }
+    match state.store.result(&tenant.0, id).await? {
+        Some(result) => Ok(Json(result)),
+        None => Err(ApiError::Conflict(format!(
+            "job {id} {} without a result{}",
+            job.status.as_str(),
+            job.error.map(|e| format!(": {e}")).unwrap_or_default()
+        ))),
+    }
+}

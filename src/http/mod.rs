@@ -1,0 +1,124 @@
+//! The REST API: one router per resource, merged here with the OpenAPI document built from the
+//! same handlers (utoipa-axum), problem+json errors, request ids, tracing, metrics, and the
+//! body limit. Handlers only read and write through the store and hand CPU work to rayon.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use axum::Router;
+use tokio::sync::Notify;
+use tokio_util::sync::CancellationToken;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::trace::TraceLayer;
+use utoipa::OpenApi;
+use utoipa_axum::router::OpenApiRouter;
+
+pub mod auth;
+pub mod body;
+pub mod error;
+mod events;
+mod fronts;
+mod health;
+mod jobs;
+mod simulations;
+
+pub use auth::Tokens;
+
+use crate::jobs::designs::DesignCache;
+use crate::jobs::submit::JobLimits;
+use crate::store::Store;
+
+/// Limits of the service (defaults of the contract; configurable).
+#[derive(Debug, Clone)]
+pub struct ServiceLimits {
+    pub jobs: JobLimits,
+    /// Request bodies, in bytes.
+    pub body_bytes: usize,
+    /// Time limit of `POST /v1/simulations`.
+    pub simulation_time: Duration,
+}
+
+impl Default for ServiceLimits {
+    fn default() -> Self {
+        Self {
+            jobs: JobLimits::default(),
+            body_bytes: 4 << 20,
+            simulation_time: Duration::from_secs(10),
+        }
+    }
+}
+
+/// What every handler gets.
+#[derive(Clone)]
+pub struct AppState {
+    pub store: Arc<dyn Store>,
+    pub tokens: Option<Arc<Tokens>>,
+    pub limits: Arc<ServiceLimits>,
+    pub designs: Arc<DesignCache>,
+    /// Wakes this process's workers when a job is queued.
+    pub wake_workers: Arc<Notify>,
+    /// Ends event streams at shutdown.
+    pub shutdown: CancellationToken,
+    pub metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "beamopt",
+        description = "Optimisation jobs for multi-field actuated, multilayered, segmented flexible beams: \
+                       simulations, NSGA-II optimisations, parameter sweeps and accuracy studies, with \
+                       Pareto fronts stored per generation and streamed as Server-Sent Events.",
+        license(name = "MIT")
+    ),
+    components(schemas(error::Problem, error::FieldError)),
+    modifiers(&BearerAuth)
+)]
+struct ApiDoc;
+
+struct BearerAuth;
+
+impl utoipa::Modify for BearerAuth {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        use utoipa::openapi::security::{HttpAuthScheme, HttpBuilder, SecurityScheme};
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(HttpBuilder::new().scheme(HttpAuthScheme::Bearer).build()),
+        );
+    }
+}
+
+/// The API's routes and its OpenAPI document.
+fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .merge(jobs::router())
+        .merge(fronts::router())
+        .merge(events::router())
+        .merge(simulations::router())
+        .merge(health::router())
+        .split_for_parts()
+}
+
+/// The OpenAPI document, as served at `/openapi.json` and committed in `openapi/openapi.json`.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    api().1
+}
+
+/// The whole application.
+pub fn app(state: AppState) -> Router {
+    let (routes, openapi) = api();
+    let body_limit = state.limits.body_bytes;
+    let docs = utoipa_swagger_ui::SwaggerUi::new("/docs").url("/openapi.json", openapi);
+    routes
+        .merge(docs)
+        .layer(axum::middleware::from_fn_with_state(state.clone(), health::track_requests))
+        .layer(axum::middleware::from_fn(error::problem_responses))
+        .layer(RequestBodyLimitLayer::new(body_limit))
+        .layer(axum::extract::DefaultBodyLimit::max(body_limit))
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(TraceLayer::new_for_http())
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .with_state(state)
+}

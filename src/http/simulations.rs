@@ -1,0 +1,125 @@
+//! `POST /v1/simulations` (one design, now, time-limited) and `POST /v1/studies/accuracy` (what
+//! accuracy costs in time for a design, as a job).
+
+use axum::extract::{Query, State};
+use axum::http::{header, StatusCode};
+use axum::response::{IntoResponse, Response};
+use axum::Json;
+use serde::Deserialize;
+use serde_json::{json, Value};
+use utoipa::IntoParams;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use super::auth::Tenant;
+use super::body::JsonDocument;
+use super::error::{ApiError, Problem};
+use super::AppState;
+use crate::jobs::on_rayon;
+use crate::jobs::submit::{self, Refusal};
+use crate::model::{self, Error as ModelError};
+use crate::store::{Created, Job};
+
+pub fn router() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new().routes(routes!(simulate)).routes(routes!(accuracy_study))
+}
+
+/// Simulate one design: tip, shape, objectives, events, diagnostics.
+#[utoipa::path(post, path = "/v1/simulations", tag = "simulations",
+    request_body(content = Object, content_type = "application/json", description = "A simulation document"),
+    responses(
+        (status = 200, description = "The simulation result", body = Object),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 413, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "Invalid document, or no solution (kind: time_limit, no_convergence, …)", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn simulate(
+    State(state): State<AppState>,
+    _tenant: Tenant,
+    JsonDocument(mut document): JsonDocument,
+) -> Result<Json<Value>, ApiError> {
+    let limit_ms = state.limits.simulation_time.as_millis() as u64;
+    if let Some(solver) = document.get_mut("solver").and_then(Value::as_object_mut) {
+        match solver.get("time_limit_ms").and_then(Value::as_u64) {
+            Some(asked) if asked > limit_ms => {
+                return Err(ApiError::invalid(
+                    "solver.time_limit_ms",
+                    format!("at most {limit_ms} on this service (got {asked})"),
+                ))
+            }
+            Some(_) => {}
+            None => {
+                solver.insert("time_limit_ms".into(), json!(limit_ms));
+            }
+        }
+    } else if document.is_object() && document.get("solver").is_none() {
+        document["solver"] = json!({"time_limit_ms": limit_ms});
+    }
+    let result =
+        on_rayon(None, move || model::simulate_json(&document).map(|r| serde_json::to_value(r)))
+            .await
+            .map_err(ApiError::Internal)?;
+    match result {
+        Ok(Ok(value)) => Ok(Json(value)),
+        Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),
+        Err(ModelError::Input(input)) => Err(ApiError::invalid(input.path, input.message)),
+        Err(ModelError::Solve(solve)) => {
+            let kind =
+                serde_json::to_value(solve.kind).ok().and_then(|v| v.as_str().map(String::from));
+            Err(ApiError::Unsolved {
+                kind: kind.unwrap_or_else(|| "no_solution".into()),
+                detail: solve.to_string(),
+            })
+        }
+    }
+}
+
+#[derive(Deserialize, IntoParams)]
+#[into_params(parameter_in = Query)]
+pub(super) struct StudyQuery {
+    /// A small grid with one timing run per cell (seconds instead of minutes; times are not medians).
+    quick: Option<bool>,
+    label: Option<String>,
+}
+
+/// Queue an accuracy study of a design: error against time for every discretisation.
+#[utoipa::path(post, path = "/v1/studies/accuracy", tag = "simulations", params(StudyQuery),
+    request_body(content = Object, content_type = "application/json", description = "A simulation document"),
+    responses(
+        (status = 202, description = "Queued: a job of kind `accuracy`", body = Job),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 413, body = Problem, content_type = "application/problem+json"),
+        (status = 415, body = Problem, content_type = "application/problem+json"),
+        (status = 422, body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn accuracy_study(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    Query(query): Query<StudyQuery>,
+    JsonDocument(document): JsonDocument,
+) -> Result<Response, ApiError> {
+    let submission = submit::accuracy_document(&document, query.quick.unwrap_or(false)).await?;
+    let limits = &state.limits.jobs;
+    let label = query.label.filter(|l| !l.is_empty());
+    let new_job = submission.into_new_job(&tenant.0, document, label, None, limits);
+    match state.store.create_job(new_job).await? {
+        Created::New(job) | Created::Existing(job) => {
+            state.wake_workers.notify_waiters();
+            let location = format!("/v1/jobs/{}", job.id);
+            Ok((StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(job)).into_response())
+        }
+        Created::QueueFull => Err(Refusal::Invalid {
+            field: "(queue)".into(),
+            message: format!("queued jobs per tenant: at most {}", limits.queued_per_tenant),
+        }
+        .into()),
+        Created::KeyReused => Err(ApiError::Internal("idempotency without a key".into())),
+    }
+}

@@ -1,0 +1,101 @@
+//! Designs of stored fronts, simulated again on demand (fronts are stored without shapes): the
+//! job's problem is parsed once and kept, and each design's report (tip, shape, objectives) is
+//! kept by its exact point, so a front that changes by a few designs per generation costs a few
+//! simulations, not a hundred. Simulations run on rayon's global pool, apart from the workers'
+//! pools, so reading a running job does not wait for its generation to end.
+
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
+use serde_json::Value;
+use uuid::Uuid;
+
+use super::on_rayon;
+use crate::design::algorithm::Overrides;
+use crate::design::run::PreparedRun;
+use crate::design::{DesignProblem, DesignReport};
+
+/// Problems kept at once; beyond, the cache starts again (jobs are looked at in bursts).
+const MAX_PROBLEMS: usize = 32;
+/// Reports kept per problem.
+const MAX_REPORTS: usize = 4096;
+
+#[derive(Default)]
+pub struct DesignCache {
+    problems: Mutex<HashMap<Uuid, Arc<JobDesigns>>>,
+}
+
+/// One job's problem and the reports of its designs seen so far.
+pub struct JobDesigns {
+    pub problem: DesignProblem,
+    reports: Mutex<HashMap<Vec<u64>, Arc<DesignReport>>>,
+}
+
+fn key(x: &[f64]) -> Vec<u64> {
+    x.iter().map(|v| v.to_bits()).collect()
+}
+
+impl DesignCache {
+    /// The job's problem, parsed from its run document on first use.
+    pub async fn job(&self, job: Uuid, run_document: &Value) -> Result<Arc<JobDesigns>, String> {
+        if let Some(found) = self.problems.lock().expect("cache lock").get(&job) {
+            return Ok(found.clone());
+        }
+        let document = run_document.clone();
+        let problem =
+            on_rayon(None, move || PreparedRun::from_json(&document, &Overrides::default()))
+                .await??
+                .problem;
+        let designs = Arc::new(JobDesigns { problem, reports: Mutex::default() });
+        let mut problems = self.problems.lock().expect("cache lock");
+        if problems.len() >= MAX_PROBLEMS {
+            problems.clear();
+        }
+        problems.insert(job, designs.clone());
+        Ok(designs)
+    }
+
+    /// Forgets a deleted job.
+    pub fn forget(&self, job: Uuid) {
+        self.problems.lock().expect("cache lock").remove(&job);
+    }
+}
+
+impl JobDesigns {
+    /// Reports of the designs at `points`, simulating only those not seen before (in parallel).
+    pub async fn reports(
+        self: &Arc<Self>,
+        points: Vec<Vec<f64>>,
+    ) -> Result<Vec<Arc<DesignReport>>, String> {
+        let missing: Vec<Vec<f64>> = {
+            let reports = self.reports.lock().expect("cache lock");
+            points.iter().filter(|x| !reports.contains_key(&key(x))).cloned().collect()
+        };
+        if !missing.is_empty() {
+            let this = self.clone();
+            let computed = on_rayon(None, move || {
+                use rayon::prelude::*;
+                missing
+                    .par_iter()
+                    .map(|x| this.problem.report(x).map(|r| (key(x), Arc::new(r))))
+                    .collect::<Result<Vec<_>, String>>()
+            })
+            .await??;
+            let mut reports = self.reports.lock().expect("cache lock");
+            if reports.len() + computed.len() > MAX_REPORTS {
+                reports.clear();
+            }
+            reports.extend(computed);
+        }
+        let reports = self.reports.lock().expect("cache lock");
+        let mut found = Vec::with_capacity(points.len());
+        for x in &points {
+            match reports.get(&key(x)) {
+                Some(report) => found.push(report.clone()),
+                // Evicted between the two locks: simulate this one directly.
+                None => found.push(Arc::new(self.problem.report(x)?)),
+            }
+        }
+        Ok(found)
+    }
+}
