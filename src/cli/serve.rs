@@ -8,6 +8,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use beamopt::http::{self, AppState, ServiceLimits, Tokens};
+use beamopt::jobs::submit::JobLimits;
 use beamopt::jobs::worker::default_name;
 use beamopt::jobs::{Worker, WorkerConfig};
 use beamopt::store::{self, Store};
@@ -168,11 +169,15 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
     let listener = tokio::net::TcpListener::bind(args.bind)
         .await
         .map_err(|e| format!("--bind {}: {e}", args.bind))?;
-    let mut limits = ServiceLimits::default();
-    limits.body_bytes = args.max_body_bytes;
-    limits.simulation_time = Duration::from_millis(args.simulation_time_limit_ms.max(1));
-    limits.jobs.queued_per_tenant = args.max_queued_per_tenant;
-    limits.jobs.max_attempts = args.worker.max_attempts;
+    let limits = ServiceLimits {
+        jobs: JobLimits {
+            queued_per_tenant: args.max_queued_per_tenant,
+            max_attempts: args.worker.max_attempts,
+            ..JobLimits::default()
+        },
+        body_bytes: args.max_body_bytes,
+        simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
+    };
     let shutdown = CancellationToken::new();
     let wake = Arc::new(Notify::new());
     let state = AppState {

@@ -183,21 +183,27 @@ pub async fn problem_responses(request: Request, next: Next) -> Response {
             if !(status.is_client_error() || status.is_server_error()) || is_problem {
                 return response;
             }
-            let (slug, detail) = match status {
-                StatusCode::NOT_FOUND => ("not-found", "no such resource".to_string()),
+            let (parts, body) = response.into_parts();
+            // axum's rejections explain themselves in a short text body ("Invalid URL: …").
+            let text = axum::body::to_bytes(body, 8 << 10).await.unwrap_or_default();
+            let text = String::from_utf8_lossy(&text).trim().to_string();
+            response = Response::from_parts(parts, Body::empty());
+            let (slug, fallback) = match status {
+                StatusCode::NOT_FOUND => ("not-found", "no such resource"),
                 StatusCode::METHOD_NOT_ALLOWED => {
-                    ("method-not-allowed", "this method is not allowed on this resource".into())
+                    ("method-not-allowed", "this method is not allowed on this resource")
                 }
                 StatusCode::PAYLOAD_TOO_LARGE => {
-                    ("too-large", "the request body is larger than the limit".into())
+                    ("too-large", "the request body is larger than the limit")
                 }
-                _ => ("error", status.canonical_reason().unwrap_or("error").to_string()),
+                StatusCode::BAD_REQUEST => ("bad-request", "malformed request"),
+                _ => ("error", status.canonical_reason().unwrap_or("error")),
             };
             Problem {
                 kind_uri: format!("urn:beamopt:problem:{slug}"),
                 title: status.canonical_reason().unwrap_or("Error").to_string(),
                 status: status.as_u16(),
-                detail,
+                detail: if text.is_empty() { fallback.to_string() } else { text },
                 instance: String::new(),
                 errors: vec![],
                 kind: None,

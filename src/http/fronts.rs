@@ -231,13 +231,14 @@ async fn get_design(
     let (front, k, mut document) =
         design_document(&state, &tenant, id, k, query.generation).await?;
     document["output"]["every_step"] = json!(true);
-    let simulated = on_rayon(None, move || {
-        crate::model::simulate_json(&document).map(|r| serde_json::to_value(r))
-    })
-    .await
-    .map_err(ApiError::Internal)?
-    .map_err(|e| ApiError::Internal(format!("design {k} of job {id} no longer simulates: {e}")))?
-    .map_err(|e| ApiError::Internal(e.to_string()))?;
+    let simulated =
+        on_rayon(None, move || crate::model::simulate_json(&document).map(serde_json::to_value))
+            .await
+            .map_err(ApiError::Internal)?
+            .map_err(|e| {
+                ApiError::Internal(format!("design {k} of job {id} no longer simulates: {e}"))
+            })?
+            .map_err(|e| ApiError::Internal(e.to_string()))?;
     let row = &front.record.front.rows[k];
     let mut design = front.layout.design(k, row);
     design["generation"] = json!(front.record.generation);

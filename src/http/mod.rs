@@ -5,11 +5,14 @@
 use std::sync::Arc;
 use std::time::Duration;
 
+use axum::http::StatusCode;
 use axum::Router;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
+use tower_http::compression::CompressionLayer;
 use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::timeout::TimeoutLayer;
 use tower_http::trace::TraceLayer;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
@@ -92,12 +95,16 @@ impl utoipa::Modify for BearerAuth {
 
 /// The API's routes and its OpenAPI document.
 fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
+    // Every route but the event stream answers within a minute (simulations stop at their own,
+    // shorter, time limit first).
+    let timeout =
+        || TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, Duration::from_secs(60));
     OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .merge(jobs::router())
-        .merge(fronts::router())
+        .merge(jobs::router().layer(timeout()))
+        .merge(fronts::router().layer(timeout()))
+        .merge(simulations::router().layer(timeout()))
+        .merge(health::router().layer(timeout()))
         .merge(events::router())
-        .merge(simulations::router())
-        .merge(health::router())
         .split_for_parts()
 }
 
@@ -114,9 +121,11 @@ pub fn app(state: AppState) -> Router {
     routes
         .merge(docs)
         .layer(axum::middleware::from_fn_with_state(state.clone(), health::track_requests))
-        .layer(axum::middleware::from_fn(error::problem_responses))
-        .layer(RequestBodyLimitLayer::new(body_limit))
         .layer(axum::extract::DefaultBodyLimit::max(body_limit))
+        .layer(RequestBodyLimitLayer::new(body_limit))
+        .layer(axum::middleware::from_fn(error::problem_responses))
+        // Gzip when asked for; never on event streams (tower-http's default predicate).
+        .layer(CompressionLayer::new())
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))

@@ -59,10 +59,9 @@ async fn simulate(
     } else if document.is_object() && document.get("solver").is_none() {
         document["solver"] = json!({"time_limit_ms": limit_ms});
     }
-    let result =
-        on_rayon(None, move || model::simulate_json(&document).map(|r| serde_json::to_value(r)))
-            .await
-            .map_err(ApiError::Internal)?;
+    let result = on_rayon(None, move || model::simulate_json(&document).map(serde_json::to_value))
+        .await
+        .map_err(ApiError::Internal)?;
     match result {
         Ok(Ok(value)) => Ok(Json(value)),
         Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),

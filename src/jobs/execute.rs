@@ -237,6 +237,8 @@ fn spawn_optimization(
             PreparedRun::from_json(&document, &Overrides::default())?;
         let generations = config.termination.generations;
         let started = Instant::now();
+        // Evaluations at the first generation this attempt saw, and at the last one.
+        let mut seen: Option<(usize, usize)> = None;
         let on_generation = |g: &Generation| {
             let state = g.checkpoint();
             let rows = g
@@ -259,7 +261,14 @@ fn spawn_optimization(
                 "failures": state.failures.len(),
                 "hypervolume": g.hypervolume,
             });
-            metrics::counter!("beamopt_evaluations_total").absolute(g.evaluations as u64);
+            let (first, last) = seen.unwrap_or((g.evaluations, g.evaluations));
+            seen = Some((first, g.evaluations));
+            metrics::counter!("beamopt_evaluations_total").increment((g.evaluations - last) as u64);
+            let seconds = started.elapsed().as_secs_f64();
+            if seconds > 0.0 {
+                metrics::gauge!("beamopt_evaluations_per_second")
+                    .set((g.evaluations - first) as f64 / seconds);
+            }
             let checkpoint = serde_json::to_value(&state).unwrap_or(Value::Null);
             let _ = send.blocking_send(Message::Generation { record, checkpoint, progress });
             if stop.get() == Stop::Running {
