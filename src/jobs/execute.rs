@@ -232,13 +232,15 @@ fn spawn_optimization(
 ) -> Result<(), String> {
     let document = claimed.run_document.clone();
     let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
+    let fresh = checkpoint.is_none();
     spawn_computation(context, send, move |send| {
         let PreparedRun { problem, config } =
             PreparedRun::from_json(&document, &Overrides::default())?;
         let generations = config.termination.generations;
         let started = Instant::now();
-        // Evaluations at the first generation this attempt saw, and at the last one.
-        let mut seen: Option<(usize, usize)> = None;
+        // Evaluations at the first generation this attempt saw, and at the last one (a fresh
+        // run evaluated its initial population itself).
+        let mut seen: Option<(usize, usize)> = if fresh { Some((0, 0)) } else { None };
         let on_generation = |g: &Generation| {
             let state = g.checkpoint();
             let rows = g
