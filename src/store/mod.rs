@@ -1,6 +1,6 @@
 //! Storage of jobs, generations, checkpoints and attempts: one [`Store`] trait in the domain's
 //! types, implemented by [`sqlite::SqliteStore`] (the embedded default) and
-//! `postgres::PostgresStore` (several machines). Nothing outside this room writes SQL or
+//! [`postgres::PostgresStore`] (several machines). Nothing outside this room writes SQL or
 //! holds a database pool.
 //!
 //! Every write a worker makes after claiming a job carries its [`Lease`]; the store applies it
@@ -231,6 +231,9 @@ impl From<sqlx::Error> for StoreError {
 
 pub type StoreResult<T> = Result<T, StoreError>;
 
+/// What [`Store::changes`] sends when any job may have changed (the nil UUID, never a job's id).
+pub const ANY_JOB: Uuid = Uuid::nil();
+
 /// Filter and page of [`Store::list_jobs`].
 #[derive(Debug, Clone, Default)]
 pub struct JobQuery {
@@ -302,16 +305,21 @@ pub trait Store: Send + Sync + 'static {
     // Operations.
     async fn ready(&self) -> StoreResult<()>;
     async fn counts(&self) -> StoreResult<Counts>;
-    /// Wakes on every stored change of a job (its id), to push events without polling; a
-    /// receiver that lags just reads the tables again.
+    /// Wakes on every stored change of a job (its id), to push events without polling.
+    ///
+    /// A wake-up is a hint, not an event: consumers read what changed from the tables. Two
+    /// cases mean "anything may have changed", and every consumer then re-reads whatever it
+    /// follows: receiving [`ANY_JOB`] (the store may have missed changes, e.g. PostgreSQL's
+    /// listener lost its connection and reconnected), and `RecvError::Lagged` (the receiver fell
+    /// behind). A change can also be signalled more than once.
     fn changes(&self) -> tokio::sync::broadcast::Receiver<Uuid>;
 }
 
 /// Opens the store a database URL names: `sqlite://PATH` (created if missing) or
-/// `postgres://…`. Migrations are applied.
+/// `postgres://…` (or `postgresql://…`). Migrations are applied.
 pub async fn open(url: &str) -> Result<std::sync::Arc<dyn Store>, String> {
     if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        Err(postgres::unsupported(url))
+        Ok(std::sync::Arc::new(postgres::PostgresStore::open(url).await?))
     } else if let Some(path) = url.strip_prefix("sqlite://").or_else(|| url.strip_prefix("sqlite:"))
     {
         Ok(std::sync::Arc::new(sqlite::SqliteStore::open(path).await?))
