@@ -3,13 +3,10 @@
 //! (a fresh file in a temporary directory) and a `postgres::NAME` test (a fresh database
 //! `beamopt_test_<random>` on the machine's PostgreSQL, dropped afterwards) of each.
 //!
-//! PostgreSQL is found at `BEAMOPT_TEST_POSTGRES` (default
-//! `postgres://postgres@127.0.0.1:5432/test`, a database to connect to while creating the
-//! test's own). When it cannot be reached, each PostgreSQL test writes to the terminal that it
-//! did NOT run, and why, and passes; with `BEAMOPT_REQUIRE_POSTGRES=1` (CI) it fails instead.
+//! Without a reachable PostgreSQL the `postgres::` tests say on the terminal that they did not
+//! run, and pass, unless `BEAMOPT_REQUIRE_POSTGRES=1` (see `pgtest`).
 
 use std::collections::HashSet;
-use std::io::Write;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -20,6 +17,9 @@ use beamopt::store::{
 use serde_json::{json, Value};
 use sqlx::Connection;
 use uuid::Uuid;
+
+mod pgtest;
+use pgtest::{admin_url, TestDatabase};
 
 /// A lease that outlives every test.
 const LONG: Duration = Duration::from_secs(600);
@@ -43,43 +43,18 @@ struct Backend {
 
 enum Cleanup {
     Directory(std::path::PathBuf),
-    Database { admin: String, name: String },
+    /// Dropped with the backend (see `pgtest`).
+    Database {
+        _database: TestDatabase,
+    },
 }
 
 impl Drop for Cleanup {
     fn drop(&mut self) {
-        match self {
-            Cleanup::Directory(path) => {
-                let _ = std::fs::remove_dir_all(path);
-            }
-            Cleanup::Database { admin, name } => {
-                // On a thread of its own: this may run inside the test's runtime, even while
-                // a failed test unwinds.
-                let (admin, database) = (admin.clone(), name.clone());
-                let dropped = std::thread::spawn(move || {
-                    let runtime = tokio::runtime::Builder::new_current_thread()
-                        .enable_all()
-                        .build()
-                        .expect("a runtime");
-                    runtime.block_on(async {
-                        let mut connection = sqlx::PgConnection::connect(&admin).await?;
-                        let sql = format!("DROP DATABASE IF EXISTS \"{database}\" WITH (FORCE)");
-                        sqlx::query(sqlx::AssertSqlSafe(sql)).execute(&mut connection).await?;
-                        Ok::<_, sqlx::Error>(())
-                    })
-                })
-                .join();
-                if !matches!(dropped, Ok(Ok(()))) {
-                    eprintln!("test database {name} not dropped: {dropped:?}");
-                }
-            }
+        if let Cleanup::Directory(path) = self {
+            let _ = std::fs::remove_dir_all(path);
         }
     }
-}
-
-fn admin_url() -> String {
-    std::env::var("BEAMOPT_TEST_POSTGRES")
-        .unwrap_or_else(|_| "postgres://postgres@127.0.0.1:5432/test".to_string())
 }
 
 impl Backend {
@@ -94,39 +69,10 @@ impl Backend {
     /// A store on a fresh database, or `None` (said on the terminal) when PostgreSQL is not
     /// reachable and not required.
     async fn postgres(test: &str) -> Option<Self> {
-        let admin = admin_url();
-        let reached = tokio::time::timeout(Duration::from_secs(10), async {
-            sqlx::PgConnection::connect(&admin).await.map_err(|e| e.to_string())
-        })
-        .await
-        .unwrap_or_else(|_| Err("no answer within 10 s".to_string()));
-        let mut connection = match reached {
-            Ok(connection) => connection,
-            Err(why) => {
-                let required = std::env::var("BEAMOPT_REQUIRE_POSTGRES").is_ok_and(|v| v == "1");
-                if required {
-                    panic!("BEAMOPT_REQUIRE_POSTGRES=1 but PostgreSQL at {admin} is unreachable: {why}");
-                }
-                // Straight to the terminal: the test harness hides what passing tests print.
-                let _ = writeln!(
-                    std::io::stderr(),
-                    "NOT RUN: store postgres::{test}: PostgreSQL at {admin} is unreachable ({why}); \
-                     set BEAMOPT_TEST_POSTGRES to point elsewhere, BEAMOPT_REQUIRE_POSTGRES=1 to fail"
-                );
-                return None;
-            }
-        };
-        let name = format!("beamopt_test_{}", Uuid::new_v4().simple());
-        let sql = format!("CREATE DATABASE \"{name}\"");
-        sqlx::query(sqlx::AssertSqlSafe(sql))
-            .execute(&mut connection)
-            .await
-            .expect("the test database is created");
-        let cleanup = Cleanup::Database { admin: admin.clone(), name: name.clone() };
-        let base = admin.rsplit_once('/').map_or(admin.as_str(), |(base, _)| base);
-        let url = format!("{base}/{name}");
+        let database = TestDatabase::create(&format!("store postgres::{test}")).await?;
+        let url = database.url.clone();
         let store = store::open(&url).await.expect("the PostgreSQL store opens");
-        Some(Self { store, url, _cleanup: cleanup })
+        Some(Self { store, url, _cleanup: Cleanup::Database { _database: database } })
     }
 }
 
