@@ -79,10 +79,19 @@ def measure(binary, admin, documents, workers, logs):
         evaluations = int(db("SELECT sum((progress->>'evaluations')::bigint) FROM jobs"))
         generations = int(db("SELECT count(*) FROM generations"))
         attempts = int(db("SELECT count(*) FROM attempts"))
+        # CPU seconds the worker processes used (user + system), from /proc (Linux).
+        ticks = os.sysconf("SC_CLK_TCK")
+        cpu = 0.0
+        for p in processes[1:]:
+            with open(f"/proc/{p.pid}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            cpu += (int(fields[11]) + int(fields[12])) / ticks
         return {"workers": workers, "jobs": len(ids), "wall_seconds": round(wall, 2),
                 "evaluations": evaluations, "evaluations_per_second": round(evaluations / wall, 1),
                 "jobs_per_second": round(len(ids) / wall, 2), "generations": generations,
-                "attempts": attempts, "transactions": commits, "transactions_per_second": round(commits / wall, 1)}
+                "attempts": attempts, "worker_cpu_seconds": round(cpu, 1),
+                "evaluations_per_worker_cpu_second": round(evaluations / cpu, 1) if cpu else None,
+                "load_average": os.getloadavg()[0], "transactions": commits, "transactions_per_second": round(commits / wall, 1)}
     finally:
         for p in processes:
             p.kill()
