@@ -1,0 +1,216 @@
+// `/jobs/{id}/designs/{k}`: one design of a front, simulated in full: its deformed shape over the
+// target, a slider through the load steps of its actuation path, its variables, objectives and
+// stability events, its simulation document, and an accuracy study of it on request.
+
+import {
+  h, clear, num, value, axisLabel, errorBox, download, compareList, setCompareList, compareHref,
+  designHref, FINISHED, progressBar, statusBadge,
+} from './util.js';
+import { getJson, postJson, jobPath, ApiError } from './api.js';
+import { beamSvg, legend, segmentsOf } from './beam.js';
+import { accuracySection } from './page-job.js';
+
+/** The default actuation path of the model when a scene names none. */
+const DEFAULT_STAGES = ['mechanical loads', 'magnetic field', 'electric field'];
+
+export function stageName(document, stage) {
+  const sequence = document?.scene?.sequence;
+  if (Array.isArray(sequence) && sequence[stage]) {
+    const ramp = sequence[stage].ramp;
+    return Array.isArray(ramp) ? ramp.join(', ').replaceAll('_', ' ') : `stage ${stage}`;
+  }
+  return DEFAULT_STAGES[stage] || `stage ${stage}`;
+}
+
+/** Loads design `k` of job `id` (at `generation`, if given): result, document, and its front entry. */
+export async function loadDesign(id, k, generation) {
+  const base = jobPath(id);
+  const g = generation !== null && generation !== undefined && generation !== '' ? `?generation=${encodeURIComponent(generation)}` : '';
+  const [result, document, front, job] = await Promise.all([
+    getJson(`${base}/designs/${k}${g}`),
+    getJson(`${base}/designs/${k}/document${g}`),
+    getJson(`${base}/front${g}`).catch(() => null),
+    getJson(base).catch(() => null),
+  ]);
+  const entry = front?.designs?.find((d) => Number(d.k) === Number(k)) || null;
+  return { result, document, entry, front, job };
+}
+
+export async function render(main, [id, k], query) {
+  const generation = query.get('generation');
+  document.title = `Design ${k} · beamopt`;
+  let data;
+  try {
+    data = await loadDesign(id, k, generation);
+  } catch (e) {
+    if (e instanceof ApiError && e.status === 404) {
+      main.append(h('h1', {}, 'No such design'), h('p', {}, `Job ${id} has no design ${k}${generation ? ` in generation ${generation}` : ''}. `, h('a', { href: `/jobs/${encodeURIComponent(id)}` }, 'Back to the job')));
+      return null;
+    }
+    throw e;
+  }
+  const { result, document: doc, entry, front, job } = data;
+  const shownGeneration = generation ?? front?.generation;
+  const cleanups = [];
+
+  const jobName = job?.label || job?.kind || 'job';
+  main.append(
+    h('p', { class: 'crumbs' }, h('a', { href: '/' }, 'Jobs'), ' › ', h('a', { href: `/jobs/${encodeURIComponent(id)}${generation ? `?generation=${generation}` : ''}` }, jobName), ' › ', `design ${k}`),
+    h('div', { class: 'title-row' }, h('h1', {}, `Design ${k}`),
+      shownGeneration !== undefined && shownGeneration !== null ? h('span', { class: 'muted' }, `generation ${shownGeneration}`) : null),
+  );
+
+  // The shape and the load steps.
+  const steps = Array.isArray(result.steps) ? result.steps : [];
+  const figure = h('div', { class: 'figure' });
+  const stepInfo = h('p', { class: 'step-info', id: 'step-info', 'aria-live': 'polite' });
+  const slider = steps.length
+    ? h('input', { type: 'range', id: 'step-slider', min: 0, max: steps.length - 1, step: 1, value: steps.length - 1, 'aria-describedby': 'step-info' })
+    : null;
+  const tips = steps.map((s) => [s.tip?.x ?? 0, s.tip?.z ?? 0]);
+  function drawStep() {
+    const i = slider ? Number(slider.value) : -1;
+    const step = i >= 0 ? steps[i] : null;
+    const shape = step?.shape || result.shape;
+    const svg = beamSvg(doc, shape, {
+      tipPath: tips.length > 1 ? tips.slice(0, i + 1) : null,
+      marker: step ? tips[i] : null,
+      title: `Design ${k}: deformed shape over the target${step ? `, load step ${i + 1}` : ''}`,
+      extra: tips,
+    });
+    clear(figure, svg);
+    if (step) {
+      const last = i === steps.length - 1;
+      clear(stepInfo,
+        h('strong', {}, `Load step ${i + 1} of ${steps.length}`), `: ${stageName(doc, step.stage)} at ${num(100 * step.fraction, 3)} %`,
+        `, tip at (${num(step.tip.x * 1000, 4)}, ${num(step.tip.z * 1000, 4)}) mm, ${num(step.tip.angle_deg, 4)}°`,
+        step.stable === false ? h('span', { class: 'badge status-failed' }, 'unstable') : h('span', { class: 'badge status-succeeded' }, 'stable'),
+        `, ${step.newton_iterations ?? '—'} Newton iterations.`,
+        step.shape ? '' : last ? ' Drawn: the final shape.' : ' Drawn: the final shape; the red dot and trail are the tip at this step.');
+    }
+  }
+
+  const objectives = result.objectives || entry?.objectives || {};
+  const tip = result.tip || entry?.tip;
+  const variables = entry?.variables || {};
+  const events = Array.isArray(result.events) ? result.events : [];
+  const compareButton = h('button', { type: 'button', class: 'quiet', 'aria-pressed': 'false' });
+  const compareLink = h('span', {});
+  const me = { job: id, k: Number(k), generation: shownGeneration !== undefined && shownGeneration !== null ? Number(shownGeneration) : undefined };
+  const same = (d) => d.job === me.job && d.k === me.k && d.generation === me.generation;
+  function drawCompare() {
+    const list = compareList();
+    const picked = list.some(same);
+    compareButton.textContent = picked ? 'Remove from comparison' : 'Add to comparison';
+    compareButton.setAttribute('aria-pressed', String(picked));
+    compareButton.disabled = !picked && list.length >= 4;
+    clear(compareLink, list.length ? h('a', { href: compareHref(list) }, `Compare ${list.length} design${list.length > 1 ? 's' : ''}`) : null);
+  }
+  compareButton.addEventListener('click', () => {
+    const list = compareList();
+    setCompareList(list.some(same) ? list.filter((d) => !same(d)) : [...list, me]);
+    drawCompare();
+  });
+  drawCompare();
+
+  const accuracy = h('div', { class: 'accuracy-area' });
+  const accuracyButton = h('button', { type: 'button', class: 'primary', 'data-testid': 'run-accuracy' }, 'Run an accuracy study on this design');
+  accuracyButton.addEventListener('click', () => runAccuracy(doc, accuracy, accuracyButton, cleanups));
+
+  main.append(
+    h('div', { class: 'design-layout' },
+      h('section', { class: 'card', 'aria-labelledby': 'shape-title' },
+        h('h2', { id: 'shape-title' }, 'Deformed shape'),
+        figure,
+        slider ? h('div', { class: 'slider-row' }, h('label', { for: 'step-slider' }, 'Load step'), slider) : h('p', { class: 'muted' }, 'This result has no per-step states.'),
+        stepInfo,
+        legend(doc),
+        h('p', { class: 'help' }, 'Layer thicknesses are exaggerated (not to scale) so that thin films stay visible.')),
+      h('section', { class: 'card', 'aria-labelledby': 'numbers-title' },
+        h('h2', { id: 'numbers-title' }, 'Objectives and variables'),
+        h('table', { class: 'kv' }, h('tbody', {},
+          Object.entries(objectives).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(name)), h('td', { class: 'num', 'data-testid': `objective-${name}` }, num(v, 5)))),
+          tip ? [
+            h('tr', {}, h('th', { scope: 'row' }, 'tip x (mm)'), h('td', { class: 'num' }, num(tip.x * 1000, 5))),
+            h('tr', {}, h('th', { scope: 'row' }, 'tip z (mm)'), h('td', { class: 'num' }, num(tip.z * 1000, 5))),
+            h('tr', {}, h('th', { scope: 'row' }, 'tip angle (°)'), h('td', { class: 'num' }, num(tip.angle_deg, 5))),
+          ] : null)),
+        Object.keys(variables).length
+          ? h('table', { class: 'kv' }, h('caption', {}, 'Variables'), h('tbody', {},
+            Object.entries(variables).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, name), h('td', { class: 'num' }, value(v))))))
+          : null,
+        h('h3', {}, 'Stability events'),
+        events.length
+          ? h('ul', { class: 'events', 'data-testid': 'events' }, events.map((e) => h('li', {}, h('strong', {}, e.kind), ` in ${stageName(doc, e.stage)} at ${num(100 * (e.fraction ?? 0), 3)} %`, e.detail ? `: ${e.detail}` : '')))
+          : h('p', { class: 'muted', 'data-testid': 'events' }, 'None: the beam stayed on a stable branch along the whole actuation path.'),
+        result.diagnostics ? h('p', { class: 'help' }, `Solved with ${result.diagnostics.method}, ${result.diagnostics.nodes} nodes, ${result.diagnostics.newton_iterations} Newton iterations in ${num((result.diagnostics.elapsed_us || 0) / 1000, 3)} ms.`) : null,
+        h('div', { class: 'buttons' },
+          h('button', { type: 'button', class: 'quiet', onclick: () => download(`design-${k}${shownGeneration !== undefined && shownGeneration !== null ? `-g${shownGeneration}` : ''}.json`, JSON.stringify(doc, null, 2)) }, 'Download its simulation document'),
+          compareButton, compareLink))),
+    h('section', { class: 'card', 'aria-labelledby': 'segments-title' },
+      h('h2', { id: 'segments-title' }, 'Segments and layers'),
+      segmentTable(doc)),
+    h('section', { class: 'card', 'aria-labelledby': 'accuracy-title' },
+      h('h2', { id: 'accuracy-title' }, 'Accuracy against time'),
+      h('p', {}, 'Measure how the error of this design’s solution falls with the time spent on it, for every discretisation, with the named presets marked. This queues an accuracy job; it takes from seconds to minutes.'),
+      accuracyButton, accuracy),
+  );
+  slider?.addEventListener('input', drawStep);
+  drawStep();
+  return () => { for (const c of cleanups) c(); };
+}
+
+function segmentTable(doc) {
+  const segments = segmentsOf(doc);
+  return h('div', { class: 'table-wrap' }, h('table', {},
+    h('thead', {}, h('tr', {}, ['Segment', 'Length (mm)', 'Layers, bottom to top'].map((c) => h('th', { scope: 'col' }, c)))),
+    h('tbody', {}, segments.map((s) => h('tr', {},
+      h('th', { scope: 'row' }, s.index + 1),
+      h('td', { class: 'num' }, num(s.length * 1000, 4)),
+      h('td', {}, s.layers.map((l) => h('span', { class: 'layer-chip' },
+        h('span', { class: 'swatch', style: `background: ${l.color}` }),
+        `${l.material} ${num(l.thickness * 1e6, 3)} µm${l.remanence !== undefined ? `, ${num(l.remanence, 3)} T at ${num(l.angle ?? 0)}°` : ''}`))))))));
+}
+
+async function runAccuracy(doc, area, button, cleanups) {
+  button.disabled = true;
+  clear(area, h('p', { role: 'status' }, 'Queueing the accuracy study…'));
+  let job;
+  try {
+    job = await postJson('/v1/studies/accuracy', doc);
+  } catch (e) {
+    button.disabled = false;
+    clear(area, errorBox(e, { title: 'The accuracy study could not be queued' }));
+    return;
+  }
+  let stopped = false;
+  let timer = null;
+  cleanups.push(() => { stopped = true; clearTimeout(timer); });
+  const status = h('div', { role: 'status', 'aria-live': 'polite' });
+  clear(area, h('p', {}, 'Accuracy job ', h('a', { href: `/jobs/${encodeURIComponent(job.id)}` }, job.id), '.'), status);
+  const poll = async () => {
+    if (stopped) return;
+    try {
+      job = await getJson(jobPath(job.id));
+      clear(status, statusBadge(job.status), ' ', progressBar(job));
+      if (job.status === 'succeeded') {
+        const report = await getJson(`${jobPath(job.id)}/result`);
+        if (stopped) return;
+        area.append(accuracySection(report));
+        button.disabled = false;
+        return;
+      }
+      if (FINISHED.has(job.status)) {
+        button.disabled = false;
+        if (job.error) status.append(h('p', { class: 'error' }, typeof job.error === 'string' ? job.error : JSON.stringify(job.error)));
+        return;
+      }
+    } catch (e) {
+      clear(status, errorBox(e));
+    }
+    timer = setTimeout(poll, 1500);
+  };
+  poll();
+}
+
+export { designHref };

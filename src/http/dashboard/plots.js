@@ -1,0 +1,230 @@
+// The scientific plots, drawn with Plotly (embedded; see vendor/VENDORED.md): the Pareto front
+// in 3-D and its 2-D projections, hypervolume against generation, a sweep's f_shape against
+// f_cost, and an accuracy study's error against time.
+
+import { axisLabel, shortLabel, num, value } from './util.js';
+
+const PALETTE = ['#1f77b4', '#ff7f0e', '#2ca02c', '#d62728', '#9467bd', '#8c564b', '#e377c2', '#7f7f7f', '#bcbd22', '#17becf'];
+const FONT = { family: 'system-ui, -apple-system, "Segoe UI", Roboto, sans-serif', size: 13, color: '#1b1f24' };
+
+const CONFIG = {
+  displaylogo: false,
+  responsive: true,
+  modeBarButtonsToRemove: ['lasso2d', 'select2d'],
+  toImageButtonOptions: { format: 'svg' },
+};
+
+function plotly() {
+  if (!window.Plotly) throw new Error('the plotting library did not load');
+  return window.Plotly;
+}
+
+let webgl;
+/** Whether this browser can draw WebGL (the 3-D scatter needs it). */
+export function hasWebGL() {
+  if (webgl === undefined) {
+    try {
+      const canvas = document.createElement('canvas');
+      webgl = Boolean(canvas.getContext('webgl') || canvas.getContext('experimental-webgl'));
+    } catch { webgl = false; }
+  }
+  return webgl;
+}
+
+function axis(title, extra = {}) {
+  return { title: { text: title }, zeroline: false, automargin: true, gridcolor: '#e3e6ea', linecolor: '#8a939d', exponentformat: 'e', ...extra };
+}
+
+function layout(extra = {}) {
+  return {
+    font: FONT,
+    margin: { l: 10, r: 10, t: 30, b: 10 },
+    paper_bgcolor: '#ffffff',
+    plot_bgcolor: '#ffffff',
+    hoverlabel: { font: { family: FONT.family } },
+    showlegend: false,
+    ...extra,
+  };
+}
+
+function react(el, data, lay) {
+  return plotly().react(el, data, lay, CONFIG);
+}
+
+/** The text shown when hovering a front design. */
+function hoverText(kinds, d) {
+  const lines = [`<b>design ${d.k}</b>`];
+  for (const kind of kinds) lines.push(`${axisLabel(kind)}: ${num(d.objectives?.[kind], 4)}`);
+  return lines.join('<br>');
+}
+
+function bindClick(el, onClick) {
+  if (!onClick || el.dataset.clickBound) return;
+  el.dataset.clickBound = '1';
+  el.on('plotly_click', (event) => {
+    const point = event?.points?.[0];
+    if (point && point.customdata !== undefined) onClick(Number(point.customdata));
+  });
+}
+
+/**
+ * The front: a rotatable 3-D scatter (three objectives) and the 2-D projections of every pair.
+ * `els`: `{three, pairs: [el, el, el]}`; `onClick(k)` when a point is clicked.
+ */
+export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
+  const ks = designs.map((d) => d.k);
+  const text = designs.map((d) => hoverText(kinds, d));
+  const v = (kind) => designs.map((d) => d.objectives?.[kind]);
+  const colors = designs.map((d) => (d.k === selected ? '#d62728' : '#1f77b4'));
+  const sizes = designs.map((d) => (d.k === selected ? 11 : 7));
+  if (els.three) {
+    if (kinds.length === 3 && hasWebGL()) {
+      react(els.three, [{
+        type: 'scatter3d', mode: 'markers', x: v(kinds[0]), y: v(kinds[1]), z: v(kinds[2]),
+        customdata: ks, text, hovertemplate: '%{text}<extra></extra>',
+        marker: { size: sizes.map((s) => s - 2), color: colors, line: { width: 0.5, color: '#0b3d66' } },
+      }], layout({
+        scene: {
+          xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
+          camera: { eye: { x: 1.6, y: 1.6, z: 1.0 } },
+        },
+        margin: { l: 0, r: 0, t: 10, b: 0 },
+        uirevision: 'front',
+      }));
+      bindClick(els.three, onClick);
+      els.three.hidden = false;
+    } else {
+      els.three.hidden = true;
+    }
+  }
+  const pairs = [];
+  for (let i = 0; i < kinds.length; i++) for (let j = i + 1; j < kinds.length; j++) pairs.push([kinds[i], kinds[j]]);
+  if (kinds.length === 1) pairs.push([null, kinds[0]]);
+  els.pairs.forEach((el, n) => {
+    const pair = pairs[n];
+    el.hidden = !pair;
+    if (!pair) return;
+    const [a, b] = pair;
+    const order = designs.map((_, i) => i).sort((p, q) => (a ? v(a)[p] - v(a)[q] : p - q));
+    react(el, [{
+      type: 'scatter', mode: 'lines+markers',
+      x: order.map((i) => (a ? v(a)[i] : ks[i])), y: order.map((i) => v(b)[i]),
+      customdata: order.map((i) => ks[i]), text: order.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
+      line: { color: 'rgba(31,119,180,0.25)', width: 1 },
+      marker: { size: order.map((i) => sizes[i]), color: order.map((i) => colors[i]), line: { width: 0.5, color: '#0b3d66' } },
+    }], layout({
+      xaxis: axis(a ? axisLabel(a) : 'design k'), yaxis: axis(axisLabel(b)),
+      title: { text: a ? `${shortLabel(b)} against ${shortLabel(a)}` : shortLabel(b), font: { size: 13 } },
+      uirevision: `pair-${n}`,
+    }));
+    bindClick(el, onClick);
+  });
+}
+
+/** Hypervolume against generation, the shown generation marked. */
+export function plotHypervolume(el, history, shown) {
+  const x = history.map((g) => g.generation);
+  const y = history.map((g) => g.hypervolume);
+  const data = [{
+    type: 'scatter', mode: history.length > 60 ? 'lines' : 'lines+markers', x, y,
+    customdata: history.map((g) => [g.evaluations, g.front_size ?? '']),
+    hovertemplate: 'generation %{x}<br>hypervolume %{y:.4g}<br>%{customdata[0]} evaluations<extra></extra>',
+    line: { color: '#1f77b4', width: 2 }, marker: { size: 5 },
+  }];
+  const point = history.find((g) => g.generation === shown);
+  if (point) {
+    data.push({ type: 'scatter', mode: 'markers', x: [point.generation], y: [point.hypervolume], hoverinfo: 'skip', marker: { size: 12, color: 'rgba(214,39,40,0.9)', symbol: 'circle-open', line: { width: 2 } } });
+  }
+  react(el, data, layout({
+    xaxis: axis('generation', { rangemode: 'tozero' }),
+    yaxis: axis('hypervolume (objective units multiplied)'),
+    margin: { l: 10, r: 10, t: 10, b: 10 },
+    uirevision: 'hv',
+  }));
+}
+
+/** A sweep: f_shape against f_cost coloured by the values of one axis, non-dominated designs marked. */
+export function plotSweep(el, result, axisName, { log = true, onClick } = {}) {
+  const kinds = result.objectives || [];
+  const xKind = kinds.includes('cost') ? 'cost' : kinds[0];
+  const yKind = kinds.includes('shape') ? 'shape' : kinds[1] || kinds[0];
+  const axisIndex = Math.max(0, (result.axes || []).findIndex((a) => a.name === axisName));
+  const ax = result.axes?.[axisIndex] || { name: '', labels: [] };
+  const labels = ax.labels?.length ? ax.labels : (ax.values || []).map((v) => value(v));
+  const designs = (result.designs || []).map((d, i) => ({ ...d, i })).filter((d) => d.objectives);
+  const data = labels.map((label, v) => {
+    const group = designs.filter((d) => d.index?.[axisIndex] === v);
+    return {
+      type: 'scatter', mode: 'markers', name: `${ax.name} = ${label}`,
+      x: group.map((d) => d.objectives[xKind]), y: group.map((d) => d.objectives[yKind]),
+      customdata: group.map((d) => d.i),
+      text: group.map((d) => `<b>${d.label}</b>${d.non_dominated ? ' (non-dominated)' : ''}<br>${axisLabel(xKind)}: ${num(d.objectives[xKind], 4)}<br>${axisLabel(yKind)}: ${num(d.objectives[yKind], 4)}`),
+      hovertemplate: '%{text}<extra></extra>',
+      marker: { size: 9, color: PALETTE[v % PALETTE.length], opacity: 0.85 },
+    };
+  });
+  const nd = designs.filter((d) => d.non_dominated);
+  data.push({
+    type: 'scatter', mode: 'markers', name: 'non-dominated',
+    x: nd.map((d) => d.objectives[xKind]), y: nd.map((d) => d.objectives[yKind]),
+    customdata: nd.map((d) => d.i), hoverinfo: 'skip',
+    marker: { size: 16, color: 'rgba(0,0,0,0)', symbol: 'circle-open', line: { width: 2, color: '#111' } },
+  });
+  react(el, data, layout({
+    showlegend: true,
+    legend: { orientation: 'h', y: -0.2 },
+    xaxis: axis(axisLabel(xKind)),
+    yaxis: axis(axisLabel(yKind), { type: log ? 'log' : 'linear' }),
+    margin: { l: 10, r: 10, t: 10, b: 10 },
+  }));
+  if (onClick) bindClick(el, onClick);
+}
+
+/**
+ * An accuracy study: error against time, one line per discretisation (method and elements),
+ * the measured presets marked.
+ */
+export function plotAccuracy(el, report, { metric = 'tip' } = {}) {
+  const data = [];
+  const studies = report.studies || [];
+  const many = studies.length > 1;
+  const label = { tip: 'tip error / L (–)', shape: 'f_shape relative error (–)', work: 'f_work relative error (–)' }[metric];
+  studies.forEach((study, s) => {
+    const methods = [...new Set(study.rows.map((r) => r.method))];
+    methods.forEach((method, m) => {
+      const rows = study.rows.filter((r) => r.method === method && r.measured && r.measured.errors[metric] > 0);
+      rows.sort((a, b) => a.measured.time_us - b.measured.time_us);
+      data.push({
+        type: 'scatter', mode: 'markers', name: many ? `${method} · ${study.name}` : method,
+        x: rows.map((r) => r.measured.time_us), y: rows.map((r) => r.measured.errors[metric]),
+        text: rows.map((r) => `<b>${r.method}</b>, ${r.elements} elements, tolerance ${num(r.tolerance)}${r.pareto ? ' ★ Pareto-optimal' : ''}<br>${label}: ${num(r.measured.errors[metric], 3)}<br>time: ${num(r.measured.time_us, 3)} µs<br>${r.measured.newton_iterations} Newton iterations`),
+        hovertemplate: '%{text}<extra></extra>',
+        marker: {
+          size: rows.map((r) => (r.pareto ? 11 : 8)),
+          symbol: rows.map((r) => (r.pareto ? 'diamond' : 'circle')),
+          color: PALETTE[(m + 3 * s) % PALETTE.length], line: { width: 0.5, color: '#222' },
+        },
+      });
+    });
+  });
+  const presets = (report.presets || []).filter((p) => p.row?.measured && p.row.measured.errors[metric] > 0);
+  data.push({
+    type: 'scatter', mode: 'markers+text', name: 'presets',
+    x: presets.map((p) => p.row.measured.time_us), y: presets.map((p) => p.row.measured.errors[metric]),
+    text: presets.map((p) => p.preset), textposition: 'top center',
+    customdata: presets.map((p) => `${p.row.method}, ${p.row.elements} elements, tolerance ${num(p.row.tolerance)}`),
+    hovertemplate: 'preset <b>%{text}</b><br>%{customdata}<br>%{y:.3g} at %{x:.3g} µs<extra></extra>',
+    marker: { size: 16, symbol: 'star', color: '#111', line: { width: 1, color: '#fff' } },
+  });
+  react(el, data, layout({
+    showlegend: true,
+    legend: { orientation: 'h', y: -0.22 },
+    xaxis: axis('time per evaluation (µs)', { type: 'log' }),
+    yaxis: axis(label, { type: 'log' }),
+    margin: { l: 10, r: 10, t: 10, b: 10 },
+  }));
+}
+
+export function purge(el) {
+  try { window.Plotly?.purge(el); } catch { /* not a plot */ }
+}

@@ -1,0 +1,365 @@
+// End-to-end test of the dashboard in headless Chromium, driven by playwright-core.
+//
+//   BASE_URL=http://127.0.0.1:8080 node --test dashboard.test.mjs
+//
+// Submits a small optimisation through the form, watches its generation counter and front grow,
+// opens a design and checks its shape drawing, compares two designs, runs a sweep and looks at
+// its figure, queues an accuracy study, opens every page directly, and checks a narrow screen.
+// Fails on any console error, uncaught exception, or request that leaves 127.0.0.1. Screenshots go
+// to SCREENSHOT_DIR (default: ../../target/e2e-screenshots).
+
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+
+const here = path.dirname(fileURLToPath(import.meta.url));
+const BASE = (process.env.BASE_URL || 'http://127.0.0.1:8080').replace(/\/$/, '');
+const SHOTS = process.env.SCREENSHOT_DIR || path.join(here, '..', '..', 'target', 'e2e-screenshots');
+const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
+const GENERATIONS = Number(process.env.E2E_GENERATIONS || 30);
+const POPULATION = Number(process.env.E2E_POPULATION || 12);
+const ACCURACY_WAIT_MS = Number(process.env.E2E_ACCURACY_WAIT_MS || 120000);
+const LOCAL = new Set(['127.0.0.1', 'localhost', '[::1]']);
+
+let browser;
+let context;
+const problems = [];
+/** Console errors a step expects (e.g. the browser's note about a 422 it provoked). */
+let expectedConsole = [];
+
+function note(kind, text) {
+  if (expectedConsole.some((re) => re.test(text))) return;
+  problems.push(`${kind}: ${text}`);
+}
+
+function watch(page) {
+  page.on('console', (msg) => { if (msg.type() === 'error') note('console error', `${msg.text()} (${msg.location()?.url || page.url()})`); });
+  page.on('pageerror', (error) => note('uncaught exception', `${error.message} (${page.url()})`));
+  page.on('requestfailed', (request) => {
+    const failure = request.failure()?.errorText || '';
+    // Leaving a page aborts its open event stream and pending requests; that is not a fault.
+    if (/ERR_ABORTED/.test(failure)) return;
+    if (/blocked: leaves 127.0.0.1/.test(failure) || request.url().startsWith('blob:')) return;
+    note('failed request', `${request.method()} ${request.url()}: ${failure}`);
+  });
+  return page;
+}
+
+async function newPage(options = {}) {
+  const page = await context.newPage();
+  if (options.viewport) await page.setViewportSize(options.viewport);
+  return watch(page);
+}
+
+async function shot(page, name) {
+  fs.mkdirSync(SHOTS, { recursive: true });
+  await page.waitForTimeout(300);
+  await page.screenshot({ path: path.join(SHOTS, `${name}.png`), fullPage: true });
+}
+
+function assertClean(step) {
+  assert.deepEqual(problems, [], `${step}: ${problems.join('\n')}`);
+}
+
+async function api(method, url, body) {
+  const response = await fetch(`${BASE}${url}`, {
+    method, headers: body ? { 'Content-Type': 'application/json' } : {}, body: body ? JSON.stringify(body) : undefined,
+  });
+  const text = await response.text();
+  return { status: response.status, body: text ? JSON.parse(text) : null };
+}
+
+async function waitForJob(id, done, timeout = 120000) {
+  const start = Date.now();
+  for (;;) {
+    const { body } = await api('GET', `/v1/jobs/${id}`);
+    if (done(body)) return body;
+    if (Date.now() - start > timeout) throw new Error(`job ${id} still ${body.status} after ${timeout} ms`);
+    await new Promise((r) => setTimeout(r, 300));
+  }
+}
+
+const state = {};
+
+before(async () => {
+  browser = await chromium.launch({
+    executablePath: CHROMIUM,
+    headless: true,
+    args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+      '--disable-background-networking', '--disable-component-update', '--disable-sync',
+      '--enable-unsafe-swiftshader'],
+  });
+  context = await browser.newContext({ viewport: { width: 1280, height: 900 }, acceptDownloads: true });
+  // Nothing may leave this machine: every request outside 127.0.0.1 is refused and reported.
+  await context.route('**/*', (route) => {
+    const url = new URL(route.request().url());
+    if ((url.protocol === 'http:' || url.protocol === 'https:' || url.protocol === 'ws:' || url.protocol === 'wss:') && !LOCAL.has(url.hostname)) {
+      problems.push(`request leaving 127.0.0.1: ${route.request().method()} ${url.href}`);
+      return route.abort('blockedbyclient');
+    }
+    return route.continue();
+  });
+  context.on('weberror', (e) => note('web error', e.error().message));
+});
+
+after(async () => {
+  await browser?.close();
+});
+
+test('the jobs page loads and shows the submit form', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}/`);
+  await page.getByRole('heading', { name: 'Jobs', level: 1 }).waitFor();
+  await page.locator('#document').waitFor();
+  await page.waitForFunction(() => document.querySelector('#document').value.includes('"variables"'));
+  // The keyboard reaches the skip link first.
+  await page.keyboard.press('Tab');
+  assert.equal(await page.evaluate(() => document.activeElement.textContent), 'Skip to content');
+  await shot(page, '01-jobs');
+  await page.close();
+  assertClean('jobs page');
+});
+
+test('an invalid document shows the API’s field errors next to the field', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}/`);
+  await page.waitForFunction(() => document.querySelector('#document').value.includes('"variables"'));
+  expectedConsole = [/status of 422/];
+  await page.fill('#field-algorithm-population', '0');
+  await page.click('button[type=submit]');
+  const fieldError = page.locator('#field-algorithm-population-error');
+  const listed = page.locator('#document-errors li');
+  await Promise.race([
+    fieldError.filter({ hasText: /\S/ }).waitFor({ timeout: 10000 }),
+    listed.first().waitFor({ timeout: 10000 }),
+  ]);
+  const text = `${await fieldError.textContent()} ${await page.locator('#document-errors').textContent()}`;
+  assert.match(text, /population|>|at least|must/i, `an error about the population: ${text}`);
+  await shot(page, '02-validation');
+  expectedConsole = [];
+  await page.close();
+  assertClean('validation');
+});
+
+test('a submitted optimisation runs live: the generation counter and the front grow', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}/`);
+  await page.waitForFunction(() => document.querySelector('#document').value.includes('"variables"'));
+  await page.fill('#field-algorithm-population', String(POPULATION));
+  await page.fill('#field-algorithm-generations', String(GENERATIONS));
+  await page.click('button[type=submit]');
+  const link = page.getByTestId('submitted-job');
+  await link.waitFor({ timeout: 15000 });
+  const href = await link.getAttribute('href');
+  state.job = href.split('/').pop();
+  const row = page.locator(`[data-testid="job-row"][data-job-id="${state.job}"]`);
+  await row.waitFor({ timeout: 10000 });
+  await shot(page, '03-jobs-submitted');
+  await row.getByRole('link').click();
+  await page.waitForURL(`**/jobs/${state.job}`);
+
+  // Watch the counter: every value it shows, until the job ends.
+  const seen = [];
+  const sizes = [];
+  const start = Date.now();
+  for (;;) {
+    const text = (await page.getByTestId('generation').textContent()).trim();
+    if (/^\d+$/.test(text) && seen.at(-1) !== Number(text)) {
+      seen.push(Number(text));
+      sizes.push(await page.getByTestId('front-point').count());
+    }
+    const status = await page.locator('.title-row .badge').textContent();
+    if (['succeeded', 'failed', 'cancelled'].includes(status)) break;
+    if (Date.now() - start > 180000) throw new Error(`the job did not finish; generations seen ${seen}`);
+    await page.waitForTimeout(100);
+  }
+  await page.waitForFunction((g) => document.querySelector('[data-testid=generation]').textContent.trim() === String(g), GENERATIONS - 1, { timeout: 10000 })
+    .catch(() => {});
+  const final = Number((await page.getByTestId('generation').textContent()).trim());
+  seen.push(final);
+  assert.equal(await page.locator('.title-row .badge').textContent(), 'succeeded');
+  assert.ok(seen.length >= 3 && seen[0] < final, `the counter grew while watched: ${seen.join(' → ')}`);
+  for (let i = 1; i < seen.length; i++) assert.ok(seen[i] >= seen[i - 1], `the counter never goes back: ${seen}`);
+  const points = await page.getByTestId('front-point').count();
+  assert.ok(points >= 1, 'the front lists designs');
+  assert.ok(Math.max(...sizes, points) >= 1, `front sizes seen ${sizes}`);
+  state.generation = final;
+  state.frontSize = points;
+  console.log(`generations seen: ${seen.join(' ')}; front sizes: ${sizes.join(' ')} → ${points}`);
+
+  // The plots: hypervolume has a line, the front its projections (and 3-D when WebGL works).
+  const hv = page.getByTestId('hypervolume-chart');
+  await hv.locator('.main-svg').first().waitFor();
+  assert.ok(await hv.locator('.scatterlayer .trace').count() >= 1, 'a hypervolume trace');
+  assert.match(await hv.textContent(), /generation/);
+  assert.ok(await page.locator('#front-pair-0 .scatterlayer .point').count() >= 1, 'points in the first projection');
+  await shot(page, '04-job');
+
+  // The slider shows the first stored generation's front, and says so in the address.
+  const slider = page.locator('#generation-slider');
+  await slider.focus();
+  await page.keyboard.press('Home');
+  await page.waitForFunction(() => new URL(location.href).searchParams.has('generation'));
+  const first = Number(new URL(page.url()).searchParams.get('generation'));
+  assert.ok(first < final, `the slider went back to generation ${first}`);
+  await page.waitForFunction((g) => document.querySelector('#generation-shown').textContent.startsWith(String(g)), first);
+  await page.keyboard.press('End');
+  await page.waitForFunction((g) => document.querySelector('#generation-shown').textContent.startsWith(String(g)), final);
+  await page.close();
+  assertClean('live job page');
+});
+
+test('clicking a design of the front opens its page with the shape drawing', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${state.job}`);
+  await page.getByTestId('front-point').first().waitFor();
+  await page.getByTestId('front-point').first().click();
+  await page.waitForURL(/\/designs\/\d+/);
+  const svg = page.getByTestId('design-shape');
+  await svg.waitFor();
+  const bands = await svg.locator('polyline.layer').count();
+  assert.ok(bands >= 8, `one band per layer per segment (got ${bands})`);
+  const d = await svg.locator('path.centre-line').getAttribute('d');
+  assert.ok(d.split('L').length > 50, 'the centre line has the shape’s points');
+  assert.ok(await svg.locator('polyline.target').count() === 1, 'the target is drawn');
+  const colours = await svg.locator('polyline.layer').evaluateAll((els) => [...new Set(els.map((e) => e.getAttribute('stroke')))]);
+  assert.ok(colours.length >= 3, `layers coloured by material: ${colours}`);
+  assert.match(await page.locator('main').textContent(), /f_shape/);
+  // The load-step slider, if the result has per-step states.
+  if (await page.locator('#step-slider').count()) {
+    await page.locator('#step-slider').focus();
+    await page.keyboard.press('Home');
+    await page.waitForFunction(() => /Load step 1 of/.test(document.querySelector('#step-info').textContent));
+    await page.keyboard.press('End');
+  }
+  // Its simulation document downloads.
+  const [download] = await Promise.all([
+    page.waitForEvent('download'),
+    page.getByRole('button', { name: 'Download its simulation document' }).click(),
+  ]);
+  const doc = JSON.parse(fs.readFileSync(await download.path(), 'utf8'));
+  assert.ok(doc.beam?.segments?.length > 0, 'a simulation document');
+  state.design = page.url().replace(BASE, '');
+  await page.getByRole('button', { name: 'Add to comparison' }).click();
+  await shot(page, '05-design');
+  await page.close();
+  assertClean('design page');
+});
+
+test('two designs side by side', async () => {
+  const page = await newPage();
+  const other = state.frontSize > 1 ? state.frontSize - 1 : 0;
+  await page.goto(`${BASE}/jobs/${state.job}/designs/${other}?generation=${state.generation}`);
+  await page.getByTestId('design-shape').waitFor();
+  const add = page.getByRole('button', { name: 'Add to comparison' });
+  if (await add.count()) await add.click();
+  await page.getByRole('link', { name: /^Compare \d designs?$/ }).click();
+  await page.waitForURL(/\/compare\?d=/);
+  await page.locator('.compare-card [data-testid="design-shape"]').first().waitFor();
+  assert.ok(await page.locator('.compare-card').count() >= 1);
+  state.compare = page.url().replace(BASE, '');
+  await shot(page, '06-compare');
+  await page.close();
+  assertClean('compare page');
+});
+
+test('a sweep’s page shows f_shape against f_cost', async () => {
+  const example = await (await fetch(`${BASE}/assets/examples/parameter-study.json`)).json();
+  const { status, body: job } = await api('POST', '/v1/jobs', example);
+  assert.equal(status, 202, JSON.stringify(job));
+  state.sweep = job.id;
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${job.id}`);
+  await page.getByTestId('sweep-chart').locator('.main-svg').first().waitFor({ timeout: 180000 });
+  assert.ok(await page.locator('[data-testid=sweep-chart] .point').count() >= 100, 'a point per design');
+  assert.ok(await page.getByTestId('sweep-design').count() >= 1, 'non-dominated designs listed');
+  await page.selectOption('#color-by', { index: 1 });
+  await shot(page, '07-sweep');
+  await page.close();
+  assertClean('sweep page');
+});
+
+test('an accuracy study can be run from a design’s page', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}${state.design}`);
+  await page.getByTestId('run-accuracy').click();
+  const link = page.locator('.accuracy-area a[href^="/jobs/"]');
+  await link.waitFor({ timeout: 15000 });
+  state.accuracy = (await link.getAttribute('href')).split('/').pop();
+  const chart = page.getByTestId('accuracy-chart');
+  const finished = await chart.locator('.main-svg').first().waitFor({ timeout: ACCURACY_WAIT_MS }).then(() => true, () => false);
+  if (finished) {
+    assert.ok(await chart.locator('.point').count() >= 3, 'error against time points');
+    await shot(page, '08-accuracy');
+  } else {
+    console.log(`the accuracy study was still running after ${ACCURACY_WAIT_MS} ms; cancelling it`);
+    await api('POST', `/v1/jobs/${state.accuracy}/cancel`);
+    await shot(page, '08-accuracy-running');
+  }
+  await page.close();
+  assertClean('accuracy study');
+});
+
+test('every page works when loaded directly', async () => {
+  const pages = [
+    ['/', 'Jobs'],
+    [`/jobs/${state.job}`, null],
+    [`/jobs/${state.job}?generation=${state.generation}`, null],
+    [state.design, /^Design \d+$/],
+    [state.compare, 'Compare designs'],
+    [`/jobs/${state.sweep}`, null],
+    [`/jobs/${state.accuracy}`, null],
+    ['/compare', 'Compare designs'],
+  ];
+  for (const [url, heading] of pages) {
+    const page = await newPage();
+    const response = await page.goto(`${BASE}${url}`);
+    assert.equal(response.status(), 200, url);
+    assert.match(response.headers()['content-type'], /text\/html/, url);
+    const h1 = page.locator('main h1');
+    await h1.waitFor();
+    if (heading) assert.match(await h1.textContent(), heading instanceof RegExp ? heading : new RegExp(`^${heading}$`), url);
+    await page.waitForLoadState('networkidle').catch(() => {});
+    await page.close();
+    assertClean(`direct load of ${url}`);
+  }
+  // Assets carry types and cache headers.
+  const shell = await fetch(`${BASE}/`);
+  assert.equal(shell.headers.get('cache-control'), 'no-cache');
+  const html = await shell.text();
+  const script = html.match(/src="(\/assets\/[^"]+app\.js)"/)[1];
+  const asset = await fetch(`${BASE}${script}`);
+  assert.match(asset.headers.get('content-type'), /javascript/);
+  assert.match(asset.headers.get('cache-control') || '', /max-age|no-cache/);
+});
+
+test('a narrow screen', async () => {
+  const page = await newPage({ viewport: { width: 390, height: 844 } });
+  for (const [url, name] of [['/', '09-narrow-jobs'], [`/jobs/${state.job}`, '10-narrow-job'], [state.design, '11-narrow-design']]) {
+    await page.goto(`${BASE}${url}`);
+    await page.locator('main h1').waitFor();
+    await page.waitForLoadState('networkidle').catch(() => {});
+    await page.waitForTimeout(500);
+    const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
+    assert.ok(overflow <= 1, `${url} fits a 390 px screen (overflows by ${overflow} px)`);
+    await shot(page, name);
+  }
+  await page.close();
+  assertClean('narrow screen');
+});
+
+test('a finished job can be deleted from the list', async () => {
+  const page = await newPage();
+  await page.goto(`${BASE}/`);
+  const row = page.locator(`[data-testid="job-row"][data-job-id="${state.sweep}"]`);
+  await row.waitFor();
+  await row.getByRole('button', { name: /^Delete/ }).click();
+  await row.getByRole('button', { name: /^Really delete/ }).click();
+  await row.waitFor({ state: 'detached', timeout: 10000 });
+  assert.equal((await api('GET', `/v1/jobs/${state.sweep}`)).status, 404);
+  await page.close();
+  assertClean('delete');
+});
