@@ -322,7 +322,7 @@ test('every page works when loaded directly', async () => {
     const h1 = page.locator('main h1');
     await h1.waitFor();
     if (heading) assert.match(await h1.textContent(), heading instanceof RegExp ? heading : new RegExp(`^${heading}$`), url);
-    await page.waitForLoadState('networkidle').catch(() => {});
+    await page.waitForTimeout(1000);
     await page.close();
     assertClean(`direct load of ${url}`);
   }
@@ -341,8 +341,7 @@ test('a narrow screen', async () => {
   for (const [url, name] of [['/', '09-narrow-jobs'], [`/jobs/${state.job}`, '10-narrow-job'], [state.design, '11-narrow-design']]) {
     await page.goto(`${BASE}${url}`);
     await page.locator('main h1').waitFor();
-    await page.waitForLoadState('networkidle').catch(() => {});
-    await page.waitForTimeout(500);
+    await page.waitForTimeout(1200);
     const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
     assert.ok(overflow <= 1, `${url} fits a 390 px screen (overflows by ${overflow} px)`);
     await shot(page, name);

@@ -151,12 +151,13 @@ export function beamSvg(document, shape, options = {}) {
 
   // Axes in millimetres.
   const grid = h('svg:g', { class: 'axes' });
-  const step = niceStep((x1 - x0) * 1000, 6) / 1000;
+  const step = niceStep((x1 - x0) * 1000, 7) / 1000;
+  const zstep = Math.min(step, niceStep((z1 - z0) * 1000, 3) / 1000);
   for (let x = Math.ceil(x0 / step) * step; x <= x1 + 1e-12; x += step) {
     grid.append(h('svg:line', { x1: sx(x), x2: sx(x), y1: pad.top, y2: pad.top + plotH, class: 'grid' }));
     grid.append(h('svg:text', { x: sx(x), y: pad.top + plotH + 16, 'text-anchor': 'middle' }, num(x * 1000)));
   }
-  for (let z = Math.ceil(z0 / step) * step; z <= z1 + 1e-12; z += step) {
+  for (let z = Math.ceil(z0 / zstep) * zstep; z <= z1 + 1e-12; z += zstep) {
     grid.append(h('svg:line', { x1: pad.left, x2: pad.left + plotW, y1: sz(z), y2: sz(z), class: 'grid' }));
     grid.append(h('svg:text', { x: pad.left - 6, y: sz(z) + 4, 'text-anchor': 'end' }, num(Math.abs(z) < 1e-12 ? 0 : z * 1000)));
   }

@@ -1,6 +1,6 @@
 // `/compare?d=JOB:K[:GENERATION],…`: up to four designs side by side, drawn on one scale.
 
-import { h, num, axisLabel, errorBox, compareList, setCompareList, compareHref, designHref } from './util.js';
+import { h, append, num, axisLabel, errorBox, compareList, setCompareList, compareHref, designHref } from './util.js';
 import { beamSvg, boundsOf, legend } from './beam.js';
 import { loadDesign } from './page-design.js';
 
@@ -37,6 +37,9 @@ export async function render(main, _params, query, { navigate }) {
     navigate(compareHref(rest), { replace: true });
   }
 
+  // Every drawing at the width of one column, so that the labels stay readable.
+  const columns = window.innerWidth <= 560 ? 1 : window.innerWidth <= 900 ? Math.min(2, loaded.length) : Math.min(4, loaded.length);
+  const svgWidth = Math.round(Math.max(280, Math.min(640, (main.clientWidth - 16 * columns) / columns - 40)));
   const cards = loaded.map(({ pick, result, document: doc, info, error }) => {
     const href = designHref(pick.job, pick.k, pick.generation);
     const where = `${info?.label || info?.kind || `job ${String(pick.job).slice(0, 8)}`}${pick.generation !== undefined ? `, generation ${pick.generation}` : ''}`;
@@ -45,7 +48,7 @@ export async function render(main, _params, query, { navigate }) {
     return h('section', { class: 'card compare-card', 'aria-label': `design ${pick.k}` },
       h('h2', {}, h('a', { href }, `Design ${pick.k}`)),
       h('p', { class: 'muted' }, where),
-      beamSvg(doc, result.shape, { bounds, width: 420, title: `Design ${pick.k}, deformed shape over the target` }),
+      beamSvg(doc, result.shape, { bounds, width: svgWidth, title: `Design ${pick.k}, deformed shape over the target` }),
       h('table', { class: 'kv' }, h('tbody', {},
         Object.entries(result.objectives || {}).map(([k, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(k)), h('td', { class: 'num' }, num(v, 4)))),
         result.tip ? h('tr', {}, h('th', { scope: 'row' }, 'tip x, z (mm)'), h('td', { class: 'num' }, `${num(result.tip.x * 1000, 4)}, ${num(result.tip.z * 1000, 4)}`)) : null,
@@ -53,7 +56,7 @@ export async function render(main, _params, query, { navigate }) {
       removeButton);
   });
 
-  main.append(
+  append(main,
     h('div', { class: 'compare-grid', style: `--columns: ${Math.min(4, loaded.length)}` }, cards),
     ok.length ? legend(ok[0].document) : null,
     kinds.length > 0 && ok.length > 1 ? h('section', { class: 'card' }, h('h2', {}, 'Objectives side by side'),

@@ -3,8 +3,8 @@
 // stability events, its simulation document, and an accuracy study of it on request.
 
 import {
-  h, clear, num, value, axisLabel, errorBox, download, compareList, setCompareList, compareHref,
-  designHref, FINISHED, progressBar, statusBadge,
+  h, append, clear, num, value, axisLabel, errorBox, download, compareList, setCompareList, compareHref,
+  designHref, FINISHED, progressBar, statusBadge, throttle,
 } from './util.js';
 import { getJson, postJson, jobPath, ApiError } from './api.js';
 import { beamSvg, legend, segmentsOf } from './beam.js';
@@ -54,7 +54,7 @@ export async function render(main, [id, k], query) {
   const cleanups = [];
 
   const jobName = job?.label || job?.kind || 'job';
-  main.append(
+  append(main,
     h('p', { class: 'crumbs' }, h('a', { href: '/' }, 'Jobs'), ' › ', h('a', { href: `/jobs/${encodeURIComponent(id)}${generation ? `?generation=${generation}` : ''}` }, jobName), ' › ', `design ${k}`),
     h('div', { class: 'title-row' }, h('h1', {}, `Design ${k}`),
       shownGeneration !== undefined && shownGeneration !== null ? h('span', { class: 'muted' }, `generation ${shownGeneration}`) : null),
@@ -73,6 +73,7 @@ export async function render(main, [id, k], query) {
     const step = i >= 0 ? steps[i] : null;
     const shape = step?.shape || result.shape;
     const svg = beamSvg(doc, shape, {
+      width: Math.round(Math.max(300, Math.min(900, figure.clientWidth || 640))),
       tipPath: tips.length > 1 ? tips.slice(0, i + 1) : null,
       marker: step ? tips[i] : null,
       title: `Design ${k}: deformed shape over the target${step ? `, load step ${i + 1}` : ''}`,
@@ -117,7 +118,7 @@ export async function render(main, [id, k], query) {
   const accuracyButton = h('button', { type: 'button', class: 'primary', 'data-testid': 'run-accuracy' }, 'Run an accuracy study on this design');
   accuracyButton.addEventListener('click', () => runAccuracy(doc, accuracy, accuracyButton, cleanups));
 
-  main.append(
+  append(main,
     h('div', { class: 'design-layout' },
       h('section', { class: 'card', 'aria-labelledby': 'shape-title' },
         h('h2', { id: 'shape-title' }, 'Deformed shape'),
@@ -137,7 +138,7 @@ export async function render(main, [id, k], query) {
           ] : null)),
         Object.keys(variables).length
           ? h('table', { class: 'kv' }, h('caption', {}, 'Variables'), h('tbody', {},
-            Object.entries(variables).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, name), h('td', { class: 'num' }, value(v))))))
+            Object.entries(variables).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, name), h('td', { class: Array.isArray(v) ? 'num wrap' : 'num' }, value(v))))))
           : null,
         h('h3', {}, 'Stability events'),
         events.length
@@ -157,6 +158,11 @@ export async function render(main, [id, k], query) {
   );
   slider?.addEventListener('input', drawStep);
   drawStep();
+  // Redraw at the new width, so that the labels keep their size on a phone and on a wide screen.
+  let lastWidth = figure.clientWidth;
+  const onResize = throttle(() => { if (figure.clientWidth !== lastWidth) { lastWidth = figure.clientWidth; drawStep(); } }, 200);
+  window.addEventListener('resize', onResize);
+  cleanups.push(() => window.removeEventListener('resize', onResize));
   return () => { for (const c of cleanups) c(); };
 }
 

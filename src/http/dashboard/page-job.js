@@ -3,7 +3,7 @@
 // a sweep its f_shape–f_cost scatter; an accuracy study its error against time.
 
 import {
-  h, clear, num, value, time, duration, count, statusBadge, progressBar, errorBox, download, throttle,
+  h, append, clear, num, value, time, duration, count, statusBadge, progressBar, errorBox, download, throttle,
   axisLabel, objectiveKinds, FINISHED, designHref, compareList, setCompareList, compareHref,
 } from './util.js';
 import { getJson, request, del, followEvents, jobPath, ApiError } from './api.js';
@@ -135,7 +135,7 @@ function optimisationView(body, job, base, query, { navigate }) {
   const compareBar = h('div', { class: 'compare-bar' });
   const noWebGL = hasWebGL() ? null : h('p', { class: 'muted' }, 'This browser cannot draw WebGL, so the 3-D view is off; the three projections below show the same front.');
 
-  body.append(
+  append(body,
     h('dl', { class: 'stats' }, gen.el, evals.el, fails.el, hv.el, size.el),
     note,
     h('section', { 'aria-labelledby': 'front-title' },
@@ -247,7 +247,7 @@ function optimisationView(body, job, base, query, { navigate }) {
   const redraw = throttle(() => {
     updateStats();
     updateSlider();
-    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown);
+    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
     drawFront();
   }, 250);
 

@@ -107,10 +107,9 @@ export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
     const [a, b] = pair;
     const order = designs.map((_, i) => i).sort((p, q) => (a ? v(a)[p] - v(a)[q] : p - q));
     react(el, [{
-      type: 'scatter', mode: 'lines+markers',
+      type: 'scatter', mode: 'markers',
       x: order.map((i) => (a ? v(a)[i] : ks[i])), y: order.map((i) => v(b)[i]),
       customdata: order.map((i) => ks[i]), text: order.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
-      line: { color: 'rgba(31,119,180,0.25)', width: 1 },
       marker: { size: order.map((i) => sizes[i]), color: order.map((i) => colors[i]), line: { width: 0.5, color: '#0b3d66' } },
     }], layout({
       xaxis: axis(a ? axisLabel(a) : 'design k'), yaxis: axis(axisLabel(b)),
@@ -121,8 +120,14 @@ export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
   });
 }
 
+/** `hypervolume ($·J)`: the product of the objectives' units. */
+function hypervolumeLabel(kinds) {
+  const units = kinds.map((k) => axisLabel(k).match(/\(([^)]*)\)$/)?.[1]).filter((u) => u && u !== '–');
+  return `hypervolume (${units.length ? units.join('·') : '–'})`;
+}
+
 /** Hypervolume against generation, the shown generation marked. */
-export function plotHypervolume(el, history, shown) {
+export function plotHypervolume(el, history, shown, kinds = []) {
   const x = history.map((g) => g.generation);
   const y = history.map((g) => g.hypervolume);
   const data = [{
@@ -137,7 +142,7 @@ export function plotHypervolume(el, history, shown) {
   }
   react(el, data, layout({
     xaxis: axis('generation', { rangemode: 'tozero' }),
-    yaxis: axis('hypervolume (objective units multiplied)'),
+    yaxis: axis(hypervolumeLabel(kinds)),
     margin: { l: 10, r: 10, t: 10, b: 10 },
     uirevision: 'hv',
   }));

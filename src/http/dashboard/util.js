@@ -13,11 +13,11 @@ export function h(tag, attrs = {}, ...children) {
     else if (key in el && !tag.includes(':') && key !== 'list' && key !== 'form') el[key] = value;
     else el.setAttribute(key, value === true ? '' : String(value));
   }
-  append(el, children);
+  append(el, ...children);
   return el;
 }
 
-function append(el, children) {
+export function append(el, ...children) {
   for (const child of children.flat(Infinity)) {
     if (child === null || child === undefined || child === false) continue;
     el.append(child instanceof Node ? child : document.createTextNode(String(child)));
@@ -26,7 +26,7 @@ function append(el, children) {
 
 export function clear(el, ...children) {
   el.replaceChildren();
-  append(el, children);
+  append(el, ...children);
   return el;
 }
 
