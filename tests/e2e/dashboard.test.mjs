@@ -139,6 +139,26 @@ test('an invalid document shows the API’s field errors next to the field', asy
   const text = `${await fieldError.textContent()} ${await page.locator('#document-errors').textContent()}`;
   assert.match(text, /population|>|at least|must/i, `an error about the population: ${text}`);
   await shot(page, '02-validation');
+
+  // An error deeper in a pasted document is listed, and can be found in the text.
+  await page.fill('#field-algorithm-population', '20');
+  await page.evaluate(() => {
+    const area = document.querySelector('#document');
+    const doc = JSON.parse(area.value);
+    doc.base.beam.segments[1].layers[0].thickness = -3e-5;
+    area.value = JSON.stringify(doc, null, 2);
+  });
+  await page.click('button[type=submit]');
+  const item = page.locator('#document-errors li').filter({ hasText: 'thickness' });
+  await item.waitFor({ timeout: 10000 });
+  assert.match(await item.textContent(), /segments.*1.*layers.*0.*thickness/);
+  const show = item.getByRole('button', { name: 'show in the document' });
+  if (await show.count()) {
+    await show.click();
+    const selected = await page.evaluate(() => { const a = document.querySelector('#document'); return a.value.slice(a.selectionStart, a.selectionEnd); });
+    assert.match(selected, /-3e-05|-0\.00003/, `the bad value is selected: ${selected}`);
+  }
+  await shot(page, '02b-validation-document');
   expectedConsole = [];
   await page.close();
   assertClean('validation');
@@ -361,4 +381,37 @@ test('a finished job can be deleted from the list', async () => {
   assert.equal((await api('GET', `/v1/jobs/${state.sweep}`)).status, 404);
   await page.close();
   assertClean('delete');
+});
+
+// With `--tokens`, the service answers 401 until the dashboard sends a token: it asks once,
+// keeps it in the browser, and sends it from then on. Runs when TOKEN_BASE_URL and TOKEN are set
+// (scripts/e2e.sh starts a second server with a tokens file for it).
+test('a service with tokens: the dashboard asks for one once and keeps it', { skip: !process.env.TOKEN_BASE_URL && 'TOKEN_BASE_URL not set' }, async () => {
+  const base = process.env.TOKEN_BASE_URL.replace(/\/$/, '');
+  const own = await browser.newContext({ viewport: { width: 1000, height: 800 } });
+  await own.route('**/*', (route) => {
+    const url = new URL(route.request().url());
+    if (!LOCAL.has(url.hostname)) { problems.push(`request leaving 127.0.0.1: ${url.href}`); return route.abort('blockedbyclient'); }
+    return route.continue();
+  });
+  const page = watch(await own.newPage());
+  expectedConsole = [/status of 401/];
+  await page.goto(`${base}/`);
+  const dialog = page.locator('#token-dialog');
+  await dialog.waitFor({ state: 'visible' });
+  await page.fill('#token-input', process.env.TOKEN);
+  await page.keyboard.press('Enter');
+  await dialog.waitFor({ state: 'hidden' });
+  await page.locator('#jobs-title').waitFor();
+  await page.waitForTimeout(2000);
+  assert.equal(await page.locator('.error').count(), 0, `the jobs are listed with the token: ${await page.locator('.error').first().textContent().catch(() => '')}`);
+  assert.equal(await page.evaluate(() => localStorage.getItem('beamopt.token')), process.env.TOKEN);
+  await page.reload();
+  await page.locator('#jobs-title').waitFor();
+  await page.waitForTimeout(1500);
+  assert.equal(await dialog.isVisible(), false, 'not asked again');
+  await shot(page, '12-token');
+  expectedConsole = [];
+  await own.close();
+  assertClean('tokens');
 });

@@ -42,6 +42,7 @@ export function askToken() {
       document.getElementById('token-button').hidden = !memoryToken;
       resolve(Boolean(value));
     }, { once: true });
+    document.getElementById('token-cancel').onclick = () => dialog.close('cancel');
     dialog.showModal();
     input.focus();
   });

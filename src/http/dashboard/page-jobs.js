@@ -1,6 +1,6 @@
 // `/`: the jobs, live, and a form to submit one.
 
-import { h, clear, time, statusBadge, progressBar, errorBox, FINISHED } from './util.js';
+import { h, clear, time, statusBadge, progressBar, errorBox, FINISHED, fieldPath, locateInJson } from './util.js';
 import { getJson, postJson, del, request, jobPath, ApiError } from './api.js';
 
 const EXAMPLES = [
@@ -234,9 +234,18 @@ function submitForm(navigate, refresh) {
     }
     if (rest.length || !error.errors.length) {
       textarea.setAttribute('aria-invalid', 'true');
-      documentErrors.append(errorBox({ problem: error.problem || {}, errors: rest, message: error.message }, {
-        title: error.status === 422 ? 'The service did not accept this document' : undefined,
-      }));
+      const problem = error.problem || {};
+      documentErrors.append(h('div', { class: 'error', role: 'alert' },
+        h('strong', {}, error.status === 422 ? 'The service did not accept this document' : problem.title || 'The document was not accepted'),
+        problem.detail || error.message ? h('p', {}, problem.detail || error.message) : null,
+        rest.length ? h('ul', {}, rest.map((e) => {
+          const where = locateInJson(textarea.value, fieldPath(e.field));
+          return h('li', {}, h('code', {}, e.field || '(document)'), ': ', e.message, ' ',
+            where && e.field ? h('button', {
+              type: 'button', class: 'link',
+              onclick: () => { textarea.focus(); textarea.setSelectionRange(where[0], where[1]); scrollToSelection(textarea, where[0]); },
+            }, 'show in the document') : null);
+        })) : null));
     }
     const first = inputs.find((f) => f.input.getAttribute('aria-invalid'));
     (first ? first.input : textarea).focus();
@@ -282,4 +291,11 @@ function submitForm(navigate, refresh) {
   loadExample();
   void navigate;
   return form;
+}
+
+/** Scrolls a textarea so that the character at `offset` is in view. */
+function scrollToSelection(textarea, offset) {
+  const line = textarea.value.slice(0, offset).split('\n').length - 1;
+  const height = parseFloat(getComputedStyle(textarea).lineHeight) || 18;
+  textarea.scrollTop = Math.max(0, line * height - textarea.clientHeight / 2);
 }

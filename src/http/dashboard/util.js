@@ -183,3 +183,72 @@ export function designHref(job, k, generation) {
   const g = generation !== undefined && generation !== null ? `?generation=${generation}` : '';
   return `/jobs/${encodeURIComponent(job)}/designs/${k}${g}`;
 }
+
+/** `base.beam.segments[3].layers[1].thickness` (or a JSON Pointer) as keys and indices. */
+export function fieldPath(field) {
+  const text = String(field || '');
+  if (text.startsWith('/')) return text.slice(1).split('/').map((k) => k.replaceAll('~1', '/').replaceAll('~0', '~')).map((k) => (/^\d+$/.test(k) ? Number(k) : k));
+  const out = [];
+  for (const m of text.matchAll(/([^.[\]]+)|\[(\d+)\]/g)) out.push(m[2] !== undefined ? Number(m[2]) : m[1]);
+  return out;
+}
+
+/**
+ * Where the value at `path` is written in the JSON `text`: `[start, end]` character offsets of the
+ * deepest part of the path that exists, or null when the text is not JSON.
+ */
+export function locateInJson(text, path) {
+  let i = 0;
+  const ws = () => { while (i < text.length && ' \t\n\r'.includes(text[i])) i++; };
+  const string = () => {
+    const start = i++;
+    while (i < text.length && text[i] !== '"') i += text[i] === '\\' ? 2 : 1;
+    i++;
+    return JSON.parse(text.slice(start, i));
+  };
+  // Parses the value at i; when `depth` < path.length, returns the location found inside it.
+  function value(depth) {
+    ws();
+    const start = i;
+    let found = null;
+    if (text[i] === '{') {
+      i++; ws();
+      if (text[i] === '}') { i++; } else {
+        for (;;) {
+          ws();
+          const key = string();
+          ws(); i++; // ':'
+          const inner = value(key === path[depth] ? depth + 1 : Infinity);
+          if (key === path[depth]) found = inner;
+          ws();
+          if (text[i] === ',') { i++; continue; }
+          i++; break;
+        }
+      }
+    } else if (text[i] === '[') {
+      i++; ws();
+      if (text[i] === ']') { i++; } else {
+        for (let n = 0; ; n++) {
+          const inner = value(n === path[depth] ? depth + 1 : Infinity);
+          if (n === path[depth]) found = inner;
+          ws();
+          if (text[i] === ',') { i++; continue; }
+          i++; break;
+        }
+      }
+    } else if (text[i] === '"') {
+      string();
+    } else {
+      const m = /^-?[\w.+-]+/.exec(text.slice(i, i + 64));
+      if (!m) throw new Error('not JSON');
+      i += m[0].length;
+    }
+    return depth >= path.length || found === null ? (depth === Infinity ? null : found || [start, i]) : found;
+  }
+  try {
+    JSON.parse(text);
+    return value(0);
+  } catch {
+    return null;
+  }
+}

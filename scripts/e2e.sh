@@ -1,0 +1,73 @@
+#!/usr/bin/env bash
+# The dashboard's end-to-end test: builds the release binary, starts `beamopt serve` on a free
+# port with a fresh SQLite database, drives the dashboard in headless Chromium
+# (tests/e2e/dashboard.test.mjs, playwright-core from npm), and stops the server.
+# Screenshots go to target/e2e-screenshots/, the server's log to target/e2e-screenshots/server.log.
+#
+# On a fresh machine it installs what it needs: Debian's chromium (apt-get) when /usr/bin/chromium
+# is missing, and the pinned node packages (npm ci). It never downloads a browser of its own.
+#
+#   scripts/e2e.sh                 # build, serve, test
+#   BEAMOPT_BIN=path scripts/e2e.sh  # test this binary instead of building one
+#   BASE_URL=http://127.0.0.1:8080 scripts/e2e.sh   # test a service that is already running
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+cd "$root"
+shots="$root/target/e2e-screenshots"
+rm -rf "$shots"
+mkdir -p "$shots"
+
+if [ ! -x "${CHROMIUM:-/usr/bin/chromium}" ]; then
+  echo "e2e: installing chromium" >&2
+  sudo_cmd=""
+  if [ "$(id -u)" != 0 ] && command -v sudo >/dev/null; then sudo_cmd=sudo; fi
+  $sudo_cmd apt-get update -q
+  DEBIAN_FRONTEND=noninteractive $sudo_cmd apt-get install -y -q chromium
+fi
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  echo "e2e: node and npm are needed (apt-get install nodejs npm)" >&2
+  exit 1
+fi
+(cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error)
+
+server_pid=""
+work=""
+cleanup() {
+  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
+    kill -TERM "$server_pid" 2>/dev/null || true
+    for _ in $(seq 1 50); do kill -0 "$server_pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$server_pid" 2>/dev/null || true
+  fi
+  if [ -n "$work" ]; then rm -rf "$work"; fi
+}
+trap cleanup EXIT
+
+if [ -z "${BASE_URL:-}" ]; then
+  bin="${BEAMOPT_BIN:-}"
+  if [ -z "$bin" ]; then
+    cargo build --release --locked
+    bin="$root/target/release/beamopt"
+  fi
+  work="$(mktemp -d)"
+  port="$(node -e 'const s=require("net").createServer().listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')"
+  "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/db.sqlite" >"$shots/server.log" 2>&1 &
+  server_pid=$!
+  export BASE_URL="http://127.0.0.1:$port"
+  for i in $(seq 1 100); do
+    if curl -fsS "$BASE_URL/readyz" >/dev/null 2>&1; then break; fi
+    if ! kill -0 "$server_pid" 2>/dev/null; then
+      echo "e2e: the server exited; its log:" >&2
+      cat "$shots/server.log" >&2
+      exit 1
+    fi
+    if [ "$i" = 100 ]; then echo "e2e: $BASE_URL/readyz not ready after 20 s" >&2; exit 1; fi
+    sleep 0.2
+  done
+fi
+
+echo "e2e: testing $BASE_URL" >&2
+export SCREENSHOT_DIR="$shots"
+status=0
+(cd tests/e2e && node --test --test-reporter=spec dashboard.test.mjs) || status=$?
+echo "e2e: screenshots in $shots" >&2
+exit "$status"
