@@ -31,16 +31,41 @@ fi
 (cd tests/e2e && npm ci --no-audit --no-fund --loglevel=error)
 
 server_pid=""
+token_pid=""
 work=""
-cleanup() {
-  if [ -n "$server_pid" ] && kill -0 "$server_pid" 2>/dev/null; then
-    kill -TERM "$server_pid" 2>/dev/null || true
-    for _ in $(seq 1 50); do kill -0 "$server_pid" 2>/dev/null || break; sleep 0.1; done
-    kill -KILL "$server_pid" 2>/dev/null || true
+stop() {
+  local pid="$1"
+  if [ -n "$pid" ] && kill -0 "$pid" 2>/dev/null; then
+    kill -TERM "$pid" 2>/dev/null || true
+    for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    kill -KILL "$pid" 2>/dev/null || true
   fi
+}
+cleanup() {
+  stop "$server_pid"
+  stop "$token_pid"
   if [ -n "$work" ]; then rm -rf "$work"; fi
 }
 trap cleanup EXIT
+
+free_port() {
+  node -e 'const s=require("net").createServer().listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})'
+}
+
+# Waits for $1/readyz while process $2 lives.
+wait_ready() {
+  for i in $(seq 1 100); do
+    if curl -fsS "$1/readyz" >/dev/null 2>&1; then return 0; fi
+    if ! kill -0 "$2" 2>/dev/null; then
+      echo "e2e: the server at $1 exited; its log:" >&2
+      cat "$3" >&2
+      return 1
+    fi
+    sleep 0.2
+  done
+  echo "e2e: $1/readyz not ready after 20 s" >&2
+  return 1
+}
 
 if [ -z "${BASE_URL:-}" ]; then
   bin="${BEAMOPT_BIN:-}"
@@ -49,20 +74,20 @@ if [ -z "${BASE_URL:-}" ]; then
     bin="$root/target/release/beamopt"
   fi
   work="$(mktemp -d)"
-  port="$(node -e 'const s=require("net").createServer().listen(0,"127.0.0.1",()=>{console.log(s.address().port);s.close()})')"
+  port="$(free_port)"
   "$bin" serve --bind "127.0.0.1:$port" --database-url "sqlite://$work/db.sqlite" >"$shots/server.log" 2>&1 &
   server_pid=$!
   export BASE_URL="http://127.0.0.1:$port"
-  for i in $(seq 1 100); do
-    if curl -fsS "$BASE_URL/readyz" >/dev/null 2>&1; then break; fi
-    if ! kill -0 "$server_pid" 2>/dev/null; then
-      echo "e2e: the server exited; its log:" >&2
-      cat "$shots/server.log" >&2
-      exit 1
-    fi
-    if [ "$i" = 100 ]; then echo "e2e: $BASE_URL/readyz not ready after 20 s" >&2; exit 1; fi
-    sleep 0.2
-  done
+  wait_ready "$BASE_URL" "$server_pid" "$shots/server.log"
+  # A second service that asks for tokens, for the token test.
+  export TOKEN="e2e-$(od -An -N8 -tx1 /dev/urandom | tr -d ' \n')"
+  printf '# tenant token\ne2e %s\n' "$TOKEN" >"$work/tokens"
+  token_port="$(free_port)"
+  "$bin" serve --bind "127.0.0.1:$token_port" --database-url "sqlite://$work/tokens.sqlite" --tokens "$work/tokens" --workers 0 \
+    >"$shots/server-tokens.log" 2>&1 &
+  token_pid=$!
+  export TOKEN_BASE_URL="http://127.0.0.1:$token_port"
+  wait_ready "$TOKEN_BASE_URL" "$token_pid" "$shots/server-tokens.log"
 fi
 
 echo "e2e: testing $BASE_URL" >&2
