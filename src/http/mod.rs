@@ -16,6 +16,7 @@ use utoipa_axum::router::OpenApiRouter;
 
 pub mod auth;
 pub mod body;
+pub mod dashboard;
 pub mod error;
 mod events;
 mod fronts;
@@ -113,6 +114,7 @@ pub fn app(state: AppState) -> Router {
     let docs = utoipa_swagger_ui::SwaggerUi::new("/docs").url("/openapi.json", openapi);
     routes
         .merge(docs)
+        .merge(dashboard::router())
         .layer(axum::middleware::from_fn_with_state(state.clone(), health::track_requests))
         .layer(axum::middleware::from_fn(error::problem_responses))
         .layer(RequestBodyLimitLayer::new(body_limit))
