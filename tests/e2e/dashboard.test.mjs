@@ -128,7 +128,7 @@ test('an invalid document shows the API’s field errors next to the field', asy
   await page.goto(`${BASE}/`);
   await page.waitForFunction(() => document.querySelector('#document').value.includes('"variables"'));
   expectedConsole = [/status of 422/];
-  await page.fill('#field-algorithm-population', '0');
+  await page.fill('#field-algorithm-population', '-1');
   await page.click('button[type=submit]');
   const fieldError = page.locator('#field-algorithm-population-error');
   const listed = page.locator('#document-errors li');
@@ -251,9 +251,18 @@ test('clicking a design of the front opens its page with the shape drawing', asy
   // The load-step slider, if the result has per-step states.
   if (await page.locator('#step-slider').count()) {
     await page.locator('#step-slider').focus();
+    const finalShape = await svg.locator('path.centre-line').getAttribute('d');
     await page.keyboard.press('Home');
     await page.waitForFunction(() => /Load step 1 of/.test(document.querySelector('#step-info').textContent));
+    // An earlier step's shape is simulated by the service and drawn in place of the final one.
+    await page.waitForFunction(() => document.querySelector('[data-testid=design-shape]')?.dataset.drawn === 'step', null, { timeout: 20000 });
+    const firstShape = await page.getByTestId('design-shape').locator('path.centre-line').getAttribute('d');
+    assert.notEqual(firstShape, finalShape, 'the first load step has its own shape');
+    for (let i = 0; i < 8; i++) await page.keyboard.press('ArrowRight');
+    await page.waitForFunction(() => document.querySelector('[data-testid=design-shape]')?.dataset.drawn === 'step', null, { timeout: 20000 });
+    await shot(page, '05a-design-step');
     await page.keyboard.press('End');
+    await page.waitForFunction(() => document.querySelector('[data-testid=design-shape]')?.dataset.drawn === 'final');
   }
   // Its simulation document downloads.
   const [download] = await Promise.all([

@@ -7,7 +7,7 @@ import {
   designHref, FINISHED, progressBar, statusBadge, throttle,
 } from './util.js';
 import { getJson, postJson, jobPath, ApiError } from './api.js';
-import { beamSvg, legend, segmentsOf } from './beam.js';
+import { beamSvg, beamLength, legend, segmentsOf } from './beam.js';
 import { accuracySection } from './page-job.js';
 
 /** The default actuation path of the model when a scene names none. */
@@ -20,6 +20,40 @@ export function stageName(document, stage) {
     return Array.isArray(ramp) ? ramp.join(', ').replaceAll('_', ' ') : `stage ${stage}`;
   }
   return DEFAULT_STAGES[stage] || `stage ${stage}`;
+}
+
+/** The model's default actuation path, for a scene that names none (model.md). */
+const DEFAULT_SEQUENCE = [
+  { ramp: ['tip_force', 'tip_moment', 'gravity'], steps: 1 },
+  { ramp: ['magnetic_field'], steps: 15 },
+  { ramp: ['electric_field'], steps: 15 },
+];
+
+function scaled(value, f) {
+  if (typeof value === 'number') return value * f;
+  if (Array.isArray(value)) return value.map((v) => (typeof v === 'number' ? v * f : v));
+  if (value && typeof value === 'object' && typeof value.strength === 'number') return { ...value, strength: value.strength * f };
+  return value;
+}
+
+/**
+ * The simulation document stopped at a load step: the stages before `stage` complete, `stage`
+ * ramped to `fraction` of its loads in as many of its increments, later loads not applied yet.
+ */
+export function partialDocument(doc, stage, fraction) {
+  const out = structuredClone(doc);
+  const scene = out.scene || (out.scene = {});
+  const sequence = Array.isArray(scene.sequence) && scene.sequence.length ? scene.sequence : DEFAULT_SEQUENCE;
+  sequence.forEach((s, i) => {
+    for (const name of s.ramp || []) {
+      if (i > stage) delete scene[name];
+      else if (i === stage && scene[name] !== undefined) scene[name] = scaled(scene[name], fraction);
+    }
+  });
+  scene.sequence = sequence.slice(0, stage + 1).map((s, i) => (i === stage ? { ...s, steps: Math.max(1, Math.round((s.steps || 1) * fraction)) } : s));
+  delete out.objectives;
+  out.output = { ...(out.output || {}), every_step: false };
+  return out;
 }
 
 /** Loads design `k` of job `id` (at `generation`, if given): result, document, and its front entry. */
@@ -50,7 +84,7 @@ export async function render(main, [id, k], query) {
     throw e;
   }
   const { result, document: doc, entry, front, job } = data;
-  const shownGeneration = generation ?? front?.generation;
+  const shownGeneration = generation ?? result.generation ?? front?.generation;
   const cleanups = [];
 
   const jobName = job?.label || job?.kind || 'job';
@@ -68,10 +102,44 @@ export async function render(main, [id, k], query) {
     ? h('input', { type: 'range', id: 'step-slider', min: 0, max: steps.length - 1, step: 1, value: steps.length - 1, 'aria-describedby': 'step-info' })
     : null;
   const tips = steps.map((s) => [s.tip?.x ?? 0, s.tip?.z ?? 0]);
+  // The shape at a load step: the final one is the result's; an earlier one is simulated on
+  // demand (POST /v1/simulations) from the same document stopped at that step of the path.
+  const shapes = new Map();
+  if (steps.length) shapes.set(steps.length - 1, result.shape);
+  const pending = new Set();
+  const mismatched = new Map();
+  let lastDrawn = result.shape;
+  const fetchShape = throttle(async (i) => {
+    if (shapes.has(i) || pending.has(i)) return;
+    pending.add(i);
+    try {
+      const partial = await postJson('/v1/simulations', partialDocument(doc, steps[i].stage, steps[i].fraction));
+      shapes.set(i, partial.shape);
+      const t = steps[i].tip;
+      const length = beamLength(doc);
+      if (partial.tip && t && Math.hypot(partial.tip.x - t.x, partial.tip.z - t.z) > 1e-3 * length) {
+        mismatched.set(i, partial.tip);
+      }
+    } catch (e) {
+      shapes.set(i, null);
+      console.warn(`load step ${i + 1}: ${e.message}`);
+    } finally {
+      pending.delete(i);
+    }
+    if (slider && Number(slider.value) === i) drawStep();
+  }, 120);
   function drawStep() {
     const i = slider ? Number(slider.value) : -1;
     const step = i >= 0 ? steps[i] : null;
-    const shape = step?.shape || result.shape;
+    let shape = result.shape;
+    let drawn = 'final';
+    if (step) {
+      if (step.shape) { shape = step.shape; drawn = 'step'; }
+      else if (shapes.get(i)) { shape = shapes.get(i); drawn = 'step'; }
+      else if (shapes.has(i)) { shape = result.shape; drawn = 'failed'; }
+      else { shape = lastDrawn; drawn = 'pending'; fetchShape(i); }
+    }
+    lastDrawn = shape;
     const svg = beamSvg(doc, shape, {
       width: Math.round(Math.max(300, Math.min(900, figure.clientWidth || 640))),
       tipPath: tips.length > 1 ? tips.slice(0, i + 1) : null,
@@ -79,21 +147,23 @@ export async function render(main, [id, k], query) {
       title: `Design ${k}: deformed shape over the target${step ? `, load step ${i + 1}` : ''}`,
       extra: tips,
     });
+    svg.dataset.step = String(i + 1);
+    svg.dataset.drawn = drawn;
     clear(figure, svg);
     if (step) {
-      const last = i === steps.length - 1;
       clear(stepInfo,
         h('strong', {}, `Load step ${i + 1} of ${steps.length}`), `: ${stageName(doc, step.stage)} at ${num(100 * step.fraction, 3)} %`,
         `, tip at (${num(step.tip.x * 1000, 4)}, ${num(step.tip.z * 1000, 4)}) mm, ${num(step.tip.angle_deg, 4)}°`,
         step.stable === false ? h('span', { class: 'badge status-failed' }, 'unstable') : h('span', { class: 'badge status-succeeded' }, 'stable'),
         `, ${step.newton_iterations ?? '—'} Newton iterations.`,
-        step.shape ? '' : last ? ' Drawn: the final shape.' : ' Drawn: the final shape; the red dot and trail are the tip at this step.');
+        { pending: ' Simulating the shape at this step…', failed: ' The shape at this step could not be simulated; drawn: the final shape.' }[drawn] || '',
+        mismatched.has(i) ? h('span', { class: 'warn' }, ` Re-simulated to this step, the tip ends at (${num(mismatched.get(i).x * 1000, 4)}, ${num(mismatched.get(i).z * 1000, 4)}) mm: the solver took another branch, so the drawing may differ from the path.`) : '');
     }
   }
 
   const objectives = result.objectives || entry?.objectives || {};
   const tip = result.tip || entry?.tip;
-  const variables = entry?.variables || {};
+  const variables = result.variables || entry?.variables || {};
   const events = Array.isArray(result.events) ? result.events : [];
   const compareButton = h('button', { type: 'button', class: 'quiet', 'aria-pressed': 'false' });
   const compareLink = h('span', {});

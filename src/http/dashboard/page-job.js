@@ -277,6 +277,12 @@ function optimisationView(body, job, base, query, { navigate }) {
     if (latest === null || g.generation >= latest) latest = g.generation;
   }
 
+  // The objectives in the document's order (an event's designs name them in no particular order).
+  getJson(`${base}/document`).then((doc) => {
+    const list = Array.isArray(doc?.objectives) ? doc.objectives.map((o) => o?.kind).filter(Boolean) : [];
+    if (list.length) { kinds = list; redraw(); }
+  }, () => {});
+
   // What is stored already; the event stream then replays and continues it.
   (async () => {
     try {
