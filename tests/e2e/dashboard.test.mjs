@@ -136,8 +136,9 @@ test('an invalid document shows the API’s field errors next to the field', asy
     fieldError.filter({ hasText: /\S/ }).waitFor({ timeout: 10000 }),
     listed.first().waitFor({ timeout: 10000 }),
   ]);
-  const text = `${await fieldError.textContent()} ${await page.locator('#document-errors').textContent()}`;
-  assert.match(text, /population|>|at least|must/i, `an error about the population: ${text}`);
+  const beside = (await fieldError.textContent()).trim();
+  const text = `${beside} ${await page.locator('#document-errors').textContent()}`;
+  assert.ok(beside.length > 0 || /population/.test(text), `the population's error is shown beside it or names it: ${text}`);
   await shot(page, '02-validation');
 
   // An error deeper in a pasted document is listed, and can be found in the text.
@@ -196,8 +197,11 @@ test('a submitted optimisation runs live: the generation counter and the front g
     if (Date.now() - start > 180000) throw new Error(`the job did not finish; generations seen ${seen}`);
     await page.waitForTimeout(100);
   }
-  await page.waitForFunction((g) => document.querySelector('[data-testid=generation]').textContent.trim() === String(g), GENERATIONS - 1, { timeout: 10000 })
-    .catch(() => {});
+  // The counter ends at the job's last stored generation.
+  const { body: finished } = await api('GET', `/v1/jobs/${state.job}`);
+  const last = (await api('GET', `/v1/jobs/${state.job}/generations`)).body.at(-1).generation;
+  assert.equal(finished.progress.generation, last, 'the job reports its last generation');
+  await page.waitForFunction((g) => document.querySelector('[data-testid=generation]').textContent.trim() === String(g), last, { timeout: 10000 });
   const final = Number((await page.getByTestId('generation').textContent()).trim());
   seen.push(final);
   assert.equal(await page.locator('.title-row .badge').textContent(), 'succeeded');

@@ -1,6 +1,6 @@
 // `/compare?d=JOB:K[:GENERATION],…`: up to four designs side by side, drawn on one scale.
 
-import { h, append, num, axisLabel, errorBox, compareList, setCompareList, compareHref, designHref } from './util.js';
+import { h, append, num, axisLabel, orderedObjectives, errorBox, compareList, setCompareList, compareHref, designHref } from './util.js';
 import { beamSvg, boundsOf, legend } from './beam.js';
 import { loadDesign } from './page-design.js';
 
@@ -29,7 +29,7 @@ export async function render(main, _params, query, { navigate }) {
   status.remove();
   const ok = loaded.filter((d) => !d.error);
   const bounds = ok.length ? boundsOf(ok.map((d) => ({ document: d.document, shape: d.result.shape }))) : null;
-  const kinds = [...new Set(ok.flatMap((d) => Object.keys(d.result.objectives || {})))];
+  const kinds = [...new Set(ok.flatMap((d) => orderedObjectives(d.result.objectives, d.document).map(([k]) => k)))];
 
   function remove(pick) {
     const rest = picks.filter((p) => p !== pick);
@@ -50,7 +50,7 @@ export async function render(main, _params, query, { navigate }) {
       h('p', { class: 'muted' }, where),
       beamSvg(doc, result.shape, { bounds, width: svgWidth, title: `Design ${pick.k}, deformed shape over the target` }),
       h('table', { class: 'kv' }, h('tbody', {},
-        Object.entries(result.objectives || {}).map(([k, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(k)), h('td', { class: 'num' }, num(v, 4)))),
+        orderedObjectives(result.objectives, doc).map(([k, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(k)), h('td', { class: 'num' }, num(v, 4)))),
         result.tip ? h('tr', {}, h('th', { scope: 'row' }, 'tip x, z (mm)'), h('td', { class: 'num' }, `${num(result.tip.x * 1000, 4)}, ${num(result.tip.z * 1000, 4)}`)) : null,
         h('tr', {}, h('th', { scope: 'row' }, 'stability events'), h('td', { class: 'num' }, (result.events || []).length)))),
       removeButton);

@@ -4,7 +4,7 @@
 
 import {
   h, append, clear, num, value, axisLabel, errorBox, download, compareList, setCompareList, compareHref,
-  designHref, FINISHED, progressBar, statusBadge, throttle,
+  designHref, FINISHED, progressBar, statusBadge, throttle, orderedObjectives,
 } from './util.js';
 import { getJson, postJson, jobPath, ApiError } from './api.js';
 import { beamSvg, beamLength, legend, segmentsOf } from './beam.js';
@@ -133,7 +133,7 @@ export async function render(main, [id, k], query) {
     const step = i >= 0 ? steps[i] : null;
     let shape = result.shape;
     let drawn = 'final';
-    if (step) {
+    if (step && i < steps.length - 1) {
       if (step.shape) { shape = step.shape; drawn = 'step'; }
       else if (shapes.get(i)) { shape = shapes.get(i); drawn = 'step'; }
       else if (shapes.has(i)) { shape = result.shape; drawn = 'failed'; }
@@ -200,7 +200,7 @@ export async function render(main, [id, k], query) {
       h('section', { class: 'card', 'aria-labelledby': 'numbers-title' },
         h('h2', { id: 'numbers-title' }, 'Objectives and variables'),
         h('table', { class: 'kv' }, h('tbody', {},
-          Object.entries(objectives).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(name)), h('td', { class: 'num', 'data-testid': `objective-${name}` }, num(v, 5)))),
+          orderedObjectives(objectives, doc).map(([name, v]) => h('tr', {}, h('th', { scope: 'row' }, axisLabel(name)), h('td', { class: 'num', 'data-testid': `objective-${name}` }, num(v, 5)))),
           tip ? [
             h('tr', {}, h('th', { scope: 'row' }, 'tip x (mm)'), h('td', { class: 'num' }, num(tip.x * 1000, 5))),
             h('tr', {}, h('th', { scope: 'row' }, 'tip z (mm)'), h('td', { class: 'num' }, num(tip.z * 1000, 5))),

@@ -252,3 +252,10 @@ export function locateInJson(text, path) {
     return null;
   }
 }
+
+/** `[name, value]` pairs of an objectives map, in the order the document lists its objectives. */
+export function orderedObjectives(objectives, document) {
+  const order = (document?.objectives || []).map((o) => o?.kind);
+  const rank = (name) => { const i = order.indexOf(name); return i < 0 ? order.length : i; };
+  return Object.entries(objectives || {}).sort((a, b) => rank(a[0]) - rank(b[0]));
+}
