@@ -160,10 +160,7 @@ mod tests {
     use tower::ServiceExt;
 
     async fn get(path: &str) -> Response {
-        router::<()>()
-            .oneshot(Request::get(path).body(Body::empty()).unwrap())
-            .await
-            .unwrap()
+        router::<()>().oneshot(Request::get(path).body(Body::empty()).unwrap()).await.unwrap()
     }
 
     #[tokio::test]
@@ -194,11 +191,10 @@ mod tests {
     fn every_asset_the_scripts_import_is_embedded() {
         for asset in ASSETS.iter().filter(|a| a.name.ends_with(".js")) {
             let text = std::str::from_utf8(asset.body).unwrap_or("");
-            for line in text.lines().filter(|l| l.starts_with("import ")) {
-                let Some(start) = line.find("'./") else { continue };
-                let name = &line[start + 3..];
-                let name = &name[..name.find('\'').unwrap()];
-                assert!(find(name).is_some(), "{} imports {name}, which is not embedded", asset.name);
+            for (at, _) in text.match_indices("from './") {
+                let rest = &text[at + "from './".len()..];
+                let name = &rest[..rest.find('\'').expect("a closing quote")];
+                assert!(find(name).is_some(), "{} imports {name}, not embedded", asset.name);
             }
         }
     }

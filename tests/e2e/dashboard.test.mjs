@@ -310,6 +310,10 @@ test('a sweep’s page shows f_shape against f_cost', async () => {
   assert.ok(await page.locator('[data-testid=sweep-chart] .point').count() >= 100, 'a point per design');
   assert.ok(await page.getByTestId('sweep-design').count() >= 1, 'non-dominated designs listed');
   await page.selectOption('#color-by', { index: 1 });
+  // Clicking a point shows that design's shape.
+  const point = page.locator('[data-testid=sweep-chart] .scatterlayer .trace').first().locator('.point').first();
+  await point.click({ force: true });
+  await page.getByTestId('sweep-shape').locator('path.centre-line').waitFor({ timeout: 10000 });
   await shot(page, '07-sweep');
   await page.close();
   assertClean('sweep page');

@@ -145,8 +145,9 @@ export function beamSvg(document, shape, options = {}) {
     class: 'beam-svg',
     role: 'img',
     'aria-label': options.title || 'Deformed shape of the beam over its target',
-    'data-testid': options.testid === false ? null : 'design-shape',
+    'data-testid': options.testid === false ? null : options.testid || 'design-shape',
   });
+  svg.style.maxWidth = `${width}px`;
   svg.append(h('svg:title', {}, options.title || 'Deformed shape (solid bands) and target (dashed), x and z in mm'));
 
   // Axes in millimetres.

@@ -8,6 +8,27 @@ import {
 } from './util.js';
 import { getJson, request, del, followEvents, jobPath, ApiError } from './api.js';
 import { plotFront, plotHypervolume, plotSweep, plotAccuracy, purge, hasWebGL } from './plots.js';
+import { beamSvg, legend } from './beam.js';
+
+/** Writes `value` at the JSON Pointer `pointer` (RFC 6901) inside `doc`. */
+function setPointer(doc, pointer, value) {
+  const keys = pointer.split('/').slice(1).map((k) => k.replaceAll('~1', '/').replaceAll('~0', '~'));
+  let node = doc;
+  for (const key of keys.slice(0, -1)) node = node[Array.isArray(node) ? Number(key) : key];
+  const last = keys.at(-1);
+  node[Array.isArray(node) ? Number(last) : last] = value;
+}
+
+/** The simulation document of one design of a sweep: its base with the design's axis values. */
+export function sweepDesignDocument(sweep, result, design) {
+  const doc = structuredClone(sweep.base || {});
+  if (sweep.objectives) doc.objectives = sweep.objectives;
+  (result.axes || []).forEach((axis, a) => {
+    const v = axis.values[design.index[a]];
+    axis.paths.forEach((path, j) => setPointer(doc, path, Array.isArray(v) ? v[j] : v));
+  });
+  return doc;
+}
 
 export async function render(main, [id], query, { navigate }) {
   const base = jobPath(id);
@@ -345,9 +366,18 @@ function sweepView(body, job, base) {
       log: logBox.checked,
       onClick: (i) => showDesign(result.designs[i]),
     });
-    function showDesign(d) {
+    let sweepDocument = null;
+    async function showDesign(d) {
       clear(detail, h('h3', {}, d.label), h('p', {}, d.non_dominated ? 'Non-dominated.' : 'Dominated by another design of the sweep.'),
         h('ul', {}, Object.entries(d.objectives || {}).map(([k, v]) => h('li', {}, `${axisLabel(k)}: ${num(v, 4)}`))));
+      if (!d.shape) return;
+      try {
+        sweepDocument ??= await getJson(`${base}/document`);
+        const doc = sweepDesignDocument(sweepDocument, result, d);
+        detail.append(beamSvg(doc, d.shape, { width: Math.round(Math.min(640, Math.max(300, detail.clientWidth || 600))), testid: 'sweep-shape', title: `${d.label}: deformed shape over the target` }), legend(doc));
+      } catch (e) {
+        detail.append(errorBox(e, { title: 'The design could not be drawn' }));
+      }
     }
     axisSelect.addEventListener('change', draw);
     logBox.addEventListener('change', draw);

@@ -86,7 +86,7 @@ export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
       }], layout({
         scene: {
           xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
-          camera: { eye: { x: 1.6, y: 1.6, z: 1.0 } },
+          camera: { eye: { x: 1.35, y: 1.35, z: 0.85 } },
         },
         margin: { l: 0, r: 0, t: 10, b: 0 },
         uirevision: 'front',
@@ -173,7 +173,7 @@ export function plotSweep(el, result, axisName, { log = true, onClick } = {}) {
     type: 'scatter', mode: 'markers', name: 'non-dominated',
     x: nd.map((d) => d.objectives[xKind]), y: nd.map((d) => d.objectives[yKind]),
     customdata: nd.map((d) => d.i), hoverinfo: 'skip',
-    marker: { size: 16, color: 'rgba(0,0,0,0)', symbol: 'circle-open', line: { width: 2, color: '#111' } },
+    marker: { size: 17, color: '#111', symbol: 'circle-open', line: { width: 2, color: '#111' } },
   });
   react(el, data, layout({
     showlegend: true,
