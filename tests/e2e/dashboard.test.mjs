@@ -387,9 +387,20 @@ test('a narrow screen', async () => {
   assertClean('narrow screen');
 });
 
-test('a finished job can be deleted from the list', async () => {
+test('a running job can be cancelled, and a finished one deleted, from the list', async () => {
+  const example = await (await fetch(`${BASE}/assets/examples/m-shape.json`)).json();
+  example.algorithm.population = 12;
+  example.algorithm.generations = 5000;
+  const { status, body: long } = await api('POST', '/v1/jobs', example);
+  assert.equal(status, 202, JSON.stringify(long));
   const page = await newPage();
   await page.goto(`${BASE}/`);
+  const running = page.locator(`[data-testid="job-row"][data-job-id="${long.id}"]`);
+  await running.waitFor();
+  await running.getByRole('button', { name: /^Cancel/ }).click();
+  await page.locator(`[data-testid="job-row"][data-job-id="${long.id}"][data-status="cancelled"]`).waitFor({ timeout: 60000 });
+  await shot(page, '13-jobs-cancelled');
+
   const row = page.locator(`[data-testid="job-row"][data-job-id="${state.sweep}"]`);
   await row.waitFor();
   await row.getByRole('button', { name: /^Delete/ }).click();

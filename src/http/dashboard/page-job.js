@@ -154,6 +154,7 @@ function optimisationView(body, job, base, query, { navigate }) {
   const hvChart = h('div', { class: 'plot plot-hv', 'data-testid': 'hypervolume-chart', role: 'img', 'aria-label': 'Hypervolume against generation' });
   const table = h('div', { class: 'table-wrap' });
   const compareBar = h('div', { class: 'compare-bar' });
+  const waiting = h('p', { class: 'muted', 'data-testid': 'waiting' }, FINISHED.has(job.status) ? 'This job stored no generation.' : 'Waiting for the first generation…');
   const noWebGL = hasWebGL() ? null : h('p', { class: 'muted' }, 'This browser cannot draw WebGL, so the 3-D view is off; the three projections below show the same front.');
 
   append(body,
@@ -166,6 +167,7 @@ function optimisationView(body, job, base, query, { navigate }) {
         h('label', { class: 'inline' }, followBox, ' follow the latest')),
       h('p', { class: 'help' }, 'Hover a point for its objectives; click it to open the design. Drag the 3-D view to rotate it.'),
       noWebGL,
+      waiting,
       h('div', { class: 'front-grid' }, three, ...pairs)),
     h('section', { 'aria-labelledby': 'hv-title' },
       h('h2', { id: 'hv-title' }, 'Hypervolume against generation'), hvChart),
@@ -266,6 +268,7 @@ function optimisationView(body, job, base, query, { navigate }) {
   }
 
   const redraw = throttle(() => {
+    waiting.hidden = history.size > 0;
     updateStats();
     updateSlider();
     plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
