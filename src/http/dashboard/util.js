@@ -105,6 +105,7 @@ export function progressOf(job) {
   const p = job.progress || {};
   if (p.total !== undefined) {
     const done = p.done || 0;
+    if (job.kind === 'accuracy') return { fraction: p.total ? done / p.total : 0, text: done >= p.total ? 'study done' : 'measuring every discretisation…' };
     return { fraction: p.total ? done / p.total : 0, text: `${done} / ${p.total} designs${count(p.failures) ? `, ${count(p.failures)} failed` : ''}` };
   }
   if (p.generations !== undefined || p.generation !== undefined) {
