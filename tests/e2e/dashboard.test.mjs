@@ -178,6 +178,7 @@ test('a submitted optimisation runs live: the generation counter and the front g
   state.job = href.split('/').pop();
   const row = page.locator(`[data-testid="job-row"][data-job-id="${state.job}"]`);
   await row.waitFor({ timeout: 10000 });
+  assert.equal((await row.getByRole('link').textContent()).trim(), 'M-shape', 'the job carries its label');
   await shot(page, '03-jobs-submitted');
   await row.getByRole('link').click();
   await page.waitForURL(`**/jobs/${state.job}`);

@@ -4,9 +4,9 @@ import { h, clear, time, statusBadge, progressBar, errorBox, FINISHED, fieldPath
 import { getJson, postJson, del, request, jobPath, ApiError } from './api.js';
 
 const EXAMPLES = [
-  { file: 'm-shape.json', title: 'M-shape optimisation (the paper’s case study)' },
-  { file: 'ramp.json', title: 'Ramp optimisation' },
-  { file: 'parameter-study.json', title: 'Parameter study (sweep of 125 designs)' },
+  { file: 'm-shape.json', title: 'M-shape optimisation (the paper’s case study)', label: 'M-shape' },
+  { file: 'ramp.json', title: 'Ramp optimisation', label: 'Ramp' },
+  { file: 'parameter-study.json', title: 'Parameter study (sweep of 125 designs)', label: 'Parameter study' },
 ];
 
 /** Fields of the form that stand for a place in the document, so that errors can go next to them. */
@@ -164,6 +164,7 @@ function submitForm(navigate, refresh) {
     input.addEventListener('input', () => writeField(f, input.value));
     return { ...f, input, error, wrap };
   });
+  const labelInput = h('input', { id: 'field-label', type: 'text', maxlength: 200, autocomplete: 'off', placeholder: 'optional' });
   const documentErrors = h('div', { id: 'document-errors', class: 'document-errors' });
   const status = h('div', { class: 'submit-status', role: 'status', 'aria-live': 'polite' });
   const submit = h('button', { type: 'submit', class: 'primary' }, 'Submit job');
@@ -195,6 +196,8 @@ function submitForm(navigate, refresh) {
 
   async function loadExample() {
     clearErrors();
+    const example = EXAMPLES.find((e) => e.file === select.value);
+    labelInput.value = example ? example.label : '';
     if (!select.value) { textarea.value = ''; readFields(); textarea.focus(); return; }
     try {
       const response = await fetch(`/assets/examples/${select.value}`);
@@ -253,7 +256,9 @@ function submitForm(navigate, refresh) {
 
   const form = h('form', { class: 'submit card', novalidate: true, 'aria-labelledby': 'submit-title' },
     h('h2', { id: 'submit-title' }, 'Submit a job'),
-    h('div', { class: 'field' }, h('label', { for: 'example' }, 'Start from'), select),
+    h('div', { class: 'field-row' },
+      h('div', { class: 'field grow' }, h('label', { for: 'example' }, 'Start from'), select),
+      h('div', { class: 'field' }, h('label', { for: 'field-label' }, 'Label'), labelInput)),
     algorithmFields,
     h('div', { class: 'field' },
       h('label', { for: 'document' }, 'Document (JSON)'),
@@ -278,7 +283,8 @@ function submitForm(navigate, refresh) {
     submit.disabled = true;
     status.textContent = 'Submitting…';
     try {
-      const job = await postJson('/v1/jobs', doc);
+      const label = labelInput.value.trim();
+      const job = await postJson(`/v1/jobs${label ? `?label=${encodeURIComponent(label)}` : ''}`, doc);
       clear(status, 'Queued: ', h('a', { href: `/jobs/${encodeURIComponent(job.id)}`, 'data-testid': 'submitted-job' }, job.label || job.id), '.');
       refresh();
     } catch (e) {
