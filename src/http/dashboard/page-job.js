@@ -459,7 +459,7 @@ export function accuracySection(report) {
     : [h('td', { colspan: 5 }, r?.failure ? `failed: ${r.failure}` : 'none')];
   const section = h('section', { class: 'accuracy' },
     h('h2', {}, 'What accuracy costs in time'),
-    h('p', { class: 'help' }, `Each point is one discretisation (method, elements, tolerance) of this scene, timed per evaluation${report.quick ? ' (a quick study: one timing run per cell)' : ''}. Diamonds are Pareto-optimal; stars are the named presets.`),
+    h('p', { class: 'help' }, `Each point is one discretisation (method, elements, tolerance) of this scene, timed per evaluation${report.quick ? ' (a quick study: one timing run per cell)' : ''}. Diamonds (and the dotted line) are Pareto-optimal in tip error and time; stars are the named presets.`),
     h('div', { class: 'controls' }, h('label', { for: 'accuracy-metric' }, 'Error '), metric),
     plot,
     h('h3', {}, 'Presets (measured)'),

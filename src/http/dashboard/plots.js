@@ -212,6 +212,17 @@ export function plotAccuracy(el, report, { metric = 'tip' } = {}) {
       });
     });
   });
+  studies.forEach((study) => {
+    const front = study.rows.filter((r) => r.pareto && r.measured && r.measured.errors[metric] > 0)
+      .sort((a, b) => a.measured.time_us - b.measured.time_us);
+    if (metric === 'tip' && front.length > 1) {
+      data.push({
+        type: 'scatter', mode: 'lines', name: many ? `Pareto-optimal · ${study.name}` : 'Pareto-optimal',
+        x: front.map((r) => r.measured.time_us), y: front.map((r) => r.measured.errors[metric]),
+        line: { color: '#555', width: 1, dash: 'dot', shape: 'hv' }, hoverinfo: 'skip',
+      });
+    }
+  });
   const presets = (report.presets || []).filter((p) => p.row?.measured && p.row.measured.errors[metric] > 0);
   data.push({
     type: 'scatter', mode: 'markers+text', name: 'presets',
