@@ -8,7 +8,7 @@
 // Fails on any console error, uncaught exception, or request that leaves 127.0.0.1. Screenshots go
 // to SCREENSHOT_DIR (default: ../../target/e2e-screenshots).
 
-import { test, before, after } from 'node:test';
+import { test, before, after, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -19,7 +19,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const BASE = (process.env.BASE_URL || 'http://127.0.0.1:8080').replace(/\/$/, '');
 const SHOTS = process.env.SCREENSHOT_DIR || path.join(here, '..', '..', 'target', 'e2e-screenshots');
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
-const GENERATIONS = Number(process.env.E2E_GENERATIONS || 30);
+const GENERATIONS = Number(process.env.E2E_GENERATIONS || 150);
 const POPULATION = Number(process.env.E2E_POPULATION || 12);
 const ACCURACY_WAIT_MS = Number(process.env.E2E_ACCURACY_WAIT_MS || 120000);
 const LOCAL = new Set(['127.0.0.1', 'localhost', '[::1]']);
@@ -109,6 +109,12 @@ after(async () => {
   await browser?.close();
 });
 
+// Each test answers for its own console and network.
+beforeEach(() => {
+  problems.length = 0;
+  expectedConsole = [];
+});
+
 test('the jobs page loads and shows the submit form', async () => {
   const page = await newPage();
   await page.goto(`${BASE}/`);
@@ -195,7 +201,7 @@ test('a submitted optimisation runs live: the generation counter and the front g
     }
     const status = await page.locator('.title-row .badge').textContent();
     if (['succeeded', 'failed', 'cancelled'].includes(status)) break;
-    if (Date.now() - start > 180000) throw new Error(`the job did not finish; generations seen ${seen}`);
+    if (Date.now() - start > 400000) throw new Error(`the job did not finish; generations seen ${seen}`);
     await page.waitForTimeout(100);
   }
   // The counter ends at the job's last stored generation.

@@ -9,7 +9,7 @@ function parse(query) {
   if (!raw) return compareList();
   return raw.split(',').filter(Boolean).slice(0, 4).map((part) => {
     const [job, k, generation] = decodeURIComponent(part).split(':');
-    return { job, k: Number(k), generation: generation !== undefined && generation !== '' ? Number(generation) : undefined };
+    return { job, k: Number(k), generation: /^\d+$/.test(generation || '') ? Number(generation) : undefined };
   }).filter((d) => d.job && Number.isInteger(d.k));
 }
 

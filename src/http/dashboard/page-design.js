@@ -59,7 +59,7 @@ export function partialDocument(doc, stage, fraction) {
 /** Loads design `k` of job `id` (at `generation`, if given): result, document, and its front entry. */
 export async function loadDesign(id, k, generation) {
   const base = jobPath(id);
-  const g = generation !== null && generation !== undefined && generation !== '' ? `?generation=${encodeURIComponent(generation)}` : '';
+  const g = /^\d+$/.test(String(generation ?? '')) ? `?generation=${generation}` : '';
   const [result, document, front, job] = await Promise.all([
     getJson(`${base}/designs/${k}${g}`),
     getJson(`${base}/designs/${k}/document${g}`),
@@ -71,7 +71,7 @@ export async function loadDesign(id, k, generation) {
 }
 
 export async function render(main, [id, k], query) {
-  const generation = query.get('generation');
+  const generation = /^\d+$/.test(query.get('generation') || '') ? query.get('generation') : null;
   document.title = `Design ${k} · beamopt`;
   let data;
   try {

@@ -133,7 +133,7 @@ function optimisationView(body, job, base, query, { navigate }) {
   const fronts = new Map(); // generation -> designs
   let kinds = [];
   let latest = null;
-  let shown = query.has('generation') ? Number(query.get('generation')) : null;
+  let shown = /^\d+$/.test(query.get('generation') || '') ? Number(query.get('generation')) : null;
   let follow = shown === null;
   let failures = count(job.progress?.failures);
 
