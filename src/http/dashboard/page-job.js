@@ -267,13 +267,23 @@ function optimisationView(body, job, base, query, { navigate }) {
       : h('span', { class: 'muted' }, 'Tick up to four designs to compare them side by side.'));
   }
 
-  const redraw = throttle(() => {
+  // Numbers update four times a second; the plots (the 3-D one is costly) at most once a second
+  // while generations stream in, and at once when the slider moves.
+  const drawPlots = () => {
+    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
+    drawFront();
+  };
+  const plotsSoon = throttle(drawPlots, 1000);
+  const plotsNow = throttle(drawPlots, 60);
+  const numbers = throttle(() => {
     waiting.hidden = history.size > 0;
     updateStats();
     updateSlider();
-    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
-    drawFront();
   }, 250);
+  const redraw = ({ now = false } = {}) => {
+    numbers();
+    (now ? plotsNow : plotsSoon)();
+  };
 
   slider.addEventListener('input', () => {
     const list = generations();
@@ -283,7 +293,7 @@ function optimisationView(body, job, base, query, { navigate }) {
     const url = new URL(location.href);
     url.searchParams.set('generation', String(shown));
     window.history.replaceState(null, '', url);
-    redraw();
+    redraw({ now: true });
   });
   followBox.addEventListener('change', () => {
     follow = followBox.checked;
@@ -292,7 +302,7 @@ function optimisationView(body, job, base, query, { navigate }) {
       url.searchParams.delete('generation');
       window.history.replaceState(null, '', url);
     }
-    redraw();
+    redraw({ now: true });
   });
 
   function addGeneration(g) {

@@ -86,7 +86,7 @@ export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
       }], layout({
         scene: {
           xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
-          camera: { eye: { x: 1.35, y: 1.35, z: 0.85 } },
+          camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
         },
         margin: { l: 0, r: 0, t: 10, b: 0 },
         uirevision: 'front',
