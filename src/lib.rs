@@ -14,6 +14,7 @@
 
 pub mod design;
 pub mod jobs;
+pub mod limits;
 pub mod model;
 pub mod optim;
 pub mod store;

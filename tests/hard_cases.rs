@@ -111,13 +111,14 @@ fn electro_active_bilayer_curls_through_more_than_two_pi_without_wrapping() {
     };
     let mut scene = scene();
     scene.electric_field = 5e7;
-    // A small tip force makes it a Newton problem rather than a closed form.
-    scene.tip_force = [0.0, 1e-7];
+    // A tiny tip force makes it a Newton problem rather than a closed form; it bends the tip by
+    // about F L² / EI ≈ 4e-6 rad, and cubic elements hold the constant curvature exactly.
+    scene.tip_force = [0.0, 1e-12];
     let solution = solve(&beam, &scene, &config(Method::FemP3, 64)).unwrap();
     let kappa = beam.segments[0].section(beam.width).eigen_curvature(5e7);
     assert!(kappa * 0.2 > 2.0 * PI);
     let angle = solution.tip().angle_deg.to_radians();
-    assert!((angle - kappa * 0.2).abs() < 1e-2 * kappa * 0.2, "{angle} vs {}", kappa * 0.2);
+    assert!((angle - kappa * 0.2).abs() < 1e-5 * kappa * 0.2, "{angle} vs {}", kappa * 0.2);
     assert!(solution.diagnostics.stable);
 }
 

@@ -94,6 +94,6 @@ fn simplex_groups_stay_feasible_by_construction() {
         result.front.len()
     );
     let bad = Nsga2Config { initial: vec![vec![0.0, 0.5, 0.5, 0.5, 0.4]], ..config() };
-    let err = optimize(&problem, &bad, |_| Control::Continue).unwrap_err();
+    let err = optimize(&problem, &bad, |_| Control::Continue).unwrap_err().to_string();
     assert!(err.starts_with("algorithm.initial[0]: simplex 'l' must sum to 2"), "{err}");
 }

@@ -9,6 +9,8 @@ use beamopt::optim::{
 };
 use serde::Serialize;
 
+use super::output::outln;
+
 #[derive(clap::Subcommand)]
 pub enum Command {
     /// NSGA-II on the built-in test problems: final hypervolume, IGD, overhead per generation.
@@ -135,7 +137,7 @@ fn bench_optimizer(args: &OptimizerArgs) -> Result<(), String> {
     };
     if args.json {
         let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
-        println!("{text}");
+        outln!("{text}");
     } else {
         print_table(&report);
     }
@@ -144,13 +146,13 @@ fn bench_optimizer(args: &OptimizerArgs) -> Result<(), String> {
 
 fn print_table(report: &Report) {
     let exact = report.exact_hypervolume.map_or("unknown".to_string(), |v| format!("{v:.6}"));
-    println!(
+    outln!(
         "{}: {} variables, population {}, {} generations; hypervolume reference {REFERENCE} (exact {exact})",
         report.problem, report.variables, report.population, report.generations
     );
-    println!("seed  hypervolume  igd        evaluations  overhead/generation");
+    outln!("seed  hypervolume  igd        evaluations  overhead/generation");
     for r in &report.runs {
-        println!(
+        outln!(
             "{:>4}  {:>11.6}  {:>9.6}  {:>11}  {:>10.1} µs",
             r.seed,
             r.hypervolume,

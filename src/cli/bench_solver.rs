@@ -8,6 +8,8 @@ use beamopt::model::reference::CaseStudy;
 use beamopt::model::solve::solve;
 use serde::Serialize;
 
+use super::output::outln;
+
 /// Arguments of `beamopt bench solver`.
 #[derive(clap::Args)]
 pub struct Args {
@@ -81,18 +83,18 @@ pub fn run(args: Args) -> Result<(), String> {
     }
     if args.json {
         let text = serde_json::to_string_pretty(&rows).map_err(|e| e.to_string())?;
-        println!("{text}");
+        outln!("{text}");
         return Ok(());
     }
-    println!(
+    outln!(
         "preset `{}` ({} elements, tolerance {:e}), one thread",
         args.preset, config.elements, config.tolerance
     );
-    println!();
-    println!("| scene | method | Newton iterations | increments | median µs | p10–p90 µs | tip error / L |");
-    println!("|---|---|---:|---:|---:|---:|---:|");
+    outln!();
+    outln!("| scene | method | Newton iterations | increments | median µs | p10–p90 µs | tip error / L |");
+    outln!("|---|---|---:|---:|---:|---:|---:|");
     for r in &rows {
-        println!(
+        outln!(
             "| {} | {} | {} | {} | {:.1} | {:.1}–{:.1} | {:.1e} |",
             r.scene,
             r.method,

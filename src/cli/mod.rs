@@ -9,6 +9,7 @@ mod bench;
 mod bench_solver;
 mod input;
 mod optimize;
+mod output;
 mod simulate;
 mod study;
 mod sweep;

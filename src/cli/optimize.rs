@@ -3,17 +3,24 @@
 //! SVG figures. `--resume` continues from a checkpoint.
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Instant;
 
 use beamopt::design::algorithm::Overrides;
-use beamopt::design::run::{parse_checkpoint, result_document, PreparedRun, ResultDocument};
+use beamopt::design::run::{
+    check_budget, parse_checkpoint, result_document, PreparedRun, ResultDocument,
+};
 use beamopt::design::{figures, DesignProblem};
+use beamopt::limits::Limits;
 use beamopt::optim::{self, Checkpoint, Control, Generation, Nsga2Config};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
 
 use super::sweep::{output_dir, with_threads, write_file};
+
+use super::output::outln;
 
 /// Arguments of `beamopt optimize`.
 #[derive(clap::Args)]
@@ -47,25 +54,69 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<(), String> {
+    let limits = Limits::default();
     let text = super::input::read_document(&args.file)?;
     let document: Value = serde_json::from_str(&text).map_err(|e| format!("(document): {e}"))?;
     let overrides =
         Overrides { population: args.population, generations: args.generations, seed: args.seed };
-    let PreparedRun { problem, config } = PreparedRun::from_json(&document, &overrides)?;
+    let PreparedRun { problem, config } =
+        PreparedRun::from_json_with(&document, &overrides, &limits)?;
     let checkpoint = match &args.resume {
         Some(path) => Some(read_checkpoint(path)?),
         None => None,
     };
-    if checkpoint.is_some() && (args.population.is_some() || args.seed.is_some()) {
-        eprintln!("warning: --population and --seed are taken from the checkpoint when resuming");
+    if let Some(checkpoint) = &checkpoint {
+        if args.population.is_some() || args.seed.is_some() {
+            eprintln!(
+                "warning: --population and --seed are taken from the checkpoint when resuming"
+            );
+        }
+        let resumed = Nsga2Config {
+            population: checkpoint.config.population,
+            termination: config.termination.clone(),
+            ..config.clone()
+        };
+        check_budget(&resumed, &limits)?;
     }
+    // Where the result and the checkpoints go: --out; when resuming without it, the directory of
+    // the checkpoint (the run continues where it was); with only --svg, the current directory.
+    let out_dir = match (&args.out, &args.resume) {
+        (Some(dir), _) => Some(dir.clone()),
+        (None, Some(resume)) => {
+            let dir = resume.parent().filter(|p| !p.as_os_str().is_empty());
+            let dir = dir.map(PathBuf::from).unwrap_or_else(|| PathBuf::from("."));
+            eprintln!("note: no --out given; writing the continued run to {}", dir.display());
+            Some(dir)
+        }
+        (None, None) => None,
+    };
+    let out = output_dir(out_dir.as_deref(), args.svg)?;
+    if let Some(dir) = &out {
+        check_writable(dir)?;
+    }
+    let interrupted = interrupt_flag();
     let progress = progress_bar(args.json, &config, problem.objective_kinds());
     let started = Instant::now();
     let kinds = problem.objective_kinds().to_vec();
+    let mut save_error: Option<String> = None;
     let on_generation = |g: &Generation| {
         progress.set_position(g.generation as u64);
         progress.set_message(progress_message(g, &kinds));
-        Control::Continue
+        if let Some(dir) = &out {
+            // Every generation: a stopped run loses at most the generation in progress.
+            let saved = serde_json::to_string(&g.checkpoint())
+                .map_err(|e| e.to_string())
+                .and_then(|json| write_file(&dir.join("checkpoint.json"), &json));
+            if let Err(e) = saved {
+                save_error = Some(e);
+                return Control::Stop;
+            }
+        }
+        if interrupted.load(Ordering::SeqCst) {
+            Control::Stop
+        } else {
+            Control::Continue
+        }
     };
     let outcome = with_threads(args.threads, || match checkpoint {
         Some(checkpoint) => {
@@ -75,10 +126,13 @@ pub fn run(args: Args) -> Result<(), String> {
     })?;
     progress.finish_and_clear();
     let result = outcome?;
+    if let Some(error) = save_error {
+        return Err(format!("writing the checkpoint: {error}"));
+    }
     let elapsed = started.elapsed().as_secs_f64();
+    let generations = result.generations;
     let document = with_threads(args.threads, || result_document(&problem, result, elapsed))?;
     let json = serde_json::to_string_pretty(&document).map_err(|e| e.to_string())?;
-    let out = output_dir(args.out.as_deref(), args.svg)?;
     if let Some(dir) = &out {
         write_file(&dir.join("result.json"), &json)?;
         let checkpoint = serde_json::to_string(&document.checkpoint).map_err(|e| e.to_string())?;
@@ -88,21 +142,71 @@ pub fn run(args: Args) -> Result<(), String> {
             write_file(&dir.join("shapes.svg"), &shapes_svg(&problem, &document)?)?;
         }
     }
+    if interrupted.load(Ordering::SeqCst) {
+        match &out {
+            Some(dir) => eprintln!(
+                "interrupted after generation {generations}: result and checkpoint written to {}; \
+                 continue with --resume {}",
+                dir.display(),
+                dir.join("checkpoint.json").display()
+            ),
+            None => eprintln!(
+                "interrupted after generation {generations} (no --out: nothing written to resume \
+                 from)"
+            ),
+        }
+    }
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
         print_summary(&document, out.as_deref());
     }
     Ok(())
 }
 
-fn read_checkpoint(path: &std::path::Path) -> Result<Checkpoint, String> {
-    let text =
-        std::fs::read_to_string(path).map_err(|e| format!("--resume {}: {e}", path.display()))?;
+/// Fails now, before any computation, if `dir` cannot take the result files.
+fn check_writable(dir: &Path) -> Result<(), String> {
+    let probe = dir.join(".beamopt-write-check");
+    std::fs::write(&probe, b"")
+        .and_then(|()| std::fs::remove_file(&probe))
+        .map_err(|e| format!("--out {}: cannot write there: {e}", dir.display()))
+}
+
+/// Set on the first Ctrl-C (SIGINT): the run then stops at the end of the generation in
+/// progress and writes its result and checkpoint. A second Ctrl-C quits at once.
+fn interrupt_flag() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    let set = Arc::clone(&flag);
+    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build();
+    if let Ok(runtime) = runtime {
+        std::thread::spawn(move || {
+            runtime.block_on(async {
+                if tokio::signal::ctrl_c().await.is_ok() {
+                    set.store(true, Ordering::SeqCst);
+                    eprintln!(
+                        "\ninterrupted: stopping after the generation in progress (Ctrl-C again \
+                         to quit at once)"
+                    );
+                    if tokio::signal::ctrl_c().await.is_ok() {
+                        std::process::exit(130);
+                    }
+                }
+            })
+        });
+    }
+    flag
+}
+
+fn read_checkpoint(path: &Path) -> Result<Checkpoint, String> {
+    let text = super::input::read_limited(&path.to_string_lossy(), CHECKPOINT_BYTES)
+        .map_err(|e| format!("--resume {e}"))?;
     let value: Value =
         serde_json::from_str(&text).map_err(|e| format!("--resume {}: {e}", path.display()))?;
     parse_checkpoint(value).map_err(|e| format!("--resume {}: {e}", path.display()))
 }
+
+/// Largest checkpoint read back (a population of 10,000 with its failures fits easily).
+const CHECKPOINT_BYTES: usize = 512 << 20;
 
 fn progress_bar(json: bool, config: &Nsga2Config, _kinds: &[String]) -> ProgressBar {
     if json || !std::io::stderr().is_terminal() {
@@ -177,8 +281,8 @@ fn shapes_svg(problem: &DesignProblem, document: &ResultDocument) -> Result<Stri
     Ok(figures::design_shapes(kinds, &designs, "Designs of the front"))
 }
 
-fn print_summary(document: &ResultDocument, out: Option<&std::path::Path>) {
-    println!(
+fn print_summary(document: &ResultDocument, out: Option<&Path>) {
+    outln!(
         "{} generations, {} evaluations in {:.2} s (stopped by {}); {} designs on the front, {} failed evaluations",
         document.generations,
         document.evaluations,
@@ -188,7 +292,7 @@ fn print_summary(document: &ResultDocument, out: Option<&std::path::Path>) {
         document.failures.len()
     );
     if let Some(hv) = document.hypervolume.last() {
-        println!("hypervolume {hv:.6e}");
+        outln!("hypervolume {hv:.6e}");
     }
     for (k, kind) in document.objectives.iter().enumerate() {
         let best = document.front.iter().min_by(|a, b| {
@@ -197,7 +301,7 @@ fn print_summary(document: &ResultDocument, out: Option<&std::path::Path>) {
         });
         if let Some(design) = best {
             let values = design.objective_vector(&document.objectives);
-            println!(
+            outln!(
                 "best {kind}: {}  {}",
                 figures::caption(&document.objectives, &values),
                 Value::Object(design.variables.clone())
@@ -205,6 +309,6 @@ fn print_summary(document: &ResultDocument, out: Option<&std::path::Path>) {
         }
     }
     if let Some(dir) = out {
-        println!("written to {}", dir.display());
+        outln!("written to {}", dir.display());
     }
 }

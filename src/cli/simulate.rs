@@ -1,8 +1,8 @@
 //! `beamopt simulate FILE|-`: validates and simulates one design, prints the result document.
 
-use std::io::Write;
-
 use beamopt::model;
+
+use super::output::outln;
 
 /// Arguments of `beamopt simulate`.
 #[derive(clap::Args)]
@@ -25,7 +25,7 @@ pub fn run(args: Args) -> Result<(), String> {
         serde_json::to_string_pretty(&result)
     }
     .map_err(|e| format!("writing the result: {e}"))?;
-    // Not `println!`: a closed pipe (`| head`) is an error to report, not a panic.
-    let mut stdout = std::io::stdout().lock();
-    writeln!(stdout, "{json}").map_err(|e| format!("writing the result: {e}"))
+    // A closed pipe (`| head`) ends quietly, not with a panic.
+    outln!("{json}");
+    Ok(())
 }

@@ -4,6 +4,9 @@
 use std::path::{Path, PathBuf};
 
 use beamopt::design::{figures, Sweep, SweepResult};
+use beamopt::limits::Limits;
+
+use super::output::outln;
 
 /// Arguments of `beamopt sweep`.
 #[derive(clap::Args)]
@@ -29,16 +32,24 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<(), String> {
     let text = super::input::read_document(&args.file)?;
-    let sweep = Sweep::from_text(&text)?;
+    let document: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("(document): {e}"))?;
+    let sweep = Sweep::from_json_with(&document, &Limits::default())?;
     if let Some(name) = &args.color_by {
         if !sweep.axes.iter().any(|a| &a.name == name) {
             let names: Vec<&str> = sweep.axes.iter().map(|a| a.name.as_str()).collect();
             return Err(format!("--color-by: no axis named {name:?} (axes: {})", names.join(", ")));
         }
     }
+    let out = output_dir(args.out.as_deref(), args.svg)?;
+    if let Some(dir) = &out {
+        let probe = dir.join(".beamopt-write-check");
+        std::fs::write(&probe, b"")
+            .and_then(|()| std::fs::remove_file(&probe))
+            .map_err(|e| format!("--out {}: cannot write there: {e}", dir.display()))?;
+    }
     let result = with_threads(args.threads, || sweep.run())?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| e.to_string())?;
-    let out = output_dir(args.out.as_deref(), args.svg)?;
     if let Some(dir) = &out {
         write_file(&dir.join("result.json"), &json)?;
         if args.svg {
@@ -50,7 +61,7 @@ pub fn run(args: Args) -> Result<(), String> {
         }
     }
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
         print_summary(&result, out.as_deref());
     }
@@ -58,19 +69,19 @@ pub fn run(args: Args) -> Result<(), String> {
 }
 
 fn print_summary(result: &SweepResult, out: Option<&Path>) {
-    println!(
+    outln!(
         "{} designs in {:.2} s, {} failed; non-dominated:",
         result.evaluated, result.elapsed_seconds, result.failed
     );
     for design in result.designs.iter().filter(|d| d.non_dominated) {
         let values = design.objective_values.as_deref().unwrap_or_default();
-        println!("  {:<40} {}", design.label, figures::caption(&result.objectives, values));
+        outln!("  {:<40} {}", design.label, figures::caption(&result.objectives, values));
     }
     for design in result.designs.iter().filter(|d| d.failure.is_some()).take(5) {
-        println!("  failed: {}: {}", design.label, design.failure.as_deref().unwrap_or_default());
+        outln!("  failed: {}: {}", design.label, design.failure.as_deref().unwrap_or_default());
     }
     if let Some(dir) = out {
-        println!("written to {}", dir.display());
+        outln!("written to {}", dir.display());
     }
 }
 
@@ -103,6 +114,13 @@ pub(super) fn output_dir(out: Option<&Path>, svg: bool) -> Result<Option<PathBuf
     Ok(Some(dir))
 }
 
+/// Writes `content` to `path` atomically: into a temporary file beside it, then renamed over
+/// it, so that a reader (or a run stopped half-way) never sees a half-written file.
 pub(super) fn write_file(path: &Path, content: &str) -> Result<(), String> {
-    std::fs::write(path, content).map_err(|e| format!("{}: {e}", path.display()))
+    let mut temporary = path.as_os_str().to_owned();
+    temporary.push(".tmp");
+    let temporary = PathBuf::from(temporary);
+    std::fs::write(&temporary, content)
+        .and_then(|()| std::fs::rename(&temporary, path))
+        .map_err(|e| format!("{}: {e}", path.display()))
 }

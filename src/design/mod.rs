@@ -7,6 +7,7 @@
 
 pub mod accuracy_study;
 pub mod algorithm;
+pub mod error;
 pub mod figures;
 pub mod objectives;
 pub mod pointer;
@@ -17,6 +18,7 @@ pub mod svg;
 pub mod sweep;
 pub mod variables;
 
+pub use error::Error;
 pub use problem::{DesignProblem, DesignReport};
 pub use simulation::{SimulatedDesign, SimulationFailure, Tip};
 pub use sweep::{Sweep, SweepDesign, SweepProgress, SweepResult};

@@ -8,8 +8,14 @@ use serde_json::{Map, Value};
 
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
-use super::simulation::{simulate_with_model, SimulatedDesign, SimulationFailure, Simulator};
+use super::algorithm::TERMINATION_KEYS;
+use super::error::Error;
+use super::simulation::{
+    simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator,
+    Validator,
+};
 use super::variables::{deserialize, VariableSet};
+use crate::limits::Limits;
 use crate::optim::{self, Evaluation, Variable};
 
 #[derive(Deserialize)]
@@ -37,6 +43,7 @@ pub struct DesignProblem {
     /// `algorithm.initial` as flat points.
     pub initial: Vec<Vec<f64>>,
     simulator: Simulator,
+    fingerprint: String,
 }
 
 /// One design and everything the result documents report of it.
@@ -51,10 +58,16 @@ pub struct DesignReport {
 }
 
 impl DesignProblem {
-    /// Parses and validates a problem document, with a trial simulation at the centre of the
-    /// design space so that structural errors in `base` surface now rather than in every evaluation.
+    /// Parses and validates a problem document under the default [`Limits`] (the error as text).
     pub fn from_json(document: &Value) -> Result<Self, String> {
-        Self::with_simulator(document, simulate_with_model)
+        Self::from_json_with(document, &Limits::default()).map_err(String::from)
+    }
+
+    /// Parses and validates a problem document under `limits`. Every design variable is checked
+    /// at its bounds (each bound with the others at mid-range, each simplex member at its largest
+    /// share), so a bound the model refuses surfaces now rather than in every evaluation.
+    pub fn from_json_with(document: &Value, limits: &Limits) -> Result<Self, Error> {
+        Self::build(document, simulate_with_model, Some(validate_with_model), limits)
     }
 
     /// Parses a document given as text.
@@ -63,14 +76,25 @@ impl DesignProblem {
         Self::from_json(&value)
     }
 
-    /// As [`from_json`](Self::from_json), with another simulator (tests).
+    /// As [`from_json`](Self::from_json), with another simulator (tests); designs are checked
+    /// by simulating them.
     pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, String> {
-        let doc: ProblemDocument = deserialize(document, "")?;
+        Self::build(document, simulator, None, &Limits::default()).map_err(String::from)
+    }
+
+    fn build(
+        document: &Value,
+        simulator: Simulator,
+        validator: Option<Validator>,
+        limits: &Limits,
+    ) -> Result<Self, Error> {
+        let doc: ProblemDocument = deserialize(document, "").map_err(Error::from_text)?;
         if !doc.base.is_object() {
-            return Err("base: must be a simulation document (an object)".into());
+            return Err(Error::input("base", "must be a simulation document (an object)"));
         }
-        let variables = VariableSet::parse(&doc.variables, &doc.base)?;
-        let objectives = ObjectiveList::parse(&doc.objectives, "objectives")?;
+        let variables = VariableSet::parse(&doc.variables, &doc.base).map_err(Error::from_text)?;
+        let objectives =
+            ObjectiveList::parse(&doc.objectives, "objectives").map_err(Error::from_text)?;
         let constraints = doc
             .constraints
             .iter()
@@ -80,7 +104,8 @@ impl DesignProblem {
                 let parsed: ConstraintDocument = deserialize(c, &field)?;
                 Constraint::validate(parsed, &field, &objectives)
             })
-            .collect::<Result<Vec<_>, String>>()?;
+            .collect::<Result<Vec<_>, String>>()
+            .map_err(Error::from_text)?;
         let mut algorithm = doc.algorithm;
         let initial = match algorithm.remove("initial") {
             None => Vec::new(),
@@ -90,9 +115,11 @@ impl DesignProblem {
                 .map(|(i, entry)| {
                     variables.point_from_named(entry, &format!("algorithm.initial[{i}]"))
                 })
-                .collect::<Result<_, _>>()?,
-            Some(_) => return Err("algorithm.initial: must be a list of designs".into()),
+                .collect::<Result<_, _>>()
+                .map_err(Error::from_text)?,
+            Some(_) => return Err(Error::input("algorithm.initial", "must be a list of designs")),
         };
+        let fingerprint = fingerprint(document);
         let problem = Self {
             base: doc.base,
             variables,
@@ -101,32 +128,60 @@ impl DesignProblem {
             algorithm,
             initial,
             simulator,
+            fingerprint,
         };
-        problem.trial()?;
+        for x in problem.variables.extremes() {
+            problem.check_design(&x, validator, limits)?;
+        }
+        for x in &problem.initial {
+            problem.check_design(x, validator, limits)?;
+        }
         Ok(problem)
     }
 
-    /// Simulates the centre of the design space; input errors are fatal, a failed solve is not
-    /// (other designs may well solve).
-    fn trial(&self) -> Result<(), String> {
-        match self.simulate(&self.variables.centre()) {
-            Err(SimulationFailure::Input { path, message }) => Err(self.trace(&path, &message)),
+    /// Checks one design with the model's validation (or, in tests, by simulating it): input
+    /// errors are fatal, a failed solve is not (other designs may well solve).
+    fn check_design(
+        &self,
+        x: &[f64],
+        validator: Option<Validator>,
+        limits: &Limits,
+    ) -> Result<(), Error> {
+        let document = self.document(x).map_err(Error::input_text)?;
+        let outcome = match validator {
+            Some(validate) => validate(&document, limits),
+            None => (self.simulator)(&document).map(|_| ()),
+        };
+        match outcome {
+            Err(SimulationFailure::Input { path, message }) => {
+                Err(Error::input(self.trace_field(&path), message))
+            }
+            Err(SimulationFailure::Limit { path, message }) => {
+                Err(Error::limit(self.trace_field(&path), message))
+            }
             _ => Ok(()),
         }
     }
 
     /// Maps a model error path back to the problem document: objectives are set verbatim, so
     /// their paths already match; a field set by a variable names the variable; others are in base.
-    fn trace(&self, path: &str, message: &str) -> String {
+    fn trace_field(&self, path: &str) -> String {
         if path.starts_with("objectives") {
-            return format!("{path}: {message}");
+            return path.to_string();
         }
         for (i, pointers) in self.variables.pointers.iter().enumerate() {
             if let Some(pointer) = pointers.iter().find(|p| dotted_path(p) == path) {
-                return format!("variables[{i}] ({pointer}): {message}");
+                return format!("variables[{i}] ({pointer})");
             }
         }
-        format!("base.{path}: {message}")
+        if path == "(document)" {
+            return "base".to_string();
+        }
+        format!("base.{path}")
+    }
+
+    fn trace(&self, path: &str, message: &str) -> String {
+        format!("{}: {message}", self.trace_field(path))
     }
 
     /// The complete simulation document of a design.
@@ -182,13 +237,66 @@ impl DesignProblem {
 
     fn describe(&self, failure: SimulationFailure) -> String {
         match failure {
-            SimulationFailure::Input { path, message } => self.trace(&path, &message),
+            SimulationFailure::Input { path, message }
+            | SimulationFailure::Limit { path, message } => self.trace(&path, &message),
             SimulationFailure::Solve(reason) => reason,
         }
     }
 }
 
+/// The problem's fingerprint: SHA-256 (first 16 hex digits) of its document in canonical form
+/// (object keys sorted, no whitespace) without the termination settings (`generations`,
+/// `evaluations`, `time_limit_seconds`, `stall`, `termination`), which a resumed run may change.
+fn fingerprint(document: &Value) -> String {
+    use sha2::{Digest, Sha256};
+    let mut document = document.clone();
+    if let Some(algorithm) = document.get_mut("algorithm").and_then(Value::as_object_mut) {
+        for key in TERMINATION_KEYS.iter().chain(&["termination"]) {
+            algorithm.remove(*key);
+        }
+    }
+    let mut text = String::new();
+    canonical(&document, &mut text);
+    let digest = Sha256::digest(text.as_bytes());
+    digest.iter().take(8).map(|b| format!("{b:02x}")).collect()
+}
+
+/// JSON with object keys sorted, whatever the map's own order.
+fn canonical(value: &Value, out: &mut String) {
+    match value {
+        Value::Object(map) => {
+            let mut keys: Vec<&String> = map.keys().collect();
+            keys.sort();
+            out.push('{');
+            for (k, key) in keys.into_iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                out.push_str(&Value::String(key.clone()).to_string());
+                out.push(':');
+                canonical(&map[key], out);
+            }
+            out.push('}');
+        }
+        Value::Array(items) => {
+            out.push('[');
+            for (k, item) in items.iter().enumerate() {
+                if k > 0 {
+                    out.push(',');
+                }
+                canonical(item, out);
+            }
+            out.push(']');
+        }
+        scalar => out.push_str(&scalar.to_string()),
+    }
+}
+
 impl optim::Problem for DesignProblem {
+    fn fingerprint(&self) -> Option<String> {
+        Some(self.fingerprint.clone())
+    }
+
     fn variables(&self) -> &[Variable] {
         &self.variables.variables
     }

@@ -8,8 +8,11 @@ use serde_json::{Map, Value};
 
 use super::algorithm::{config_document, Overrides};
 use super::problem::DesignProblem;
+use super::error::Error;
 use super::simulation::Tip;
-use crate::optim::{Checkpoint, Individual, Nsga2Config, RunResult};
+use crate::limits::Limits;
+use crate::model::strict::Strict;
+use crate::optim::{self, Checkpoint, Individual, Nsga2Config, RunResult};
 
 /// A problem document made ready to run: the validated problem and its optimiser settings.
 pub struct PreparedRun {
@@ -18,27 +21,97 @@ pub struct PreparedRun {
 }
 
 impl PreparedRun {
-    /// Validates `document` and builds the optimiser configuration from its `algorithm` section.
+    /// Validates `document` and builds the optimiser configuration from its `algorithm` section,
+    /// under the default [`Limits`] (the error as text).
     pub fn from_json(document: &Value, overrides: &Overrides) -> Result<Self, String> {
-        let problem = DesignProblem::from_json(document)?;
-        let config = parse_config(&config_document(&problem, overrides)?)?;
+        Self::from_json_with(document, overrides, &Limits::default()).map_err(String::from)
+    }
+
+    /// Validates `document` under `limits` and builds the optimiser configuration, checked in
+    /// full (population, operators, termination, initial designs) and against the limits on the
+    /// population and the number of evaluations, so that nothing fails after the run started.
+    pub fn from_json_with(
+        document: &Value,
+        overrides: &Overrides,
+        limits: &Limits,
+    ) -> Result<Self, Error> {
+        let problem = DesignProblem::from_json_with(document, limits)?;
+        let config_document = config_document(&problem, overrides).map_err(Error::from_text)?;
+        let config = parse_config(&config_document).map_err(Error::from_text)?;
+        check_budget(&config, limits)?;
+        optim::check(&problem, &config)?;
         Ok(Self { problem, config })
     }
 }
 
+/// Checks a run's population and evaluation budget against `limits`: `algorithm.population` at
+/// most `limits.population`, and population × generations (or `termination.evaluations`, if
+/// smaller) at most `limits.evaluations`. A run bounded only by time or stall is refused.
+pub fn check_budget(config: &Nsga2Config, limits: &Limits) -> Result<(), Error> {
+    if config.population > limits.population {
+        return Err(Error::limit(
+            "algorithm.population",
+            Limits::message(limits.population, config.population),
+        ));
+    }
+    let population = config.population as u64;
+    let t = &config.termination;
+    let by_generations = t.generations.map(|g| (g as u64).saturating_mul(population));
+    let by_evaluations = t.evaluations.map(|e| e as u64);
+    let (field, budget) = match (by_generations, by_evaluations) {
+        (Some(g), Some(e)) if e < g => ("algorithm.evaluations", e),
+        (Some(g), _) => ("algorithm.generations", g),
+        (None, Some(e)) => ("algorithm.evaluations", e),
+        (None, None) => {
+            return Err(Error::limit(
+                "algorithm.generations",
+                format!(
+                    "needed (or algorithm.evaluations): a run may make at most {} evaluations, \
+                     and time or stall alone do not bound them",
+                    limits.evaluations
+                ),
+            ))
+        }
+    };
+    if budget > limits.evaluations {
+        return Err(Error::limit(
+            field,
+            format!(
+                "at most {} evaluations in all (got {budget}: population {} × generations, or \
+                 evaluations if fewer)",
+                limits.evaluations, config.population
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The optimiser configuration from its JSON form, errors named as in the problem document.
 pub fn parse_config(config: &Value) -> Result<Nsga2Config, String> {
-    serde_path_to_error::deserialize(config.clone()).map_err(|e| {
+    serde_path_to_error::deserialize(Strict(config)).map_err(|e| {
         let path = e.path().to_string();
         let path = path.strip_prefix("termination.").unwrap_or(&path).to_string();
-        format!("algorithm.{path}: {}", e.into_inner())
+        if path == "." || path.is_empty() {
+            format!("algorithm: {}", e.into_inner())
+        } else {
+            format!("algorithm.{path}: {}", e.into_inner())
+        }
     })
 }
 
-/// A checkpoint from JSON: a checkpoint itself, or a result document that carries one.
+/// A checkpoint from JSON: a checkpoint itself, or a result document that carries one. A
+/// checkpoint of another layout version is refused with a message that says so.
 pub fn parse_checkpoint(mut value: Value) -> Result<Checkpoint, String> {
     if let Some(inner) = value.get_mut("checkpoint") {
         value = inner.take();
+    }
+    let version = value.get("version").and_then(Value::as_u64);
+    if let Some(version) = version.filter(|&v| v != u64::from(optim::CHECKPOINT_VERSION)) {
+        return Err(format!(
+            "checkpoint.version: this checkpoint has layout version {version}, this beamopt reads \
+             version {} only (start the run again)",
+            optim::CHECKPOINT_VERSION
+        ));
     }
     serde_json::from_value(value).map_err(|e| format!("not a checkpoint: {e}"))
 }

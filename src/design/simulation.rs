@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use crate::limits::Limits;
 use crate::model;
 use crate::model::objectives::ObjectiveKind;
 
@@ -36,6 +37,8 @@ pub struct SimulatedDesign {
 pub enum SimulationFailure {
     /// The document is invalid: `path` names the model's field (`beam.segments[3].length`).
     Input { path: String, message: String },
+    /// A value is over one of the [`Limits`]: `path` names the model's field.
+    Limit { path: String, message: String },
     /// The solver found no equilibrium (or the result was unusable).
     Solve(String),
 }
@@ -43,7 +46,9 @@ pub enum SimulationFailure {
 impl std::fmt::Display for SimulationFailure {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::Input { path, message } => write!(f, "{path}: {message}"),
+            Self::Input { path, message } | Self::Limit { path, message } => {
+                write!(f, "{path}: {message}")
+            }
             Self::Solve(reason) => f.write_str(reason),
         }
     }
@@ -53,12 +58,27 @@ impl std::fmt::Display for SimulationFailure {
 /// [`simulate_with_model`] in production, something cheap and analytic in unit tests.
 pub type Simulator = fn(&Value) -> Result<SimulatedDesign, SimulationFailure>;
 
+/// Checks a complete simulation document under limits without solving it; the model's
+/// [`validate_with_model`] in production.
+pub type Validator = fn(&Value, &Limits) -> Result<(), SimulationFailure>;
+
+fn input_failure(input: model::InputError) -> SimulationFailure {
+    if input.over_limit {
+        SimulationFailure::Limit { path: input.path, message: input.message }
+    } else {
+        SimulationFailure::Input { path: input.path, message: input.message }
+    }
+}
+
+/// Validates with the real model (no solve).
+pub fn validate_with_model(document: &Value, limits: &Limits) -> Result<(), SimulationFailure> {
+    model::document::Simulation::from_json_with(document, limits).map(|_| ()).map_err(input_failure)
+}
+
 /// Simulates with the real model.
 pub fn simulate_with_model(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
     let result = model::simulate_json(document).map_err(|error| match error {
-        model::Error::Input(input) => {
-            SimulationFailure::Input { path: input.path, message: input.message }
-        }
+        model::Error::Input(input) => input_failure(input),
         model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
     })?;
     let objectives = ObjectiveKind::ALL

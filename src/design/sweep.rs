@@ -8,8 +8,13 @@ use serde_json::{Map, Value};
 
 use super::objectives::ObjectiveList;
 use super::pointer::{dotted_path, resolve_number, write_number};
-use super::simulation::{simulate_with_model, SimulatedDesign, SimulationFailure, Simulator, Tip};
+use super::error::Error;
+use super::simulation::{
+    simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator, Tip,
+    Validator,
+};
 use super::variables::deserialize;
+use crate::limits::Limits;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,8 +101,16 @@ pub struct SweepResult {
 }
 
 impl Sweep {
+    /// Parses and validates a sweep document under the default [`Limits`] (the error as text).
     pub fn from_json(document: &Value) -> Result<Self, String> {
-        Self::with_simulator(document, simulate_with_model)
+        Self::from_json_with(document, &Limits::default()).map_err(String::from)
+    }
+
+    /// Parses and validates a sweep document under `limits`: at most `limits.sweep_designs`
+    /// designs, and every value of every axis accepted by the model (with the other axes at
+    /// their first value), so that a bad value surfaces before the sweep runs.
+    pub fn from_json_with(document: &Value, limits: &Limits) -> Result<Self, Error> {
+        Self::build(document, simulate_with_model, Some(validate_with_model), limits)
     }
 
     pub fn from_text(text: &str) -> Result<Self, String> {
@@ -105,40 +118,93 @@ impl Sweep {
         Self::from_json(&value)
     }
 
-    /// As [`from_json`](Self::from_json), with another simulator (tests). Simulates the first
-    /// design of the grid so that structural errors in `base` surface before the sweep runs.
+    /// As [`from_json`](Self::from_json), with another simulator (tests); designs are checked by
+    /// simulating them.
     pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, String> {
-        let doc: SweepDocument = deserialize(document, "")?;
+        Self::build(document, simulator, None, &Limits::default()).map_err(String::from)
+    }
+
+    fn build(
+        document: &Value,
+        simulator: Simulator,
+        validator: Option<Validator>,
+        limits: &Limits,
+    ) -> Result<Self, Error> {
+        let doc: SweepDocument = deserialize(document, "").map_err(Error::from_text)?;
         if !doc.base.is_object() {
-            return Err("base: must be a simulation document (an object)".into());
+            return Err(Error::input("base", "must be a simulation document (an object)"));
         }
         if doc.axes.is_empty() {
-            return Err("axes: at least one axis is needed".into());
+            return Err(Error::input("axes", "at least one axis is needed"));
         }
-        let objectives = ObjectiveList::parse(&doc.objectives, "objectives")?;
+        let objectives =
+            ObjectiveList::parse(&doc.objectives, "objectives").map_err(Error::from_text)?;
         let mut axes: Vec<Axis> = Vec::with_capacity(doc.axes.len());
         for (i, axis) in doc.axes.iter().enumerate() {
-            let axis = parse_axis(axis, &doc.base, &format!("axes[{i}]"))?;
+            let axis = parse_axis(axis, &doc.base, &format!("axes[{i}]")).map_err(Error::from_text)?;
             if axes.iter().any(|a| a.name == axis.name) {
-                return Err(format!("axes[{i}].name: {:?} is used by another axis", axis.name));
+                return Err(Error::input(
+                    format!("axes[{i}].name"),
+                    format!("{:?} is used by another axis", axis.name),
+                ));
             }
             if let Some(p) = axis.paths.iter().find(|p| axes.iter().any(|a| a.paths.contains(p))) {
-                return Err(format!("axes[{i}].paths: {p} is already set by another axis"));
+                return Err(Error::input(
+                    format!("axes[{i}].paths"),
+                    format!("{p} is already set by another axis"),
+                ));
             }
             axes.push(axis);
         }
+        let size = axes.iter().fold(1u64, |n, a| n.saturating_mul(a.values.len() as u64));
+        if size > limits.sweep_designs {
+            return Err(Error::limit(
+                "axes",
+                format!("at most {} designs (got {size}, the product of the axes' value counts)", limits.sweep_designs),
+            ));
+        }
         let sweep = Self { base: doc.base, axes, objectives, simulator };
-        if let Err(SimulationFailure::Input { path, message }) =
-            sweep.simulate(&vec![0; sweep.axes.len()])
-        {
-            return Err(format!("{} (in the first design)", sweep.trace(&path, &message)));
+        let first = vec![0; sweep.axes.len()];
+        sweep.check_design(&first, " (in the first design)", validator, limits)?;
+        for (i, axis) in sweep.axes.iter().enumerate() {
+            for k in 1..axis.values.len() {
+                let mut index = first.clone();
+                index[i] = k;
+                let at = format!(" (at axes[{i}].values[{k}], the other axes at their first value)");
+                sweep.check_design(&index, &at, validator, limits)?;
+            }
         }
         Ok(sweep)
     }
 
+    /// Checks the design at `index` with the model's validation (or, in tests, by simulating
+    /// it); only input errors are fatal.
+    fn check_design(
+        &self,
+        index: &[usize],
+        at: &str,
+        validator: Option<Validator>,
+        limits: &Limits,
+    ) -> Result<(), Error> {
+        let document = self.document(index).map_err(Error::input_text)?;
+        let outcome = match validator {
+            Some(validate) => validate(&document, limits),
+            None => (self.simulator)(&document).map(|_| ()),
+        };
+        match outcome {
+            Err(SimulationFailure::Input { path, message }) => {
+                Err(Error::input(self.trace_field(&path), format!("{message}{at}")))
+            }
+            Err(SimulationFailure::Limit { path, message }) => {
+                Err(Error::limit(self.trace_field(&path), format!("{message}{at}")))
+            }
+            _ => Ok(()),
+        }
+    }
+
     /// Number of designs in the grid.
     pub fn size(&self) -> usize {
-        self.axes.iter().map(|a| a.values.len()).product()
+        self.axes.iter().fold(1usize, |n, a| n.saturating_mul(a.values.len()))
     }
 
     pub fn objective_kinds(&self) -> &[String] {
@@ -238,7 +304,8 @@ impl Sweep {
             objective_values: None,
         };
         let outcome = self.simulate(index).map_err(|f| match f {
-            SimulationFailure::Input { path, message } => self.trace(&path, &message),
+            SimulationFailure::Input { path, message }
+            | SimulationFailure::Limit { path, message } => self.trace(&path, &message),
             SimulationFailure::Solve(reason) => reason,
         });
         match outcome.and_then(|d| d.objective_values(&self.objectives.kinds).map(|v| (d, v))) {
@@ -260,16 +327,23 @@ impl Sweep {
         design
     }
 
-    fn trace(&self, path: &str, message: &str) -> String {
+    fn trace_field(&self, path: &str) -> String {
         if path.starts_with("objectives") {
-            return format!("{path}: {message}");
+            return path.to_string();
         }
         for (i, axis) in self.axes.iter().enumerate() {
             if let Some(p) = axis.paths.iter().find(|p| dotted_path(p) == path) {
-                return format!("axes[{i}] ({p}): {message}");
+                return format!("axes[{i}] ({p})");
             }
         }
-        format!("base.{path}: {message}")
+        if path == "(document)" {
+            return "base".to_string();
+        }
+        format!("base.{path}")
+    }
+
+    fn trace(&self, path: &str, message: &str) -> String {
+        format!("{}: {message}", self.trace_field(path))
     }
 }
 
@@ -324,14 +398,30 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
     Ok(Axis { name: doc.name, paths: doc.paths, values: doc.values, labels, numbers })
 }
 
-/// Marks the designs no other successful design dominates (all objectives ≤, one <). The grid is
-/// small (hundreds), so the quadratic scan is plenty.
+/// Marks the designs no other successful design dominates (all objectives ≤, one <). Designs
+/// are visited in lexicographic order of their objectives, so a design can only be dominated by
+/// one visited before it, and only the non-dominated ones so far need comparing: O(n log n + n·f)
+/// for a front of f designs, not O(n²) (a sweep may hold a million designs).
 fn mark_non_dominated(designs: &mut [SweepDesign]) {
-    let points: Vec<Option<Vec<f64>>> =
-        designs.iter().map(|d| d.objective_values.clone()).collect();
-    for (design, point) in designs.iter_mut().zip(&points) {
-        let Some(p) = point else { continue };
-        design.non_dominated = !points.iter().flatten().any(|q| dominates(q, p));
+    let mut order: Vec<usize> =
+        (0..designs.len()).filter(|&i| designs[i].objective_values.is_some()).collect();
+    let values = |i: usize| designs[i].objective_values.as_deref().unwrap_or_default();
+    order.sort_by(|&a, &b| {
+        values(a)
+            .iter()
+            .zip(values(b))
+            .map(|(x, y)| x.total_cmp(y))
+            .find(|o| o.is_ne())
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let mut front: Vec<usize> = Vec::new();
+    for &i in &order {
+        if !front.iter().any(|&j| dominates(values(j), values(i))) {
+            front.push(i);
+        }
+    }
+    for i in front {
+        designs[i].non_dominated = true;
     }
 }
 

@@ -7,6 +7,7 @@ use serde::Deserialize;
 use serde_json::{Map, Value};
 
 use super::pointer::{resolve_number, write_number};
+use crate::model::strict::Strict;
 use crate::optim::Variable;
 
 #[derive(Deserialize)]
@@ -127,6 +128,39 @@ impl VariableSet {
         x
     }
 
+    /// The designs at which the model must accept the variables: for each real, its min and its
+    /// max with every other variable at mid-range; for each simplex, each member at its largest
+    /// share (the others at their smallest); then the centre.
+    pub fn extremes(&self) -> Vec<Vec<f64>> {
+        let centre = self.centre();
+        let mut designs = Vec::new();
+        let mut offset = 0;
+        for variable in &self.variables {
+            match variable {
+                Variable::Real { min, max, .. } => {
+                    for bound in [*min, *max] {
+                        let mut x = centre.clone();
+                        x[offset] = bound;
+                        designs.push(x);
+                    }
+                }
+                Variable::Simplex { size, total, min_fraction, .. } => {
+                    let smallest = total * min_fraction;
+                    let largest = total - (*size as f64 - 1.0) * smallest;
+                    for k in 0..*size {
+                        let mut x = centre.clone();
+                        x[offset..offset + size].iter_mut().for_each(|v| *v = smallest);
+                        x[offset + k] = largest;
+                        designs.push(x);
+                    }
+                }
+            }
+            offset += variable.width();
+        }
+        designs.push(centre);
+        designs
+    }
+
     /// A design given by name (`{"M2": 0.3, "lengths": [1, 3, 1, 3]}`) as a flat point. Simplex
     /// entries are proportions, rescaled to the total, so fractions and lengths both work.
     pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, String> {
@@ -202,6 +236,12 @@ fn parse_real(
     if doc.max <= doc.min {
         return Err(format!("{field}.max: must be > min (got min {}, max {})", doc.min, doc.max));
     }
+    if !(doc.max - doc.min).is_finite() {
+        return Err(format!(
+            "{field}.max: the range max − min must be a finite number (got min {}, max {})",
+            doc.min, doc.max
+        ));
+    }
     resolve_number(base, &doc.path).map_err(|e| format!("{field}.path: {e}"))?;
     Ok((Variable::Real { name: doc.name, min: doc.min, max: doc.max }, vec![doc.path]))
 }
@@ -250,7 +290,7 @@ pub fn deserialize<T: serde::de::DeserializeOwned>(
     value: &Value,
     field: &str,
 ) -> Result<T, String> {
-    serde_path_to_error::deserialize(value.clone()).map_err(|e| {
+    serde_path_to_error::deserialize(Strict(value)).map_err(|e| {
         let inner = e.path().to_string();
         let message = e.into_inner().to_string();
         if inner == "." || inner.is_empty() {

@@ -23,7 +23,8 @@ use crate::model::stability;
 mod newton;
 mod refinement;
 
-/// Hard cap on accepted plus rejected increments of one simulation.
+/// Hard cap on accepted plus rejected increments of one simulation, beyond the steps the stages
+/// ask for.
 const MAX_INCREMENTS: usize = 20_000;
 /// Amplitude of the perturbation along the critical mode (rad, largest nodal value).
 const MODE_PERTURBATION: f64 = 0.05;
@@ -31,6 +32,32 @@ const MODE_PERTURBATION: f64 = 0.05;
 /// Solves the path of `scene` on `beam` (validated input).
 pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
     let started = Instant::now();
+    follow_from(beam, scene, config, started).map_err(|error| {
+        // The correctors give up as soon as the time is out; whatever failure that caused is
+        // reported as what it was, the time limit.
+        if out_of_time(started, config) && error.kind != SolveErrorKind::TimeLimit {
+            SolveError {
+                kind: SolveErrorKind::TimeLimit,
+                reason: format!("time limit of {} ms reached", config.time_limit_ms),
+                ..error
+            }
+        } else {
+            error
+        }
+    })
+}
+
+/// Whether the simulation started at `started` has used up `solver.time_limit_ms`.
+fn out_of_time(started: Instant, config: &SolverConfig) -> bool {
+    started.elapsed().as_millis() >= u128::from(config.time_limit_ms)
+}
+
+fn follow_from(
+    beam: &Beam,
+    scene: &Scene,
+    config: &SolverConfig,
+    started: Instant,
+) -> Result<Solution, SolveError> {
     let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
     let lengths: Vec<f64> = beam.segments.iter().map(|s| s.length).collect();
     let density = mesh_density(&sections);
@@ -88,6 +115,8 @@ struct Path<'c> {
     /// Last estimate of the relative moment jump between elements (`moment_jumps`).
     discretisation_error: f64,
     increments: usize,
+    /// `MAX_INCREMENTS` plus the steps asked for by every stage.
+    max_increments: usize,
     /// The stage being (or last) solved, for errors raised after the path.
     last_stage: usize,
     events: Vec<Event>,
@@ -119,12 +148,18 @@ impl<'c> Path<'c> {
             refinements: 0,
             discretisation_error: 0.0,
             increments: 0,
+            max_increments: MAX_INCREMENTS,
             last_stage: 0,
             events: Vec::new(),
             steps: Vec::new(),
         };
         path.install_mesh();
         path
+    }
+
+    /// True once the time limit is used up: every loop of the solver checks it.
+    fn out_of_time(&self) -> bool {
+        out_of_time(self.started, self.config)
     }
 
     fn context(&self) -> Context<'_> {
@@ -150,6 +185,10 @@ impl<'c> Path<'c> {
     ) -> Result<Solution, SolveError> {
         let n = self.mesh.node_count();
         let mut theta = vec![self.mesh.clamp_angle; n];
+        self.max_increments = scene
+            .sequence
+            .iter()
+            .fold(MAX_INCREMENTS, |total, stage| total.saturating_add(stage.steps));
         let mut levels = [0.0; 5];
         let mut preload_tip = None;
         let present: Vec<Input> = effects.iter().map(|e| e.input()).collect();
@@ -253,16 +292,16 @@ impl<'c> Path<'c> {
             let target =
                 if fraction + increment > 1.0 - 1e-12 { 1.0 } else { fraction + increment };
             let fail = |kind, reason: String| SolveError { kind, stage, fraction: target, reason };
-            if self.started.elapsed().as_millis() as u64 > self.config.time_limit_ms {
+            if self.out_of_time() {
                 return Err(fail(
                     SolveErrorKind::TimeLimit,
                     format!("time limit of {} ms reached", self.config.time_limit_ms),
                 ));
             }
-            if self.increments > MAX_INCREMENTS {
+            if self.increments > self.max_increments {
                 return Err(fail(
                     SolveErrorKind::NoConvergence,
-                    format!("more than {MAX_INCREMENTS} increments"),
+                    format!("more than {} increments", self.max_increments),
                 ));
             }
             level_at(target, levels);
@@ -282,7 +321,7 @@ impl<'c> Path<'c> {
                     let last = std::mem::replace(theta, trial.clone());
                     previous = Some((last, step));
                     fraction = target;
-                    self.record(stage, fraction, theta, true, converged.iterations);
+                    self.record(stage, fraction, theta, false, converged.iterations);
                     // Halvings are forgiven only once a full increment succeeds again: near a
                     // critical load the count must grow, or the steps would creep towards it
                     // forever.
@@ -302,7 +341,7 @@ impl<'c> Path<'c> {
                     std::mem::swap(theta, &mut trial);
                     previous = None;
                     fraction = target;
-                    self.record(stage, fraction, theta, true, converged.iterations);
+                    self.record(stage, fraction, theta, false, converged.iterations);
                     halvings = 0;
                     increment = nominal;
                 }
@@ -346,7 +385,7 @@ impl<'c> Path<'c> {
                     std::mem::swap(theta, &mut trial);
                     previous = None;
                     fraction = target;
-                    self.record(stage, fraction, theta, true, iterations);
+                    self.record(stage, fraction, theta, false, iterations);
                     halvings = 0;
                     increment = nominal;
                 }
@@ -412,12 +451,16 @@ impl<'c> Path<'c> {
         stage: usize,
         fraction: f64,
         theta: &[f64],
-        stable: bool,
+        closed_form: bool,
         iterations: usize,
     ) {
         if !self.config.record_steps {
             return;
         }
+        let stability_margin = (!closed_form).then(|| {
+            self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
+            stability::lowest_eigenvalue(&self.assembly.hessian)
+        });
         let tip = self.tip_position(theta);
         self.steps.push(StepRecord {
             stage,
@@ -427,7 +470,7 @@ impl<'c> Path<'c> {
                 z: tip[1],
                 angle_deg: theta[theta.len() - 1].to_degrees(),
             },
-            stable,
+            stability_margin,
             newton_iterations: iterations,
         });
     }

@@ -16,9 +16,11 @@ use serde::Deserialize;
 use crate::model::beam::{Beam, Layer, Magnetization, Segment};
 use crate::model::config::{Method, SolverConfig};
 use crate::model::electrostriction::{Electrostriction, Pchip};
+use crate::limits::Limits;
 use crate::model::error::InputError;
 use crate::model::objectives::{Objective, ObjectiveKind, ObjectiveSpec};
 use crate::model::scene::{Input, MagneticField, Scene, Stage};
+use crate::model::strict::Strict;
 
 /// Default number of intervals of the output shape (`output.points`).
 pub const DEFAULT_OUTPUT_POINTS: usize = 100;
@@ -50,26 +52,41 @@ impl Default for OutputSpec {
 }
 
 impl Simulation {
-    /// Parses and validates a simulation document.
+    /// Parses and validates a simulation document under the default [`Limits`].
     pub fn from_json(doc: &serde_json::Value) -> Result<Self, InputError> {
-        // serde would also read a struct from an array, positionally; a document is an object.
+        Self::from_json_with(doc, &Limits::default())
+    }
+
+    /// Parses and validates a simulation document; a value over one of `limits` is an input
+    /// error naming the field and the limit.
+    pub fn from_json_with(doc: &serde_json::Value, limits: &Limits) -> Result<Self, InputError> {
         if !doc.is_object() {
             return Err(InputError::new("(document)", "must be a JSON object"));
         }
-        Self::from_document(&from_value::<SimulationDocument>(doc)?)
+        Self::from_document_with(&from_value::<SimulationDocument>(doc)?, limits)
     }
 
-    /// Validates a deserialised simulation document.
+    /// Validates a deserialised simulation document under the default [`Limits`].
     pub fn from_document(doc: &SimulationDocument) -> Result<Self, InputError> {
-        let beam = doc.beam.validate()?;
-        let scene = doc.scene.clone().unwrap_or_default().validate(&doc.beam, &beam)?;
+        Self::from_document_with(doc, &Limits::default())
+    }
+
+    /// Validates a deserialised simulation document under `limits`.
+    pub fn from_document_with(
+        doc: &SimulationDocument,
+        limits: &Limits,
+    ) -> Result<Self, InputError> {
+        let beam = doc.beam.validate_with(limits)?;
+        let scene =
+            doc.scene.clone().unwrap_or_default().validate_with(&doc.beam, &beam, limits)?;
         let mut solver = match &doc.solver {
-            Some(s) => s.validate()?,
+            Some(s) => s.validate_with(limits)?,
             None => SolverConfig::default(),
         };
-        let objectives = validate_objectives(doc.objectives.as_deref().unwrap_or(&[]), &beam)?;
+        let objectives =
+            validate_objectives(doc.objectives.as_deref().unwrap_or(&[]), &beam, limits)?;
         let output = match &doc.output {
-            Some(o) => o.validate()?,
+            Some(o) => o.validate_with(limits)?,
             None => OutputSpec::default(),
         };
         solver.record_steps = output.every_step;
@@ -78,9 +95,10 @@ impl Simulation {
 }
 
 /// Deserialises `value` into `T`, naming the offending field on failure: unknown fields, wrong
-/// types and missing fields all come back as `InputError { path, message }`.
+/// types, missing fields and an array where an object is expected all come back as
+/// `InputError { path, message }`.
 pub fn from_value<T: DeserializeOwned>(value: &serde_json::Value) -> Result<T, InputError> {
-    serde_path_to_error::deserialize(value).map_err(|error| {
+    serde_path_to_error::deserialize(Strict(value)).map_err(|error| {
         let path = error.path().to_string();
         let message = error.inner().to_string();
         parse_error(&path, message)
@@ -244,8 +262,14 @@ pub struct OutputDocument {
 // Validation.
 
 impl BeamDocument {
-    /// The beam with materials resolved into its layers.
+    /// The beam with materials resolved into its layers, under the default [`Limits`].
     pub fn validate(&self) -> Result<Beam, InputError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// The beam with materials resolved into its layers.
+    pub fn validate_with(&self, limits: &Limits) -> Result<Beam, InputError> {
+        check_at_most("beam.segments", self.segments.len(), limits.segments)?;
         let width = check_positive("beam.width", self.width)?;
         let clamp_angle_deg = check_finite("beam.clamp_angle_deg", self.clamp_angle_deg)?;
         let mut laws: HashMap<&str, Option<Electrostriction>> = HashMap::new();
@@ -274,6 +298,11 @@ impl BeamDocument {
                     "must list at least one layer",
                 ));
             }
+            check_at_most(
+                &format!("{path}.layers"),
+                segment.layers.len(),
+                limits.layers_per_segment,
+            )?;
             let mut layers = Vec::with_capacity(segment.layers.len());
             for (j, layer) in segment.layers.iter().enumerate() {
                 let path = format!("{path}.layers[{j}]");
@@ -432,6 +461,16 @@ impl SceneDocument {
     /// The scene; `document` and `beam` are needed for the checks that couple the two (gravity
     /// needs densities, the electric field must lie inside every strain table in use).
     pub fn validate(self, document: &BeamDocument, beam: &Beam) -> Result<Scene, InputError> {
+        self.validate_with(document, beam, &Limits::default())
+    }
+
+    /// As [`validate`](Self::validate), with the steps of each stage bounded by `limits`.
+    pub fn validate_with(
+        self,
+        document: &BeamDocument,
+        beam: &Beam,
+        limits: &Limits,
+    ) -> Result<Scene, InputError> {
         let magnetic_field = match &self.magnetic_field {
             Some(h) => MagneticField {
                 strength: check_non_negative("scene.magnetic_field.strength", h.strength)?,
@@ -493,7 +532,7 @@ impl SceneDocument {
         };
         let sequence = match &self.sequence {
             None => Scene::default_sequence(),
-            Some(stages) => validate_sequence(stages, non_zero)?,
+            Some(stages) => validate_sequence(stages, non_zero, limits)?,
         };
         Ok(Scene { magnetic_field, electric_field, tip_force, tip_moment, gravity, sequence })
     }
@@ -502,6 +541,7 @@ impl SceneDocument {
 fn validate_sequence(
     stages: &[StageDocument],
     non_zero: impl Fn(Input) -> bool,
+    limits: &Limits,
 ) -> Result<Vec<Stage>, InputError> {
     if stages.is_empty() {
         return Err(InputError::new(
@@ -540,6 +580,7 @@ fn validate_sequence(
                 format!("must be ≥ 1 (got {})", stage.steps),
             ));
         }
+        check_at_most(&format!("{path}.steps"), stage.steps, limits.steps_per_stage)?;
         sequence.push(Stage { ramp, steps: stage.steps });
     }
     for input in Input::ALL {
@@ -554,8 +595,14 @@ fn validate_sequence(
 }
 
 impl SolverDocument {
-    /// The preset (default `balanced`) with the overrides applied.
+    /// The preset (default `balanced`) with the overrides applied, under the default [`Limits`].
     pub fn validate(&self) -> Result<SolverConfig, InputError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// The preset (default `balanced`) with the overrides applied; `solver.elements` and
+    /// `solver.time_limit_ms` bounded by `limits`.
+    pub fn validate_with(&self, limits: &Limits) -> Result<SolverConfig, InputError> {
         let preset = self.preset.as_deref().unwrap_or("balanced");
         let Some(mut config) = SolverConfig::preset(preset) else {
             return Err(InputError::new(
@@ -568,6 +615,7 @@ impl SolverDocument {
         }
         if let Some(elements) = self.elements {
             config.elements = check_at_least_one("solver.elements", elements)?;
+            check_at_most("solver.elements", elements, limits.elements)?;
         }
         if let Some(tolerance) = self.tolerance {
             config.tolerance = check_positive("solver.tolerance", tolerance)?;
@@ -586,6 +634,7 @@ impl SolverDocument {
             if time_limit_ms == 0 {
                 return Err(InputError::new("solver.time_limit_ms", "must be ≥ 1 (got 0)"));
             }
+            check_at_most("solver.time_limit_ms", time_limit_ms, limits.time_limit_ms)?;
             config.time_limit_ms = time_limit_ms;
         }
         if let Some(refine_tolerance) = self.refine_tolerance {
@@ -598,9 +647,16 @@ impl SolverDocument {
 
 impl OutputDocument {
     pub fn validate(&self) -> Result<OutputSpec, InputError> {
+        self.validate_with(&Limits::default())
+    }
+
+    /// The output settings; `output.points` bounded by `limits`.
+    pub fn validate_with(&self, limits: &Limits) -> Result<OutputSpec, InputError> {
         let defaults = OutputSpec::default();
+        let points = check_at_least_one("output.points", self.points.unwrap_or(defaults.points))?;
+        check_at_most("output.points", points, limits.output_points)?;
         Ok(OutputSpec {
-            points: check_at_least_one("output.points", self.points.unwrap_or(defaults.points))?,
+            points,
             every_step: self.every_step.unwrap_or(defaults.every_step),
         })
     }
@@ -608,7 +664,11 @@ impl OutputDocument {
 
 /// Validates the `objectives` array of a simulation document: each entry, and at most one
 /// objective of each kind (the result has one value per kind).
-fn validate_objectives(specs: &[ObjectiveSpec], beam: &Beam) -> Result<Vec<Objective>, InputError> {
+fn validate_objectives(
+    specs: &[ObjectiveSpec],
+    beam: &Beam,
+    limits: &Limits,
+) -> Result<Vec<Objective>, InputError> {
     let mut seen: HashMap<ObjectiveKind, usize> = HashMap::new();
     let mut objectives = Vec::with_capacity(specs.len());
     for (k, spec) in specs.iter().enumerate() {
@@ -622,9 +682,43 @@ fn validate_objectives(specs: &[ObjectiveSpec], beam: &Beam) -> Result<Vec<Objec
                 ),
             ));
         }
-        objectives.push(Objective::from_spec(spec, &path, beam.length())?);
+        if let Some(points) = spec.points {
+            check_at_most(&format!("{path}.points"), points, limits.output_points)?;
+        }
+        let objective = Objective::from_spec(spec, &path, beam.length())?;
+        if let Objective::Cost(cost) = &objective {
+            check_remanence_below_full(beam, cost.remanence_full, &path)?;
+        }
+        objectives.push(objective);
     }
     Ok(objectives)
+}
+
+/// The cost objective prices a layer by its particle fraction `B_r / B_r,full`: a remanence above
+/// `remanence_full` would be a fraction above 1.
+fn check_remanence_below_full(
+    beam: &Beam,
+    remanence_full: f64,
+    objective_path: &str,
+) -> Result<(), InputError> {
+    for (i, segment) in beam.segments.iter().enumerate() {
+        for (j, layer) in segment.layers.iter().enumerate() {
+            if let Some(m) = &layer.magnetization {
+                if m.remanence > remanence_full {
+                    return Err(InputError::new(
+                        format!("beam.segments[{i}].layers[{j}].magnetization.remanence"),
+                        format!(
+                            "must be ≤ {objective_path}.remanence_full = {} T, the remanence of \
+                             the pure particle phase (got {})",
+                            fmt_number(remanence_full),
+                            fmt_number(m.remanence)
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -673,6 +767,19 @@ fn check_at_least_one(path: &str, value: usize) -> Result<usize, InputError> {
         Ok(value)
     } else {
         Err(InputError::new(path, format!("must be ≥ 1 (got {value})")))
+    }
+}
+
+/// A count or size over its limit: `at most 10000 (got 20000)`, flagged as a limit.
+pub(crate) fn check_at_most<T: PartialOrd + std::fmt::Display>(
+    path: &str,
+    value: T,
+    limit: T,
+) -> Result<T, InputError> {
+    if value <= limit {
+        Ok(value)
+    } else {
+        Err(InputError::limit(path, Limits::message(limit, value)))
     }
 }
 

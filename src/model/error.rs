@@ -9,11 +9,19 @@ use serde::Serialize;
 pub struct InputError {
     pub path: String,
     pub message: String,
+    /// The value is over one of the [`Limits`](crate::limits::Limits) rather than invalid.
+    #[serde(skip)]
+    pub over_limit: bool,
 }
 
 impl InputError {
     pub fn new(path: impl Into<String>, message: impl Into<String>) -> Self {
-        Self { path: path.into(), message: message.into() }
+        Self { path: path.into(), message: message.into(), over_limit: false }
+    }
+
+    /// A value over one of the [`Limits`](crate::limits::Limits): `message` names the limit.
+    pub fn limit(path: impl Into<String>, message: impl Into<String>) -> Self {
+        Self { path: path.into(), message: message.into(), over_limit: true }
     }
 }
 

@@ -21,6 +21,8 @@ pub mod scene;
 pub mod simulate;
 pub mod solve;
 pub mod stability;
+pub mod strict;
 
 pub use error::{Error, InputError, SolveError};
-pub use simulate::{simulate, simulate_json, SimulationResult};
+pub use crate::limits::Limits;
+pub use simulate::{simulate, simulate_json, simulate_json_with, simulate_with, SimulationResult};

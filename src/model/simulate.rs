@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::limits::Limits;
 use crate::model::document::Simulation;
 use crate::model::error::{Error, InputError, SolveError};
 use crate::model::objectives::ObjectiveValues;
@@ -22,17 +23,37 @@ pub struct SimulationResult {
     pub diagnostics: Diagnostics,
 }
 
-/// Simulates a parsed JSON document.
+/// Simulates a parsed JSON document under the default [`Limits`].
 pub fn simulate_json(doc: &serde_json::Value) -> Result<SimulationResult, Error> {
-    let simulation = Simulation::from_json(doc)?;
+    simulate_json_with(doc, &Limits::default())
+}
+
+/// Simulates a parsed JSON document; a value over one of `limits` is an input error.
+pub fn simulate_json_with(
+    doc: &serde_json::Value,
+    limits: &Limits,
+) -> Result<SimulationResult, Error> {
+    let simulation = Simulation::from_json_with(doc, limits)?;
     Ok(run(&simulation)?)
 }
 
-/// Simulates a document given as text.
+/// Simulates a document given as text under the default [`Limits`].
 pub fn simulate(text: &str) -> Result<SimulationResult, Error> {
+    simulate_with(text, &Limits::default())
+}
+
+/// Simulates a document given as text; text longer than `limits.input_bytes` is refused unread.
+pub fn simulate_with(text: &str, limits: &Limits) -> Result<SimulationResult, Error> {
+    if text.len() > limits.input_bytes {
+        return Err(InputError::limit(
+            "(document)",
+            format!("at most {} bytes (got {})", limits.input_bytes, text.len()),
+        )
+        .into());
+    }
     let value: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| InputError::new("(document)", format!("not valid JSON: {e}")))?;
-    simulate_json(&value)
+    simulate_json_with(&value, limits)
 }
 
 /// Solves a validated simulation and evaluates its objectives.

@@ -45,7 +45,12 @@ pub struct StepRecord {
     pub stage: usize,
     pub fraction: f64,
     pub tip: Tip,
-    pub stable: bool,
+    /// Lowest eigenvalue of the discrete tangent stiffness (the second variation of the energy
+    /// in the nodal angles) at this state: positive for the stable states the path records, and
+    /// near zero just before a bifurcation or a snap. Its size depends on the mesh; its trend
+    /// along the path shows how close the beam is to losing stability. `None` for closed-form
+    /// paths (no shape-dependent load: always stable).
+    pub stability_margin: Option<f64>,
     pub newton_iterations: usize,
 }
 

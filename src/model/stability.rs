@@ -3,7 +3,15 @@
 
 use crate::model::banded::{Ldlt, SymmetricBanded};
 
+/// Most bisection steps of [`lowest_eigenvalue`]: 200 halve any finite interval to round-off.
+const MAX_BISECTIONS: usize = 200;
+/// Most nudges of a shift that hits an exactly singular (or non-finite) factorisation.
+const MAX_NUDGES: usize = 60;
+
 /// Lowest eigenvalue of `a` and its unit eigenvector (sign fixed: largest component positive).
+/// Every loop is bounded: on a matrix whose spectrum double precision cannot resolve (entries
+/// near overflow, non-finite entries) the eigenvalue is NaN, which every caller reads as "not
+/// stable".
 pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
     let lambda = lowest_eigenvalue(a);
     let n = a.size();
@@ -11,9 +19,19 @@ pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
     let scale = hi.abs().max(lo.abs()).max(f64::MIN_POSITIVE);
     let mut work = Ldlt::empty();
     // Shift just below the eigenvalue so that A − σI is positive definite and nearly singular.
-    let mut shift = lambda - 1e-10 * scale;
-    while !a.factor_shifted_into(shift, &mut work) {
-        shift -= 1e-10 * scale;
+    let mut gap = 1e-10 * scale;
+    let mut shift = lambda - gap;
+    let mut factored = lambda.is_finite() && a.factor_shifted_into(shift, &mut work);
+    for _ in 0..MAX_NUDGES {
+        if factored || !shift.is_finite() {
+            break;
+        }
+        gap *= 2.0;
+        shift = lambda - gap;
+        factored = a.factor_shifted_into(shift, &mut work);
+    }
+    if !factored {
+        return (f64::NAN, vec![0.0; n]);
     }
     let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
     for _ in 0..4 {
@@ -29,21 +47,33 @@ pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
 }
 
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.
+/// NaN when the spectrum cannot be bracketed in finite numbers.
 pub fn lowest_eigenvalue(a: &SymmetricBanded) -> f64 {
     let (mut lo, mut hi) = a.gershgorin();
+    if !(lo.is_finite() && hi.is_finite() && (hi - lo).is_finite()) {
+        return f64::NAN;
+    }
     let scale = hi.abs().max(lo.abs()).max(f64::MIN_POSITIVE);
     let mut work = Ldlt::empty();
-    for _ in 0..200 {
+    for _ in 0..MAX_BISECTIONS {
         if hi - lo <= 1e-13 * scale {
             break;
         }
         let mut mid = 0.5 * (lo + hi);
-        // An exactly zero pivot says nothing about the spectrum: nudge the shift.
-        let count = loop {
-            match a.count_below(mid, &mut work) {
-                Some(count) => break count,
-                None => mid += 1e-3 * (hi - lo),
+        // An exactly zero pivot says nothing about the spectrum: nudge the shift, by a growing
+        // step that cannot fall below the spacing of doubles near `mid`.
+        let mut nudge = (1e-3 * (hi - lo)).max(4.0 * f64::EPSILON * mid.abs());
+        let mut count = None;
+        for _ in 0..MAX_NUDGES {
+            count = a.count_below(mid, &mut work);
+            if count.is_some() || mid >= hi {
+                break;
             }
+            mid += nudge;
+            nudge *= 2.0;
+        }
+        let Some(count) = count else {
+            return f64::NAN;
         };
         if count == 0 {
             lo = mid;

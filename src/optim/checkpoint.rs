@@ -7,12 +7,16 @@ use serde::{Deserialize, Serialize};
 use super::nsga2::{Individual, Nsga2Config};
 
 /// Bumped when the layout changes, so old checkpoints are refused rather than misread.
-pub(crate) const CHECKPOINT_VERSION: u32 = 1;
+/// Version 2 added the problem's fingerprint.
+pub const CHECKPOINT_VERSION: u32 = 2;
 
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Checkpoint {
     pub version: u32,
+    /// [`Problem::fingerprint`](super::Problem::fingerprint) of the problem the run belongs to.
+    #[serde(default)]
+    pub problem: Option<String>,
     pub config: Nsga2Config,
     /// Generations done; generation 1 is the initial population (pymoo's `n_gen` convention).
     pub generation: usize,

@@ -8,6 +8,7 @@
 //! tournament), `checkpoint` (the resumable state), `hypervolume`, `igd`, `problems`.
 
 mod checkpoint;
+pub mod error;
 pub mod hypervolume;
 pub mod igd;
 pub mod nsga2;
@@ -17,10 +18,12 @@ pub mod problems;
 pub mod sorting;
 mod survival;
 
+pub use checkpoint::CHECKPOINT_VERSION;
+pub use error::Error;
 pub use hypervolume::hypervolume;
 pub use igd::{igd, igd_plus};
 pub use nsga2::{
-    optimize, resume, Checkpoint, Control, Failure, Generation, Individual, Initialization,
+    check, optimize, resume, Checkpoint, Control, Failure, Generation, Individual, Initialization,
     Nsga2Config, RunResult, Stall, StopReason, Termination,
 };
 pub use problem::{Evaluation, Problem, Variable};

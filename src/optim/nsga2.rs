@@ -17,6 +17,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::CHECKPOINT_VERSION;
+use super::error::Error;
 pub use super::checkpoint::{Checkpoint, Failure};
 use super::hypervolume::hypervolume_of;
 use super::operators::{polynomial_mutation, sbx, Layout, MUTATED_CHILDREN};
@@ -78,7 +79,7 @@ pub enum Initialization {
 
 /// Stopping criteria; at least one must be set. Counters are totals over resumed runs.
 #[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct Termination {
     /// Stop after this many generations (the initial population is generation 1).
     pub generations: Option<usize>,
@@ -91,6 +92,7 @@ pub struct Termination {
 
 /// Stop when the hypervolume has gained at most `tolerance` over the last `generations`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct Stall {
     pub generations: usize,
     pub tolerance: f64,
@@ -161,21 +163,28 @@ pub struct RunResult {
     pub checkpoint: Checkpoint,
 }
 
+/// Checks `config` against `problem` as [`optimize`] would before its first evaluation:
+/// variables, population, operators, termination, reference point and initial designs.
+pub fn check<P: Problem>(problem: &P, config: &Nsga2Config) -> Result<(), Error> {
+    Engine::new(problem, config).map(|_| ()).map_err(Error::from_text)
+}
+
 /// Runs NSGA-II on `problem`, calling `on_generation` after every generation (the initial
 /// population first). `Err` only for an invalid configuration or problem, naming the field.
 pub fn optimize<P: Problem>(
     problem: &P,
     config: &Nsga2Config,
     on_generation: impl FnMut(&Generation) -> Control,
-) -> Result<RunResult, String> {
+) -> Result<RunResult, Error> {
     let started = Instant::now();
-    let mut engine = Engine::new(problem, config)?;
+    let mut engine = Engine::new(problem, config).map_err(Error::from_text)?;
     let mut rng = ChaCha8Rng::seed_from_u64(config.seed);
     let points = engine.initial_points(config, &mut rng);
     let mut failures = vec![];
     let evaluated = engine.evaluate(points, 1, &mut failures);
     let mut state = Checkpoint {
         version: CHECKPOINT_VERSION,
+        problem: problem.fingerprint(),
         config: config.clone(),
         generation: 1,
         evaluations: evaluated.len(),
@@ -188,7 +197,7 @@ pub fn optimize<P: Problem>(
     };
     state.population = engine.survival.select(evaluated, config.population, &mut state.rng);
     record_hypervolume(&mut state);
-    engine.run(state, &config.termination, started, true, on_generation)
+    engine.run(state, &config.termination, started, true, on_generation).map_err(Error::from_text)
 }
 
 /// Continues a run from `checkpoint` (of the same problem) until `termination`, which replaces
@@ -199,13 +208,32 @@ pub fn resume<P: Problem>(
     checkpoint: Checkpoint,
     termination: Termination,
     on_generation: impl FnMut(&Generation) -> Control,
+) -> Result<RunResult, Error> {
+    resume_checked(problem, checkpoint, termination, on_generation).map_err(Error::from_text)
+}
+
+fn resume_checked<P: Problem>(
+    problem: &P,
+    checkpoint: Checkpoint,
+    termination: Termination,
+    on_generation: impl FnMut(&Generation) -> Control,
 ) -> Result<RunResult, String> {
     let started = Instant::now();
     if checkpoint.version != CHECKPOINT_VERSION {
         return Err(format!(
-            "checkpoint.version: expected {CHECKPOINT_VERSION}, got {}",
+            "checkpoint.version: this checkpoint has layout version {}, this beamopt reads \
+             version {CHECKPOINT_VERSION} only (start the run again)",
             checkpoint.version
         ));
+    }
+    if let (Some(stored), Some(current)) = (&checkpoint.problem, problem.fingerprint()) {
+        if *stored != current {
+            return Err(format!(
+                "checkpoint.problem: the checkpoint belongs to another problem (fingerprint \
+                 {stored}, this problem's is {current}): resume with the problem document it was \
+                 made from"
+            ));
+        }
     }
     let mut config = checkpoint.config.clone();
     config.termination = termination.clone();
@@ -620,7 +648,7 @@ mod tests {
     #[test]
     fn invalid_configurations_name_the_field() {
         let p = Zdt1::new(3).unwrap();
-        let run = |c: Nsga2Config| optimize(&p, &c, |_| Control::Continue).unwrap_err();
+        let run = |c: Nsga2Config| optimize(&p, &c, |_| Control::Continue).unwrap_err().to_string();
         assert_eq!(
             run(Nsga2Config { population: 3, ..config(2) }),
             "algorithm.population: must be at least 4, got 3"

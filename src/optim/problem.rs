@@ -48,4 +48,9 @@ pub trait Problem: Sync {
     /// Evaluates a point; `Err(reason)` marks an evaluation that failed (e.g. no equilibrium):
     /// the optimiser records it as infeasible and carries on.
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, String>;
+    /// A fingerprint of the problem's definition, stored in checkpoints: a checkpoint is resumed
+    /// only on a problem with the same fingerprint. `None` (the default) skips the check.
+    fn fingerprint(&self) -> Option<String> {
+        None
+    }
 }

@@ -15,6 +15,9 @@ impl Path<'_> {
         let cfg = self.config;
         let mut step = vec![0.0; theta.len() - 1];
         for iteration in 1..=cfg.max_iterations {
+            if self.out_of_time() {
+                return None;
+            }
             self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
             if !self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
                 return None;
@@ -63,6 +66,9 @@ impl Path<'_> {
         let mut step = vec![0.0; n];
         let mut candidate = theta.to_vec();
         for iteration in 1..=400 {
+            if self.out_of_time() {
+                return None;
+            }
             self.mesh.assemble(theta, &self.stiffness, &self.loads, true, &mut self.assembly);
             let energy = self.assembly.energy;
             if !energy.is_finite() {
@@ -131,7 +137,7 @@ impl Path<'_> {
                     break;
                 }
                 t *= 0.5;
-                if t < 1e-10 {
+                if t < 1e-10 || self.out_of_time() {
                     return None;
                 }
             }
