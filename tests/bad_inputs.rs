@@ -186,13 +186,16 @@ fn endless_input_is_cut_at_the_input_limit() {
 
 #[test]
 fn degenerate_and_huge_designs_end_within_the_time_limit() {
-    // A segment of 1e-200 m once looped forever in the stability check; 10,000 elements under a
-    // 500 ms limit must stop near the limit (or finish). Either outcome is fine; a hang is not.
+    // A segment of 1e-200 m once looped forever in the stability check: now refused by name.
+    let doc = with(design(), "/beam/segments/2/length", json!(1e-200));
+    fails(&["simulate"], &doc, "beam.segments[2].length", "at least 1e-12 of the beam's length");
+    // The shortest accepted segment, and 10,000 elements under a 500 ms limit, must finish or
+    // stop near the limit; a hang is not an outcome.
     let cases = [
-        with(design(), "/beam/segments/2/length", json!(1e-200)),
+        with(design(), "/beam/segments/2/length", json!(0.03 * 1e-12)),
         with(design(), "/solver", json!({"elements": 10_000, "time_limit_ms": 500})),
         with(
-            with(design(), "/beam/segments/0/length", json!(1e-200)),
+            with(design(), "/beam/segments/0/length", json!(0.03 * 1e-12)),
             "/solver",
             json!({"time_limit_ms": 500, "preset": "accurate"}),
         ),

@@ -25,6 +25,11 @@ use crate::model::strict::Strict;
 /// Default number of intervals of the output shape (`output.points`).
 pub const DEFAULT_OUTPUT_POINTS: usize = 100;
 
+/// Shortest non-zero segment, relative to the beam's length: below it the element stiffness
+/// EI/h overflows the scale of the others and no factorisation resolves the spectrum (a segment
+/// of 1e-20·L already fails to converge; 1e-16·L still solves).
+pub const MIN_SEGMENT_FRACTION: f64 = 1e-12;
+
 /// A validated simulation document, ready to solve.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Simulation {
@@ -350,6 +355,20 @@ impl BeamDocument {
                 "beam.segments",
                 format!("total length must be > 0 (got {})", fmt_number(total)),
             ));
+        }
+        for (i, segment) in beam.segments.iter().enumerate() {
+            if segment.length > 0.0 && segment.length < MIN_SEGMENT_FRACTION * total {
+                return Err(InputError::new(
+                    format!("beam.segments[{i}].length"),
+                    format!(
+                        "must be 0 (an absent segment) or at least {} of the beam's length {} m \
+                         (got {}): a shorter segment is below what double precision resolves",
+                        fmt_number(MIN_SEGMENT_FRACTION),
+                        fmt_number(total),
+                        fmt_number(segment.length)
+                    ),
+                ));
+            }
         }
         Ok(beam)
     }
@@ -907,6 +926,11 @@ mod tests {
             &with("/beam/segments/0/layers", json!([])),
             "beam.segments[0].layers",
             "at least one",
+        );
+        fails(
+            &with("/beam/segments/2/length", json!(1e-200)),
+            "beam.segments[2].length",
+            "must be 0 (an absent segment) or at least 1e-12 of the beam's length",
         );
         // A zero-length segment is allowed.
         let sim = Simulation::from_json(&with("/beam/segments/0/length", json!(0.0))).expect("ok");

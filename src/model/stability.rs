@@ -111,4 +111,24 @@ mod tests {
             assert!((vk - e).abs() < 1e-6);
         }
     }
+
+    #[test]
+    fn unresolvable_spectra_give_nan_in_bounded_time() {
+        // Entries near overflow (a 1e-200 m element) and non-finite entries once made the
+        // nudging loops spin forever.
+        for big in [1e300, f64::MAX, f64::INFINITY, f64::NAN] {
+            let mut a = SymmetricBanded::zeros(4, 1);
+            for i in 0..4 {
+                a.add(i, i, if i == 1 { big } else { 1.0 });
+                if i > 0 {
+                    a.add(i, i - 1, -0.5 * big.min(1e300));
+                }
+            }
+            let lambda = lowest_eigenvalue(&a);
+            let (pair, v) = lowest_eigenpair(&a);
+            assert!(lambda.is_nan() || lambda.is_finite(), "{lambda}");
+            assert_eq!(v.len(), 4);
+            assert!(pair.is_nan() || pair.is_finite());
+        }
+    }
 }
