@@ -131,9 +131,10 @@ fn case_study_is_stable_and_converges_under_refinement() {
     let (a, b) = (fine.tip(), coarse.tip());
     assert!(((a.x - b.x).powi(2) + (a.z - b.z).powi(2)).sqrt() < 1e-6 * 0.03);
     assert!(fine.diagnostics.stable && fine.events.is_empty());
-    // The patches turn to about ±77° (model.md): check the first patch's mid-span angle.
+    // The patches turn to about ±77°: the first patch's mid-span angle, 77.9° by finite
+    // differences of the accurate preset's shape of examples/m-shape-design.json (same design).
     let angles = fine.angles_at(&[0.0075 * 0.75]);
-    assert!(angles[0].to_degrees().abs() > 60.0, "{}", angles[0].to_degrees());
+    assert!((angles[0].to_degrees().abs() - 77.9).abs() < 1.0, "{}", angles[0].to_degrees());
 }
 
 /// Found by the property test: a 10 µm, 1 MPa hinge at the root of a stiff beam under a

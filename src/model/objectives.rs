@@ -595,11 +595,23 @@ mod tests {
         for o in &sim.objectives {
             values.set(o.kind(), o.evaluate(&sim.beam, &sim.scene, &solution));
         }
-        assert_eq!(
-            values.get(ObjectiveKind::Cost),
-            Some(cost(&sim.beam, &CostParameters::default()))
-        );
-        assert_eq!(values.shape, Some(shape_error(&solution, &Target::MShape, 100)));
+        // By hand: four MAE patches of 0.3 T (particle fraction 0.3 of B_r,full = 1 T), 10 mm ×
+        // 3.75 mm × 520 µm, at 8000 $/kg and 5280 kg/m³.
+        let by_hand = 4.0 * 8000.0 * 5280.0 * 0.3 * 0.01 * 0.00375 * 5.2e-4;
+        let got = values.get(ObjectiveKind::Cost).expect("cost");
+        assert!((got - by_hand).abs() < 1e-12 * by_hand, "{got} vs {by_hand}");
+        // The straight beam against the m-shape: x_t = s/2, z_t a triangle wave of slope sin 60°.
+        let mut by_hand = 0.0;
+        for i in 1..=100 {
+            let s = i as f64 * L / 100.0;
+            let phase = s % (L / 2.0);
+            let z = (if phase <= L / 4.0 { phase } else { L / 2.0 - phase }) * 3f64.sqrt() / 2.0;
+            by_hand += ((s / 2.0).powi(2) + z * z) / (L * L);
+        }
+        let got = values.shape.expect("shape");
+        assert!((got - by_hand).abs() < 1e-12 * by_hand, "{got} vs {by_hand}");
+        // No load moves the straight beam: the tip force does no work.
+        assert_eq!(values.work, Some(0.0));
         let json = serde_json::to_value(ObjectiveValues { cost: Some(1.0), ..Default::default() })
             .expect("serialises");
         assert_eq!(json, serde_json::json!({"cost": 1.0}));

@@ -770,5 +770,14 @@ mod tests {
         let exact = p.exact_hypervolume(&[1.1, 1.1]).unwrap();
         let last = *r.hypervolume_history.last().unwrap();
         assert!(last > exact - 0.03 && last < exact, "hypervolume {last}, exact {exact}");
+        // Survival keeps the first front's extremes and thins its crowded middle, so the
+        // hypervolume may dip between generations: by at most 8.6e-4 here (seed 1, measured),
+        // a thousandth of the total.
+        let worst_drop = r
+            .hypervolume_history
+            .windows(2)
+            .map(|w| w[0] - w[1])
+            .fold(0.0f64, f64::max);
+        assert!(worst_drop < 2e-3 * exact, "the hypervolume dropped by {worst_drop}");
     }
 }
