@@ -11,6 +11,8 @@ use beamopt::model::config::{Method, SolverConfig};
 use beamopt::model::electrostriction::Electrostriction;
 use beamopt::model::scene::{MagneticField, Scene};
 use beamopt::model::solve::{solve, Solution};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
 use proptest::prelude::*;
 
 #[derive(Debug, Clone)]
@@ -189,7 +191,8 @@ fn moment_balance_error(design: &Design, solution: &Solution) -> f64 {
     worst / (scale + ei_max / beam.length() * 1e-3)
 }
 
-fn check(design: &Design) -> Result<(), TestCaseError> {
+/// Checks one design; `Ok(true)` when it solved, `Ok(false)` for a well-formed typed error.
+fn check(design: &Design) -> Result<bool, TestCaseError> {
     let config = SolverConfig {
         method: Method::FemP3,
         elements: 96,
@@ -209,13 +212,23 @@ fn check(design: &Design) -> Result<(), TestCaseError> {
             );
             let error = moment_balance_error(design, &solution);
             prop_assert!(error < 2e-3, "moment balance off by {error:e} of the moment scale");
+            Ok(true)
         }
         Err(error) => {
             prop_assert!((0.0..=1.0).contains(&error.fraction) && !error.reason.is_empty());
+            Ok(false)
         }
     }
-    Ok(())
 }
+
+/// Cases run and cases solved by the property test, for its success rate.
+static CASES: AtomicUsize = AtomicUsize::new(0);
+static SOLVED: AtomicUsize = AtomicUsize::new(0);
+
+/// Smallest share of random designs that must solve: a typed error is an acceptable answer for
+/// a hard design, not for most of them. The fixed-seed run solved all of its 96 when this was
+/// written; fewer than nine in ten would be a regression of the solver.
+const MIN_SUCCESS_RATE: f64 = 0.9;
 
 /// CI runs a fixed seed so that it is reproducible; `BEAMOPT_PROPERTY_SEED=random` (or a number)
 /// explores new cases, `BEAMOPT_PROPERTY_CASES` sets how many (6,000 random cases passed when
@@ -240,7 +253,13 @@ proptest! {
     #![proptest_config(property_config())]
     #[test]
     fn random_designs_give_stable_equilibria_or_typed_errors(design in design_strategy()) {
-        check(&design)?;
+        let solved = check(&design)?;
+        let cases = CASES.fetch_add(1, Ordering::SeqCst) + 1;
+        let solved = SOLVED.fetch_add(usize::from(solved), Ordering::SeqCst) + usize::from(solved);
+        if cases == property_config().cases as usize {
+            let rate = solved as f64 / cases as f64;
+            prop_assert!(rate >= MIN_SUCCESS_RATE, "only {solved} of {cases} random designs solved");
+        }
     }
 }
 

@@ -34,6 +34,7 @@ pub fn sweep_front(result: &SweepResult, color_by: Option<&str>) -> Result<Strin
         .map(|(v, label)| Series {
             label: format!("{}={label}", axis.name),
             color: PALETTE[v % PALETTE.len()].to_string(),
+            ring: false,
             points: result
                 .designs
                 .iter()
@@ -45,7 +46,23 @@ pub fn sweep_front(result: &SweepResult, color_by: Option<&str>) -> Result<Strin
                 })
                 .collect(),
         })
-        .collect();
+        .collect::<Vec<Series>>();
+    // The non-dominated designs again, ringed in black around their coloured dots.
+    let mut series = series;
+    series.push(Series {
+        label: "non-dominated".into(),
+        color: "black".into(),
+        ring: true,
+        points: result
+            .designs
+            .iter()
+            .filter(|d| d.non_dominated)
+            .filter_map(|d| {
+                let values = d.objective_values.as_ref()?;
+                Some(([values[x], values[y]], format!("{} (non-dominated)", d.label)))
+            })
+            .collect(),
+    });
     let panel =
         Panel { x_label: objective_label(&kinds[x]), y_label: objective_label(&kinds[y]), series };
     Ok(scatter::render(
@@ -65,6 +82,7 @@ pub fn front_projections(kinds: &[String], points: &[(Vec<f64>, String)], title:
                 series: vec![Series {
                     label: "front".into(),
                     color: PALETTE[0].into(),
+                    ring: false,
                     points: points.iter().map(|(v, tip)| ([v[i], v[j]], tip.clone())).collect(),
                 }],
             });
@@ -78,6 +96,7 @@ pub fn front_projections(kinds: &[String], points: &[(Vec<f64>, String)], title:
             series: vec![Series {
                 label: "front".into(),
                 color: PALETTE[0].into(),
+                ring: false,
                 points: points
                     .iter()
                     .enumerate()

@@ -478,6 +478,9 @@ mod tests {
             result.designs.iter().filter(|d| d.non_dominated).map(|d| d.label.as_str()).collect();
         // (a=0,b=0): shape 1, cost 0; (a=1,b=0): shape 0, cost 1. Everything else is dominated.
         assert_eq!(front, ["a=0 b=zero", "a=1 b=zero"]);
+        // The figure rings exactly those two (plus the legend's ring).
+        let svg = crate::design::figures::sweep_front(&result, None).unwrap();
+        assert_eq!(svg.matches(r#"fill="none" stroke="black""#).count(), 2 + 1);
         assert_eq!(result.designs[2].failure.as_deref(), Some("no equilibrium"));
         assert!(!result.designs[2].non_dominated);
         let json = serde_json::to_value(&result).unwrap();

@@ -28,8 +28,9 @@ pub fn render(pictures: &[BeamPicture], title: &str) -> String {
     let rows = pictures.len().div_ceil(PER_ROW).max(1);
     let columns = pictures.len().clamp(1, PER_ROW);
     let width = columns as f64 * CELL_W;
-    let mut svg = Svg::new(width, rows as f64 * CELL_H + 30.0);
+    let mut svg = Svg::new(width.max(LEGEND_MIN_W), rows as f64 * CELL_H + 30.0 + LEGEND_H);
     svg.text([width / 2.0, 20.0], title, 15.0, "middle", 0.0);
+    draw_legend(&mut svg, rows as f64 * CELL_H + 30.0);
     let length = pictures.iter().map(|p| beam_length(p.document)).fold(0.0, f64::max);
     if length <= 0.0 {
         return svg.finish();
@@ -59,10 +60,82 @@ pub fn render(pictures: &[BeamPicture], title: &str) -> String {
         let middle = [(bounds[0] + bounds[1]) / 2.0, (bounds[2] + bounds[3]) / 2.0];
         let origin = [centre[0] - middle[0] * scale, centre[1] + middle[1] * scale];
         draw_picture(&mut svg, picture, origin, scale, length);
+        draw_axes(&mut svg, [col as f64 * CELL_W, top], origin, scale, length);
         svg.text([centre[0], top + 16.0], &picture.title, 13.0, "middle", 0.0);
         svg.text([centre[0], top + CELL_H - 10.0], &picture.caption, 11.0, "middle", 0.0);
     }
     svg.finish()
+}
+
+/// Height of the legend strip under the cells, and the smallest width that holds it.
+const LEGEND_H: f64 = 54.0;
+const LEGEND_MIN_W: f64 = 560.0;
+
+/// The clamp's axes in a cell: x and z through the clamp, with a scale bar of a round length in
+/// mm (about a quarter of the beam), so that shapes read in real units.
+fn draw_axes(svg: &mut Svg, cell: [f64; 2], origin: [f64; 2], scale: f64, length: f64) {
+    let (left, right) = (cell[0] + 12.0, cell[0] + CELL_W - 12.0);
+    let (top, bottom) = (cell[1] + 26.0, cell[1] + CELL_H - 34.0);
+    if (left..right).contains(&origin[0]) {
+        svg.line([origin[0], top], [origin[0], bottom], "#ddd", 0.8);
+    }
+    if (top..bottom).contains(&origin[1]) {
+        svg.line([left, origin[1]], [right, origin[1]], "#ddd", 0.8);
+    }
+    let bar_mm = scale_bar_mm(length * 1e3 / 4.0);
+    let bar = bar_mm * 1e-3 * scale;
+    let y = bottom + 2.0;
+    let x = right - bar - 4.0;
+    svg.line([x, y], [x + bar, y], "black", 1.5);
+    svg.line([x, y - 4.0], [x, y + 4.0], "black", 1.0);
+    svg.line([x + bar, y - 4.0], [x + bar, y + 4.0], "black", 1.0);
+    svg.text([x + bar / 2.0, y - 6.0], &format!("{} mm", short_mm(bar_mm)), 10.0, "middle", 0.0);
+    svg.text([left, y + 4.0], "x →, z ↑ from the clamp", 10.0, "start", 0.0);
+}
+
+/// The largest of 1, 2, 5 × 10ᵏ mm not above `mm`.
+fn scale_bar_mm(mm: f64) -> f64 {
+    if !(mm.is_finite() && mm > 0.0) {
+        return 1.0;
+    }
+    let decade = 10f64.powf(mm.log10().floor());
+    [5.0, 2.0, 1.0].into_iter().map(|m| m * decade).find(|&v| v <= mm).unwrap_or(decade)
+}
+
+fn short_mm(mm: f64) -> String {
+    if mm >= 1.0 {
+        format!("{mm:.0}")
+    } else {
+        format!("{mm}")
+    }
+}
+
+/// What the colours mean, and that thickness is not to scale.
+fn draw_legend(svg: &mut Svg, top: f64) {
+    let y = top + 16.0;
+    let mut x = 16.0;
+    let entries = [
+        ("rgb(60,110,200)".to_string(), "passive layer".to_string()),
+        ("rgb(60,170,60)".to_string(), "electro-active layer".to_string()),
+        (shade([200, 20, 20], 0.15), "magnetised, weak remanence".to_string()),
+        (
+            shade([200, 20, 20], 1.0),
+            format!("magnetised, remanence ≥ {FULL_RED_REMANENCE} T"),
+        ),
+    ];
+    for (color, label) in entries {
+        svg.line([x, y], [x + 22.0, y], &color, 6.0);
+        svg.text([x + 28.0, y + 4.0], &label, 11.0, "start", 0.0);
+        x += 36.0 + 6.5 * label.chars().count() as f64;
+    }
+    svg.polyline(&[[16.0, y + 22.0], [38.0, y + 22.0]], "black", 1.5, "5 3");
+    svg.text(
+        [44.0, y + 26.0],
+        "target. Layer thicknesses are exaggerated (not to scale); lengths are to scale.",
+        11.0,
+        "start",
+        0.0,
+    );
 }
 
 fn beam_length(document: &Value) -> f64 {
@@ -225,10 +298,22 @@ mod tests {
             shape: &shape,
         };
         let out = render(&[picture], "shapes");
-        assert_eq!(out.matches("<polyline").count(), 4 + 1);
+        // Four layer bands, the target, and the target's sample in the legend.
+        assert_eq!(out.matches("<polyline").count(), 4 + 1 + 1);
         assert!(out.contains("rgb(60,170,60)") && out.contains("rgb(60,110,200)"));
+        // A 30 mm beam gets a 5 mm scale bar (the round length below a quarter of it).
+        assert!(out.contains(">5 mm</text>"), "{out}");
+        assert!(out.contains("electro-active layer") && out.contains("not to scale"));
         assert!(out.contains("rgb(200,20,20)"), "a 0.6 T patch is full red");
         assert!(out.contains("stroke-dasharray"));
+    }
+
+    #[test]
+    fn scale_bars_are_round_lengths() {
+        assert_eq!(scale_bar_mm(7.5), 5.0);
+        assert_eq!(scale_bar_mm(2.0), 2.0);
+        assert_eq!(scale_bar_mm(0.3), 0.2);
+        assert_eq!(scale_bar_mm(19.0), 10.0);
     }
 
     #[test]

@@ -8,6 +8,8 @@ use super::writer::Svg;
 pub struct Series {
     pub label: String,
     pub color: String,
+    /// Drawn as rings around the points (to mark points of other series) instead of dots.
+    pub ring: bool,
     /// Each point with a tooltip.
     pub points: Vec<([f64; 2], String)>,
 }
@@ -39,7 +41,11 @@ pub fn render(panels: &[Panel], title: &str) -> String {
         let x = panels.len() as f64 * PANEL_W + 10.0;
         for (k, series) in panels[0].series.iter().enumerate() {
             let y = MARGIN_T + 20.0 + 20.0 * k as f64;
-            svg.circle([x + 6.0, y - 4.0], 5.0, &series.color, "");
+            if series.ring {
+                svg.ring([x + 6.0, y - 4.0], 5.0, &series.color, "");
+            } else {
+                svg.circle([x + 6.0, y - 4.0], 5.0, &series.color, "");
+            }
             svg.text([x + 16.0, y], &series.label, 12.0, "start", 0.0);
         }
     }
@@ -73,7 +79,12 @@ fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
     for series in &panel.series {
         for (point, tip) in &series.points {
             if point[0].is_finite() && point[1].is_finite() {
-                svg.circle([x_axis.map(point[0]), y_axis.map(point[1])], 3.5, &series.color, tip);
+                let at = [x_axis.map(point[0]), y_axis.map(point[1])];
+                if series.ring {
+                    svg.ring(at, 6.0, &series.color, tip);
+                } else {
+                    svg.circle(at, 3.5, &series.color, tip);
+                }
             }
         }
     }
@@ -178,6 +189,7 @@ mod tests {
         let series = |label: &str, color: &str| Series {
             label: label.into(),
             color: color.into(),
+            ring: false,
             points: vec![([1.0, 2.0], "a".into()), ([f64::NAN, 1.0], "skipped".into())],
         };
         let panel = Panel {

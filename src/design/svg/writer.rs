@@ -59,6 +59,22 @@ impl Svg {
         }
     }
 
+    /// A hollow circle: a ring of colour `stroke` around `centre`.
+    pub fn ring(&mut self, centre: [f64; 2], radius: f64, stroke: &str, title: &str) {
+        let _ = write!(
+            self.body,
+            r#"<circle cx="{}" cy="{}" r="{}" fill="none" stroke="{stroke}" stroke-width="1.5""#,
+            n(centre[0]),
+            n(centre[1]),
+            n(radius)
+        );
+        if title.is_empty() {
+            self.body.push_str("/>\n");
+        } else {
+            let _ = writeln!(self.body, "><title>{}</title></circle>", escape(title));
+        }
+    }
+
     pub fn rect(&mut self, corner: [f64; 2], size: [f64; 2], fill: &str, stroke: &str) {
         let _ = writeln!(
             self.body,
