@@ -71,7 +71,11 @@ fn counts_over_their_limits_name_the_field_and_the_limit() {
         "output.points",
         "at most 10000 (got 20000)",
     );
-    let doc = with(design(), "/objectives", json!([{"kind": "shape", "target": "m-shape", "points": HUGE}]));
+    let doc = with(
+        design(),
+        "/objectives",
+        json!([{"kind": "shape", "target": "m-shape", "points": HUGE}]),
+    );
     fails(&sim, &doc, "objectives[0].points", "at most 10000");
     fails(
         &sim,
@@ -99,7 +103,8 @@ fn an_array_where_an_object_belongs_is_refused() {
     let doc = with(design(), "/solver", json!(["fast"]));
     fails(&["simulate"], &doc, "solver", "must be an object");
     let mut problem = small_problem();
-    problem["variables"][0] = json!(["M2", "/beam/segments/1/layers/2/magnetization/remanence", 0, 1]);
+    problem["variables"][0] =
+        json!(["M2", "/beam/segments/1/layers/2/magnetization/remanence", 0, 1]);
     fails(&["optimize"], &problem, "variables[0]", "must be an object");
 }
 
@@ -119,11 +124,21 @@ fn a_remanence_above_the_pure_particle_phase_is_refused() {
 fn variable_bounds_are_checked_at_the_bounds_themselves() {
     let mut problem = small_problem();
     problem["variables"][0]["min"] = json!(-1.0);
-    fails(&["optimize"], &problem, "variables[0] (/beam/segments/1/layers/2/magnetization/remanence)", "(got -1)");
+    fails(
+        &["optimize"],
+        &problem,
+        "variables[0] (/beam/segments/1/layers/2/magnetization/remanence)",
+        "(got -1)",
+    );
     let mut problem = small_problem();
     problem["variables"][0]["max"] = json!(1.5);
     problem["objectives"][1] = json!({"kind": "cost", "remanence_full": 1.0});
-    fails(&["optimize"], &problem, "variables[0] (/beam/segments/1/layers/2/magnetization/remanence)", "(got 1.5)");
+    fails(
+        &["optimize"],
+        &problem,
+        "variables[0] (/beam/segments/1/layers/2/magnetization/remanence)",
+        "(got 1.5)",
+    );
     let mut problem = small_problem();
     problem["variables"][0]["min"] = json!(-1e308);
     problem["variables"][0]["max"] = json!(1e308);
@@ -180,7 +195,10 @@ fn endless_input_is_cut_at_the_input_limit() {
         .expect("runs");
     let err = stderr(&output);
     assert!(!output.status.success());
-    assert!(err.contains("/dev/zero: the document is larger than the input limit of 4194304 bytes"), "{err}");
+    assert!(
+        err.contains("/dev/zero: the document is larger than the input limit of 4194304 bytes"),
+        "{err}"
+    );
     assert!(started.elapsed() < Duration::from_secs(30), "{:?}", started.elapsed());
 }
 
@@ -308,7 +326,8 @@ fn ctrl_c_stops_at_a_generation_and_keeps_the_work() {
     assert_eq!(result["stopped_by"], json!("callback"));
     let generations = result["generations"].as_u64().unwrap();
     assert!((1..10_000).contains(&generations), "{generations}");
-    let saved: Value = serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();
+    let saved: Value =
+        serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();
     assert_eq!(saved["generation"].as_u64(), Some(generations));
     std::fs::remove_dir_all(&dir).ok();
 }

@@ -26,7 +26,8 @@ fn problem(degree: usize, seed: u64) -> (Mesh, Vec<f64>, LoadState, Vec<f64>) {
         field: (0..points).map(|_| [0.05 * random(), 0.05 * random()]).collect(),
         tip_moment: 1e-4 * random(),
     };
-    let theta: Vec<f64> = (0..mesh.node_count()).map(|k| 0.2 + 0.1 * k as f64 + 0.8 * random()).collect();
+    let theta: Vec<f64> =
+        (0..mesh.node_count()).map(|k| 0.2 + 0.1 * k as f64 + 0.8 * random()).collect();
     (mesh, stiffness, loads, theta)
 }
 

@@ -159,6 +159,7 @@ fn stop_and_resume_equals_uninterrupted() {
 fn resume_refuses_a_checkpoint_of_another_problem() {
     let first = optimize(&Zdt1::new(30).unwrap(), &config(2), |_| Control::Continue).unwrap();
     let err = resume(&Zdt1::new(10).unwrap(), first.checkpoint, gens(4), |_| Control::Continue)
-        .unwrap_err().to_string();
+        .unwrap_err()
+        .to_string();
     assert!(err.starts_with("checkpoint.population[0]: expected 10 numbers"), "{err}");
 }

@@ -88,7 +88,9 @@ pub fn run(args: Args) -> Result<(), String> {
     }
     outln!(
         "preset `{}` ({} elements, tolerance {:e}), one thread",
-        args.preset, config.elements, config.tolerance
+        args.preset,
+        config.elements,
+        config.tolerance
     );
     outln!();
     outln!("| scene | method | Newton iterations | increments | median µs | p10–p90 µs | tip error / L |");

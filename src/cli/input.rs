@@ -20,10 +20,7 @@ pub fn read_limited(path: &str, limit: usize) -> Result<String, String> {
         Box::new(std::fs::File::open(path).map_err(|e| format!("{path}: {e}"))?)
     };
     let mut bytes = Vec::new();
-    source
-        .take(limit as u64 + 1)
-        .read_to_end(&mut bytes)
-        .map_err(|e| format!("{name}: {e}"))?;
+    source.take(limit as u64 + 1).read_to_end(&mut bytes).map_err(|e| format!("{name}: {e}"))?;
     if bytes.len() > limit {
         return Err(format!(
             "{name}: the document is larger than the input limit of {limit} bytes"

@@ -71,7 +71,9 @@ pub fn run(args: Args) -> Result<(), String> {
 fn print_summary(result: &SweepResult, out: Option<&Path>) {
     outln!(
         "{} designs in {:.2} s, {} failed; non-dominated:",
-        result.evaluated, result.elapsed_seconds, result.failed
+        result.evaluated,
+        result.elapsed_seconds,
+        result.failed
     );
     for design in result.designs.iter().filter(|d| d.non_dominated) {
         let values = design.objective_values.as_deref().unwrap_or_default();

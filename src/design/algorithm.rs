@@ -17,7 +17,8 @@ pub struct Overrides {
 }
 
 /// The termination settings, allowed at the top of `algorithm` as well as under `termination`.
-pub const TERMINATION_KEYS: [&str; 4] = ["generations", "evaluations", "time_limit_seconds", "stall"];
+pub const TERMINATION_KEYS: [&str; 4] =
+    ["generations", "evaluations", "time_limit_seconds", "stall"];
 
 /// The optimiser configuration (`optim::Nsga2Config` as JSON) for `problem`.
 pub fn config_document(problem: &DesignProblem, overrides: &Overrides) -> Result<Value, String> {

@@ -70,8 +70,12 @@ impl Error {
     /// The same error about `prefix` + its field (`base.` + `beam.width`).
     pub fn within(self, prefix: &str) -> Self {
         match self {
-            Self::Input { field, message } => Self::Input { field: prefix_field(prefix, &field), message },
-            Self::Limit { field, message } => Self::Limit { field: prefix_field(prefix, &field), message },
+            Self::Input { field, message } => {
+                Self::Input { field: prefix_field(prefix, &field), message }
+            }
+            Self::Limit { field, message } => {
+                Self::Limit { field: prefix_field(prefix, &field), message }
+            }
             internal => internal,
         }
     }

@@ -6,10 +6,10 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
-use super::pointer::dotted_path;
 use super::algorithm::TERMINATION_KEYS;
 use super::error::Error;
+use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
+use super::pointer::dotted_path;
 use super::simulation::{
     simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator,
     Validator,

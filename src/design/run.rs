@@ -7,8 +7,8 @@ use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
 use super::algorithm::{config_document, Overrides};
-use super::problem::DesignProblem;
 use super::error::Error;
+use super::problem::DesignProblem;
 use super::simulation::Tip;
 use crate::limits::Limits;
 use crate::model::strict::Strict;

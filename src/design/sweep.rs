@@ -6,9 +6,9 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
+use super::error::Error;
 use super::objectives::ObjectiveList;
 use super::pointer::{dotted_path, resolve_number, write_number};
-use super::error::Error;
 use super::simulation::{
     simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator, Tip,
     Validator,
@@ -141,7 +141,8 @@ impl Sweep {
             ObjectiveList::parse(&doc.objectives, "objectives").map_err(Error::from_text)?;
         let mut axes: Vec<Axis> = Vec::with_capacity(doc.axes.len());
         for (i, axis) in doc.axes.iter().enumerate() {
-            let axis = parse_axis(axis, &doc.base, &format!("axes[{i}]")).map_err(Error::from_text)?;
+            let axis =
+                parse_axis(axis, &doc.base, &format!("axes[{i}]")).map_err(Error::from_text)?;
             if axes.iter().any(|a| a.name == axis.name) {
                 return Err(Error::input(
                     format!("axes[{i}].name"),
@@ -160,7 +161,10 @@ impl Sweep {
         if size > limits.sweep_designs {
             return Err(Error::limit(
                 "axes",
-                format!("at most {} designs (got {size}, the product of the axes' value counts)", limits.sweep_designs),
+                format!(
+                    "at most {} designs (got {size}, the product of the axes' value counts)",
+                    limits.sweep_designs
+                ),
             ));
         }
         let sweep = Self { base: doc.base, axes, objectives, simulator };
@@ -170,7 +174,8 @@ impl Sweep {
             for k in 1..axis.values.len() {
                 let mut index = first.clone();
                 index[i] = k;
-                let at = format!(" (at axes[{i}].values[{k}], the other axes at their first value)");
+                let at =
+                    format!(" (at axes[{i}].values[{k}], the other axes at their first value)");
                 sweep.check_design(&index, &at, validator, limits)?;
             }
         }

@@ -13,10 +13,10 @@ use std::collections::{BTreeMap, HashMap};
 use serde::de::DeserializeOwned;
 use serde::Deserialize;
 
+use crate::limits::Limits;
 use crate::model::beam::{Beam, Layer, Magnetization, Segment};
 use crate::model::config::{Method, SolverConfig};
 use crate::model::electrostriction::{Electrostriction, Pchip};
-use crate::limits::Limits;
 use crate::model::error::InputError;
 use crate::model::objectives::{Objective, ObjectiveKind, ObjectiveSpec};
 use crate::model::scene::{Input, MagneticField, Scene, Stage};
@@ -674,10 +674,7 @@ impl OutputDocument {
         let defaults = OutputSpec::default();
         let points = check_at_least_one("output.points", self.points.unwrap_or(defaults.points))?;
         check_at_most("output.points", points, limits.output_points)?;
-        Ok(OutputSpec {
-            points,
-            every_step: self.every_step.unwrap_or(defaults.every_step),
-        })
+        Ok(OutputSpec { points, every_step: self.every_step.unwrap_or(defaults.every_step) })
     }
 }
 

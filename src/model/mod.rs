@@ -23,6 +23,6 @@ pub mod solve;
 pub mod stability;
 pub mod strict;
 
-pub use error::{Error, InputError, SolveError};
 pub use crate::limits::Limits;
+pub use error::{Error, InputError, SolveError};
 pub use simulate::{simulate, simulate_json, simulate_json_with, simulate_with, SimulationResult};

@@ -17,8 +17,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::checkpoint::CHECKPOINT_VERSION;
-use super::error::Error;
 pub use super::checkpoint::{Checkpoint, Failure};
+use super::error::Error;
 use super::hypervolume::hypervolume_of;
 use super::operators::{polynomial_mutation, sbx, Layout, MUTATED_CHILDREN};
 use super::problem::{Evaluation, Problem};
@@ -773,11 +773,8 @@ mod tests {
         // Survival keeps the first front's extremes and thins its crowded middle, so the
         // hypervolume may dip between generations: by at most 8.6e-4 here (seed 1, measured),
         // a thousandth of the total.
-        let worst_drop = r
-            .hypervolume_history
-            .windows(2)
-            .map(|w| w[0] - w[1])
-            .fold(0.0f64, f64::max);
+        let worst_drop =
+            r.hypervolume_history.windows(2).map(|w| w[0] - w[1]).fold(0.0f64, f64::max);
         assert!(worst_drop < 2e-3 * exact, "the hypervolume dropped by {worst_drop}");
     }
 }

@@ -118,10 +118,7 @@ fn draw_legend(svg: &mut Svg, top: f64) {
         ("rgb(60,110,200)".to_string(), "passive layer".to_string()),
         ("rgb(60,170,60)".to_string(), "electro-active layer".to_string()),
         (shade([200, 20, 20], 0.15), "magnetised, weak remanence".to_string()),
-        (
-            shade([200, 20, 20], 1.0),
-            format!("magnetised, remanence ≥ {FULL_RED_REMANENCE} T"),
-        ),
+        (shade([200, 20, 20], 1.0), format!("magnetised, remanence ≥ {FULL_RED_REMANENCE} T")),
     ];
     for (color, label) in entries {
         svg.line([x, y], [x + 22.0, y], &color, 6.0);
