@@ -111,13 +111,14 @@ fn electro_active_bilayer_curls_through_more_than_two_pi_without_wrapping() {
     };
     let mut scene = scene();
     scene.electric_field = 5e7;
-    // A small tip force makes it a Newton problem rather than a closed form.
-    scene.tip_force = [0.0, 1e-7];
+    // A tiny tip force makes it a Newton problem rather than a closed form; it bends the tip by
+    // about F L² / EI ≈ 4e-6 rad, and cubic elements hold the constant curvature exactly.
+    scene.tip_force = [0.0, 1e-12];
     let solution = solve(&beam, &scene, &config(Method::FemP3, 64)).unwrap();
     let kappa = beam.segments[0].section(beam.width).eigen_curvature(5e7);
     assert!(kappa * 0.2 > 2.0 * PI);
     let angle = solution.tip().angle_deg.to_radians();
-    assert!((angle - kappa * 0.2).abs() < 1e-2 * kappa * 0.2, "{angle} vs {}", kappa * 0.2);
+    assert!((angle - kappa * 0.2).abs() < 1e-5 * kappa * 0.2, "{angle} vs {}", kappa * 0.2);
     assert!(solution.diagnostics.stable);
 }
 
@@ -130,9 +131,10 @@ fn case_study_is_stable_and_converges_under_refinement() {
     let (a, b) = (fine.tip(), coarse.tip());
     assert!(((a.x - b.x).powi(2) + (a.z - b.z).powi(2)).sqrt() < 1e-6 * 0.03);
     assert!(fine.diagnostics.stable && fine.events.is_empty());
-    // The patches turn to about ±77° (model.md): check the first patch's mid-span angle.
+    // The patches turn to about ±77°: the first patch's mid-span angle, 77.9° by finite
+    // differences of the accurate preset's shape of examples/m-shape-design.json (same design).
     let angles = fine.angles_at(&[0.0075 * 0.75]);
-    assert!(angles[0].to_degrees().abs() > 60.0, "{}", angles[0].to_degrees());
+    assert!((angles[0].to_degrees().abs() - 77.9).abs() < 1.0, "{}", angles[0].to_degrees());
 }
 
 /// Found by the property test: a 10 µm, 1 MPa hinge at the root of a stiff beam under a

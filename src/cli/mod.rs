@@ -9,6 +9,7 @@ mod bench;
 mod bench_solver;
 mod input;
 mod optimize;
+mod output;
 mod serve;
 mod simulate;
 mod study;

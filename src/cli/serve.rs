@@ -11,6 +11,7 @@ use beamopt::http::{self, AppState, ServiceLimits, Tokens};
 use beamopt::jobs::submit::JobLimits;
 use beamopt::jobs::worker::default_name;
 use beamopt::jobs::{Worker, WorkerConfig};
+use beamopt::limits::Limits;
 use beamopt::store::{self, Store};
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
@@ -171,9 +172,9 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
         .map_err(|e| format!("--bind {}: {e}", args.bind))?;
     let limits = ServiceLimits {
         jobs: JobLimits {
+            documents: Limits { input_bytes: args.max_body_bytes, ..Limits::default() },
             queued_per_tenant: args.max_queued_per_tenant,
             max_attempts: args.worker.max_attempts,
-            ..JobLimits::default()
         },
         body_bytes: args.max_body_bytes,
         simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),

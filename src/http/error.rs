@@ -137,6 +137,7 @@ impl From<Refusal> for ApiError {
         match refusal {
             Refusal::Invalid { field, message } => Self::invalid(field, message),
             Refusal::Store(d) => Self::Unavailable(d),
+            Refusal::Internal(d) => Self::Internal(d),
         }
     }
 }

@@ -59,9 +59,12 @@ async fn simulate(
     } else if document.is_object() && document.get("solver").is_none() {
         document["solver"] = json!({"time_limit_ms": limit_ms});
     }
-    let result = on_rayon(None, move || model::simulate_json(&document).map(serde_json::to_value))
-        .await
-        .map_err(ApiError::Internal)?;
+    let limits = state.limits.jobs.documents;
+    let result = on_rayon(None, move || {
+        model::simulate_json_with(&document, &limits).map(serde_json::to_value)
+    })
+    .await
+    .map_err(ApiError::Internal)?;
     match result {
         Ok(Ok(value)) => Ok(Json(value)),
         Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),
