@@ -80,9 +80,10 @@ fn a_two_by_two_sweep_reports_every_design_and_marks_the_front() {
     let shapes = std::fs::read_to_string(out_dir.join("shapes.svg")).unwrap();
     assert_eq!(
         shapes.matches("stroke-dasharray").count(),
-        3,
-        "three best designs, each with its target"
+        3 + 1,
+        "three best designs, each with its target, and the legend's sample of a target"
     );
+    assert!(shapes.contains(" mm</text>") && shapes.contains("not to scale"));
     std::fs::remove_dir_all(out_dir).ok();
 }
 
