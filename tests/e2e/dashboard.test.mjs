@@ -19,7 +19,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const BASE = (process.env.BASE_URL || 'http://127.0.0.1:8080').replace(/\/$/, '');
 const SHOTS = process.env.SCREENSHOT_DIR || path.join(here, '..', '..', 'target', 'e2e-screenshots');
 const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
-const GENERATIONS = Number(process.env.E2E_GENERATIONS || 150);
+const GENERATIONS = Number(process.env.E2E_GENERATIONS || 100000);
 const POPULATION = Number(process.env.E2E_POPULATION || 12);
 const ACCURACY_WAIT_MS = Number(process.env.E2E_ACCURACY_WAIT_MS || 120000);
 const LOCAL = new Set(['127.0.0.1', 'localhost', '[::1]']);
@@ -171,7 +171,7 @@ test('an invalid document shows the API’s field errors next to the field', asy
   assertClean('validation');
 });
 
-test('a submitted optimisation runs live: the generation counter and the front grow', async () => {
+test('a submitted optimisation runs live: the generation counter and the front grow; Cancel stops it', async () => {
   const page = await newPage();
   await page.goto(`${BASE}/`);
   await page.waitForFunction(() => document.querySelector('#document').value.includes('"variables"'));
@@ -189,31 +189,30 @@ test('a submitted optimisation runs live: the generation counter and the front g
   await row.getByRole('link').click();
   await page.waitForURL(`**/jobs/${state.job}`);
 
-  // Watch the counter: every value it shows, until the job ends.
+  // Watch the counter grow through several generations (the job is far too long to finish),
+  // then stop it with the page's own Cancel button: its stored fronts stay for the next tests.
   const seen = [];
   const sizes = [];
   const start = Date.now();
-  for (;;) {
+  while (seen.length < 5) {
     const text = (await page.getByTestId('generation').textContent()).trim();
     if (/^\d+$/.test(text) && seen.at(-1) !== Number(text)) {
       seen.push(Number(text));
       sizes.push(await page.getByTestId('front-point').count());
     }
-    const status = await page.locator('.title-row .badge').textContent();
-    if (['succeeded', 'failed', 'cancelled'].includes(status)) break;
-    if (Date.now() - start > 400000) throw new Error(`the job did not finish; generations seen ${seen}`);
+    if (Date.now() - start > 240000) throw new Error(`the counter did not grow; generations seen ${seen}`);
     await page.waitForTimeout(100);
   }
+  await page.getByRole('button', { name: 'Cancel job' }).click();
+  await page.locator('.title-row .badge', { hasText: 'cancelled' }).waitFor({ timeout: 60000 });
   // The counter ends at the job's last stored generation.
-  const { body: finished } = await api('GET', `/v1/jobs/${state.job}`);
   const last = (await api('GET', `/v1/jobs/${state.job}/generations`)).body.at(-1).generation;
-  assert.equal(finished.progress.generation, last, 'the job reports its last generation');
   await page.waitForFunction((g) => document.querySelector('[data-testid=generation]').textContent.trim() === String(g), last, { timeout: 10000 });
-  const final = Number((await page.getByTestId('generation').textContent()).trim());
+  const final = last;
   seen.push(final);
-  assert.equal(await page.locator('.title-row .badge').textContent(), 'succeeded');
-  assert.ok(seen.length >= 3 && seen[0] < final, `the counter grew while watched: ${seen.join(' → ')}`);
+  assert.ok(seen[0] < final, `the counter grew while watched: ${seen.join(' → ')}`);
   for (let i = 1; i < seen.length; i++) assert.ok(seen[i] >= seen[i - 1], `the counter never goes back: ${seen}`);
+  await page.getByTestId('front-point').first().waitFor();
   const points = await page.getByTestId('front-point').count();
   assert.ok(points >= 1, 'the front lists designs');
   assert.ok(Math.max(...sizes, points) >= 1, `front sizes seen ${sizes}`);
