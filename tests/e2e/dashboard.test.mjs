@@ -223,6 +223,8 @@ test('a submitted optimisation runs live: the generation counter and the front g
   // The plots: hypervolume has a line, the front its projections (and 3-D when WebGL works).
   const hv = page.getByTestId('hypervolume-chart');
   await hv.locator('.main-svg').first().waitFor();
+  // The chart catches up with the last generation.
+  await page.waitForFunction((g) => document.querySelector('[data-testid=hypervolume-chart]').data?.[0]?.x?.at(-1) === g, final, { timeout: 20000 });
   assert.ok(await hv.locator('.scatterlayer .trace').count() >= 1, 'a hypervolume trace');
   assert.match(await hv.textContent(), /generation/);
   assert.ok(await page.locator('#front-pair-0 .scatterlayer .point').count() >= 1, 'points in the first projection');
