@@ -15,6 +15,7 @@
 pub mod design;
 pub mod http;
 pub mod jobs;
+pub mod limits;
 pub mod model;
 pub mod optim;
 pub mod store;

@@ -8,8 +8,10 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use beamopt::http::{self, AppState, ServiceLimits, Tokens};
+use beamopt::jobs::submit::JobLimits;
 use beamopt::jobs::worker::default_name;
 use beamopt::jobs::{Worker, WorkerConfig};
+use beamopt::limits::Limits;
 use beamopt::store::{self, Store};
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
@@ -168,11 +170,15 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
     let listener = tokio::net::TcpListener::bind(args.bind)
         .await
         .map_err(|e| format!("--bind {}: {e}", args.bind))?;
-    let mut limits = ServiceLimits::default();
-    limits.body_bytes = args.max_body_bytes;
-    limits.simulation_time = Duration::from_millis(args.simulation_time_limit_ms.max(1));
-    limits.jobs.queued_per_tenant = args.max_queued_per_tenant;
-    limits.jobs.max_attempts = args.worker.max_attempts;
+    let limits = ServiceLimits {
+        jobs: JobLimits {
+            documents: Limits { input_bytes: args.max_body_bytes, ..Limits::default() },
+            queued_per_tenant: args.max_queued_per_tenant,
+            max_attempts: args.worker.max_attempts,
+        },
+        body_bytes: args.max_body_bytes,
+        simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
+    };
     let shutdown = CancellationToken::new();
     let wake = Arc::new(Notify::new());
     let state = AppState {

@@ -11,30 +11,24 @@ use uuid::Uuid;
 use super::{on_rayon, Layout};
 use crate::design::accuracy_study::subject_from_document;
 use crate::design::algorithm::Overrides;
+use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::Sweep;
+use crate::limits::Limits;
 use crate::store::{JobKind, JobStatus, NewJob, Store, StoreError};
 
-/// Bounds on what one job may ask for (the service's configurable limits).
+/// Bounds on what jobs may ask for: the documents' limits (population, evaluations, sweep
+/// size, output points, …, checked by the core) and the queue's.
 #[derive(Debug, Clone, PartialEq)]
 pub struct JobLimits {
-    pub population: usize,
-    /// population × generations.
-    pub evaluations: usize,
-    pub sweep_designs: usize,
+    pub documents: Limits,
     pub queued_per_tenant: usize,
     pub max_attempts: u32,
 }
 
 impl Default for JobLimits {
     fn default() -> Self {
-        Self {
-            population: 10_000,
-            evaluations: 100_000_000,
-            sweep_designs: 1_000_000,
-            queued_per_tenant: 1_000,
-            max_attempts: 3,
-        }
+        Self { documents: Limits::default(), queued_per_tenant: 1_000, max_attempts: 3 }
     }
 }
 
@@ -45,6 +39,8 @@ pub enum Refusal {
     Invalid { field: String, message: String },
     /// The store could not be read.
     Store(String),
+    /// A bug: valid-looking input broke something.
+    Internal(String),
 }
 
 impl Refusal {
@@ -56,6 +52,15 @@ impl Refusal {
     pub fn from_core(error: &str) -> Self {
         let (field, message) = split_field(error);
         Self::Invalid { field, message }
+    }
+
+    /// From the design layer's typed error: input and limit errors are the client's (422);
+    /// an internal one is not.
+    pub fn from_design(error: DesignError) -> Self {
+        match error.field() {
+            Some(field) if error.is_input() => Self::invalid(field, error.message()),
+            _ => Self::Internal(error.to_string()),
+        }
     }
 }
 
@@ -144,7 +149,7 @@ pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submissi
     let checked = document.clone();
     on_rayon(None, move || subject_from_document(&checked, "design").map(|_| ()))
         .await
-        .map_err(Refusal::Store)?
+        .map_err(Refusal::Internal)?
         .map_err(|e| Refusal::from_core(&e))?;
     Ok(Submission {
         kind: JobKind::Accuracy,
@@ -156,37 +161,13 @@ pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submissi
 
 async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
     let checked = run_document.clone();
-    let prepared = on_rayon(None, move || PreparedRun::from_json(&checked, &Overrides::default()))
-        .await
-        .map_err(Refusal::Store)?
-        .map_err(|e| Refusal::from_core(&e))?;
+    let prepared = on_rayon(None, move || {
+        PreparedRun::from_json_with(&checked, &Overrides::default(), &limits.documents)
+    })
+    .await
+    .map_err(Refusal::Internal)?
+    .map_err(Refusal::from_design)?;
     let config = &prepared.config;
-    if config.population > limits.population {
-        return Err(Refusal::invalid(
-            "algorithm.population",
-            format!("at most {} (got {})", limits.population, config.population),
-        ));
-    }
-    let evaluations = match (config.termination.generations, config.termination.evaluations) {
-        (Some(g), Some(e)) => (g.saturating_mul(config.population)).min(e),
-        (Some(g), None) => g.saturating_mul(config.population),
-        (None, Some(e)) => e,
-        (None, None) => usize::MAX,
-    };
-    if evaluations > limits.evaluations {
-        return Err(Refusal::invalid(
-            "algorithm.generations",
-            format!(
-                "population × generations must be at most {} (got {})",
-                limits.evaluations,
-                if evaluations == usize::MAX {
-                    "no bound".to_string()
-                } else {
-                    evaluations.to_string()
-                }
-            ),
-        ));
-    }
     let layout = serde_json::to_value(Layout::of(&prepared.problem))
         .map_err(|e| Refusal::Store(e.to_string()))?;
     Ok(Submission {
@@ -205,17 +186,11 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
 
 async fn sweep(document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
     let checked = document.clone();
-    let sweep = on_rayon(None, move || Sweep::from_json(&checked))
+    let sweep = on_rayon(None, move || Sweep::from_json_with(&checked, &limits.documents))
         .await
-        .map_err(Refusal::Store)?
-        .map_err(|e| Refusal::from_core(&e))?;
+        .map_err(Refusal::Internal)?
+        .map_err(Refusal::from_design)?;
     let total = sweep.size();
-    if total > limits.sweep_designs {
-        return Err(Refusal::invalid(
-            "axes",
-            format!("the sweep has {total} designs, at most {} are allowed", limits.sweep_designs),
-        ));
-    }
     Ok(Submission {
         kind: JobKind::Sweep,
         run_document: document,
