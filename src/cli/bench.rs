@@ -15,7 +15,12 @@ pub enum Command {
     Optimizer(OptimizerArgs),
     /// The solver on reference scenes.
     Solver(super::bench_solver::Args),
+    /// One evaluation of a simulation or problem document, as a run pays it.
+    Evaluate(evaluate::Args),
 }
+
+#[path = "bench_evaluate.rs"]
+mod evaluate;
 
 /// Arguments of `beamopt bench optimizer`.
 #[derive(clap::Args)]
@@ -46,6 +51,7 @@ pub fn run(command: Command) -> Result<(), String> {
     match command {
         Command::Optimizer(args) => bench_optimizer(&args),
         Command::Solver(args) => super::bench_solver::run(args),
+        Command::Evaluate(args) => evaluate::run(args),
     }
 }
 
