@@ -39,6 +39,11 @@ impl SymmetricBanded {
         self.b
     }
 
+    /// The lower band, `band[i * (b + 1) + j] = A[i][i − j]`, for assembly in place.
+    pub fn band_mut(&mut self) -> &mut [f64] {
+        &mut self.band
+    }
+
     pub fn clear(&mut self) {
         self.band.iter_mut().for_each(|v| *v = 0.0);
     }
@@ -89,6 +94,50 @@ impl SymmetricBanded {
     /// LDLᵀ of `A − shift·I` into `out` (reused to avoid allocation). Returns false when a pivot
     /// is exactly zero or non-finite (the factorisation does not exist).
     pub fn factor_shifted_into(&self, shift: f64, out: &mut Ldlt) -> bool {
+        // Fixed bandwidths unroll and drop bounds checks; the operation order is the generic one.
+        match self.b {
+            1 => self.factor_fixed::<2>(shift, out),
+            2 => self.factor_fixed::<3>(shift, out),
+            3 => self.factor_fixed::<4>(shift, out),
+            _ => self.factor_generic(shift, out),
+        }
+    }
+
+    /// [`factor_shifted_into`](Self::factor_shifted_into) for half-bandwidth `W − 1`.
+    fn factor_fixed<const W: usize>(&self, shift: f64, out: &mut Ldlt) -> bool {
+        let (n, b) = (self.n, W - 1);
+        debug_assert_eq!(self.b, b);
+        out.n = n;
+        out.b = b;
+        out.lower.resize(n * W, 0.0);
+        out.diagonal.resize(n, 0.0);
+        let band = &self.band[..n * W];
+        let lower = &mut out.lower[..n * W];
+        let diagonal = &mut out.diagonal[..n];
+        for i in 0..n {
+            let a: &[f64; W] = band[i * W..(i + 1) * W].try_into().expect("row");
+            // The b rows above (fewer at the top) and their pivots; row[j] = L[i][i − j].
+            let first = i.saturating_sub(b);
+            let (above, rest) = lower.split_at_mut(i * W);
+            let row: &mut [f64; W] = (&mut rest[..W]).try_into().expect("row");
+            let above = &above[first * W..];
+            let pivots = &diagonal[first..i];
+            let m_count = i - first;
+            // With m_count == b (every row but the first b) the loops have constant trip counts.
+            let d = if m_count == b {
+                factor_row::<W>(a, row, above, pivots, b, shift)
+            } else {
+                factor_row::<W>(a, row, above, pivots, m_count, shift)
+            };
+            if d == 0.0 || !d.is_finite() {
+                return false;
+            }
+            diagonal[i] = d;
+        }
+        true
+    }
+
+    fn factor_generic(&self, shift: f64, out: &mut Ldlt) -> bool {
         let (n, b, w) = (self.n, self.b, self.b + 1);
         out.n = n;
         out.b = b;
@@ -131,6 +180,33 @@ impl SymmetricBanded {
     }
 }
 
+/// Row i of LDLᵀ: L[i][i − c + m] (into `row[c − m]`) for the `c` rows above, whose L rows are
+/// `above` (W apart) and pivots `pivots`; returns the pivot D[i].
+#[inline(always)]
+fn factor_row<const W: usize>(
+    a: &[f64; W],
+    row: &mut [f64; W],
+    above: &[f64],
+    pivots: &[f64],
+    c: usize,
+    shift: f64,
+) -> f64 {
+    for m in 0..c {
+        let mut sum = a[c - m];
+        let upper = &above[m * W..m * W + W];
+        for t in 0..m {
+            sum -= row[c - t] * pivots[t] * upper[m - t];
+        }
+        row[c - m] = sum / pivots[m];
+    }
+    let mut d = a[0] - shift;
+    for t in 0..c {
+        let l = row[c - t];
+        d -= l * l * pivots[t];
+    }
+    d
+}
+
 impl Ldlt {
     pub fn empty() -> Self {
         Self { n: 0, b: 0, lower: Vec::new(), diagonal: Vec::new() }
@@ -148,6 +224,42 @@ impl Ldlt {
 
     /// Solves A x = rhs in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
+        match self.b {
+            1 => self.solve_fixed::<2>(x),
+            2 => self.solve_fixed::<3>(x),
+            3 => self.solve_fixed::<4>(x),
+            _ => self.solve_generic(x),
+        }
+    }
+
+    /// [`solve_in_place`](Self::solve_in_place) for half-bandwidth `W − 1` (same operation order).
+    fn solve_fixed<const W: usize>(&self, x: &mut [f64]) {
+        let (n, b) = (self.n, W - 1);
+        let lower = &self.lower[..n * W];
+        let x = &mut x[..n];
+        for i in 0..n {
+            let first = i.saturating_sub(b);
+            let row: &[f64; W] = lower[i * W..(i + 1) * W].try_into().expect("row");
+            let mut sum = x[i];
+            for k in first..i {
+                sum -= row[i - k] * x[k];
+            }
+            x[i] = sum;
+        }
+        for (xi, d) in x.iter_mut().zip(&self.diagonal) {
+            *xi /= d;
+        }
+        for i in (0..n).rev() {
+            let last = (i + b).min(n - 1);
+            let mut sum = x[i];
+            for k in i + 1..=last {
+                sum -= lower[k * W + (k - i)] * x[k];
+            }
+            x[i] = sum;
+        }
+    }
+
+    fn solve_generic(&self, x: &mut [f64]) {
         let (n, b, w) = (self.n, self.b, self.b + 1);
         for i in 0..n {
             let first = i.saturating_sub(b);

@@ -255,38 +255,75 @@ impl Mesh {
         with_energy: bool,
         out: &mut Assembly,
     ) {
-        let p = self.degree;
-        let np = p + 1;
-        let nq = self.points_per_element();
+        // The kernel is compiled per degree: fixed-size loops unroll and lose their bounds
+        // checks (assembly is about half of an evaluation).
+        match (self.degree, self.points_per_element()) {
+            (1, 2) => self.assemble_fixed::<2, 2>(theta, stiffness, loads, with_energy, out),
+            (2, 3) => self.assemble_fixed::<3, 3>(theta, stiffness, loads, with_energy, out),
+            (3, 4) => self.assemble_fixed::<4, 4>(theta, stiffness, loads, with_energy, out),
+            _ => unreachable!("degree 1–3 with degree + 1 Gauss points"),
+        }
+    }
+
+    /// [`assemble`](Self::assemble) for `NP` = degree + 1 nodes and `NQ` Gauss points per
+    /// element.
+    fn assemble_fixed<const NP: usize, const NQ: usize>(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        with_energy: bool,
+        out: &mut Assembly,
+    ) {
+        let p = NP - 1;
         let basis = &self.basis;
+        let mut values = [[0.0; NP]; NQ];
+        let mut slopes = [[0.0; NP]; NQ];
+        for q in 0..NQ {
+            values[q].copy_from_slice(&basis.values[q * NP..(q + 1) * NP]);
+            slopes[q].copy_from_slice(&basis.slopes[q * NP..(q + 1) * NP]);
+        }
+        let weights: [f64; NQ] = basis.weights[..NQ].try_into().expect("NQ weights");
+        let elements = self.elements.len();
+        assert!(
+            stiffness.len() >= elements
+                && loads.eigen_curvature.len() >= elements
+                && theta.len() == elements * p + 1
+                && out.gradient.len() == elements * p
+                && out.hessian.size() == elements * p
+                && out.hessian.half_bandwidth() == p
+        );
+        let has_field = !loads.field.is_empty();
+        if has_field {
+            assert!(loads.field.len() >= elements * NQ);
+        }
         out.gradient.iter_mut().for_each(|g| *g = 0.0);
         out.hessian.clear();
+        let width = p + 1;
+        let band = out.hessian.band_mut();
         let mut energy = 0.0;
-        let has_field = !loads.field.is_empty();
-        let mut local_g = [0.0; 4];
-        let mut local_h = [[0.0; 4]; 4];
         for (e, el) in self.elements.iter().enumerate() {
             let h = el.length;
             let ei = stiffness[e];
             let k_e = loads.eigen_curvature[e];
             let first = e * p;
-            let th = &theta[first..first + np];
-            local_g[..np].iter_mut().for_each(|v| *v = 0.0);
-            local_h[..np].iter_mut().for_each(|row| row[..np].iter_mut().for_each(|v| *v = 0.0));
-            for q in 0..nq {
-                let nv = &basis.values[q * np..(q + 1) * np];
-                let ns = &basis.slopes[q * np..(q + 1) * np];
-                let w = basis.weights[q] * h;
+            let th: [f64; NP] = theta[first..first + NP].try_into().expect("NP angles");
+            let mut local_g = [0.0; NP];
+            let mut local_h = [[0.0; NP]; NP];
+            for q in 0..NQ {
+                let nv = &values[q];
+                let ns = &slopes[q];
+                let w = weights[q] * h;
                 let mut angle = 0.0;
                 let mut slope = 0.0;
-                for k in 0..np {
+                for k in 0..NP {
                     angle += nv[k] * th[k];
                     slope += ns[k] * th[k];
                 }
                 slope /= h;
                 let moment = ei * (slope - k_e);
                 let (vt, vn) = if has_field {
-                    let v = loads.field[e * nq + q];
+                    let v = loads.field[e * NQ + q];
                     let (sin, cos) = angle.sin_cos();
                     (v[0] * cos + v[1] * sin, -v[0] * sin + v[1] * cos)
                 } else {
@@ -296,25 +333,20 @@ impl Mesh {
                     energy += w * (0.5 * moment * (slope - k_e) - vt);
                 }
                 let stiff = w * ei / (h * h);
-                for k in 0..np {
+                for k in 0..NP {
                     local_g[k] += w * (moment * ns[k] / h - vn * nv[k]);
                     for l in 0..=k {
                         local_h[k][l] += stiff * ns[k] * ns[l] + w * vt * nv[k] * nv[l];
                     }
                 }
             }
-            for k in 0..np {
-                let node = first + k;
-                if node == 0 {
-                    continue;
-                }
-                out.gradient[node - 1] += local_g[k];
-                for l in 0..=k {
-                    let other = first + l;
-                    if other == 0 {
-                        continue;
-                    }
-                    out.hessian.add(node - 1, other - 1, local_h[k][l]);
+            // Free unknown i is node i + 1; the clamp (node 0) only enters the first element.
+            let skip = usize::from(e == 0);
+            for k in skip..NP {
+                let row = first + k - 1;
+                out.gradient[row] += local_g[k];
+                for l in skip..=k {
+                    band[row * width + (k - l)] += local_h[k][l];
                 }
             }
         }
