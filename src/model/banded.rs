@@ -241,8 +241,16 @@ impl Ldlt {
             let first = i.saturating_sub(b);
             let row: &[f64; W] = lower[i * W..(i + 1) * W].try_into().expect("row");
             let mut sum = x[i];
-            for k in first..i {
-                sum -= row[i - k] * x[k];
+            if i >= b {
+                // Constant trip count: unrolled.
+                let before = &x[first..i];
+                for t in 0..b {
+                    sum -= row[b - t] * before[t];
+                }
+            } else {
+                for k in first..i {
+                    sum -= row[i - k] * x[k];
+                }
             }
             x[i] = sum;
         }
@@ -252,8 +260,16 @@ impl Ldlt {
         for i in (0..n).rev() {
             let last = (i + b).min(n - 1);
             let mut sum = x[i];
-            for k in i + 1..=last {
-                sum -= lower[k * W + (k - i)] * x[k];
+            if last == i + b {
+                let after = &x[i + 1..=last];
+                let below = &lower[(i + 1) * W..(i + 1 + b) * W];
+                for t in 0..b {
+                    sum -= below[t * W + t + 1] * after[t];
+                }
+            } else {
+                for k in i + 1..=last {
+                    sum -= lower[k * W + (k - i)] * x[k];
+                }
             }
             x[i] = sum;
         }

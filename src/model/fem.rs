@@ -41,6 +41,9 @@ struct ReferenceBasis {
     points: Vec<f64>,
     /// 1 / Π_{m≠k} (x_k − x_m) of the equispaced nodes: N_k(ξ) = this · Π_{m≠k} (ξ − x_m).
     inverse_denominators: Vec<f64>,
+    /// The 5-point Gauss rule on [0, 1] of `chord`, computed once (not per chord).
+    chord_points: [f64; 5],
+    chord_weights: [f64; 5],
 }
 
 /// Loads at one point of the path, laid out for assembly.
@@ -136,7 +139,16 @@ impl ReferenceBasis {
         let inverse_denominators = (0..=p)
             .map(|k| 1.0 / (0..=p).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>())
             .collect();
-        Self { weights, values, slopes, points: xs, inverse_denominators }
+        let (chord_points, chord_weights) = gauss_legendre(5);
+        Self {
+            weights,
+            values,
+            slopes,
+            points: xs,
+            inverse_denominators,
+            chord_points: chord_points.try_into().expect("5 points"),
+            chord_weights: chord_weights.try_into().expect("5 weights"),
+        }
     }
 }
 
@@ -374,16 +386,35 @@ impl Mesh {
         let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
         // Lagrange form with the constant denominators precomputed: no divisions on this path
         // (it runs five times for every output point of every evaluation).
-        let mut differences = [0.0; 4];
-        for (m, d) in differences.iter_mut().enumerate().take(p + 1) {
+        match p {
+            1 => self.angle_fixed::<2>(theta, e, xi),
+            2 => self.angle_fixed::<3>(theta, e, xi),
+            _ => self.angle_fixed::<4>(theta, e, xi),
+        }
+    }
+
+    /// The Lagrange interpolant of element `e` at ξ for `NP` = degree + 1 nodes.
+    #[inline]
+    fn angle_fixed<const NP: usize>(&self, theta: &[f64], e: usize, xi: f64) -> f64 {
+        let p = NP - 1;
+        let mut differences = [0.0; NP];
+        for (m, d) in differences.iter_mut().enumerate() {
             *d = xi - m as f64 / p as f64;
         }
-        (0..=p)
-            .map(|k| {
-                let product: f64 = (0..=p).filter(|&m| m != k).map(|m| differences[m]).product();
-                self.basis.inverse_denominators[k] * product * theta[e * p + k]
-            })
-            .sum()
+        let th = &theta[e * p..e * p + NP];
+        let inverse = &self.basis.inverse_denominators[..NP];
+        // Summed from 0.0 in k order, products from 1.0 in m order: as `Iterator::sum/product`.
+        let mut sum = 0.0;
+        for k in 0..NP {
+            let mut product = 1.0;
+            for (m, d) in differences.iter().enumerate() {
+                if m != k {
+                    product *= d;
+                }
+            }
+            sum += inverse[k] * product * th[k];
+        }
+        sum
     }
 
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
@@ -398,8 +429,8 @@ impl Mesh {
             return arc_chord(ta, tb, b - a);
         }
         let mut sum = [0.0, 0.0];
-        let (xs, ws) = gauss_legendre(5);
-        for (x, w) in xs.iter().zip(&ws) {
+        let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
+        for (x, w) in xs.iter().zip(ws) {
             let s = a + x * (b - a);
             let (sin, cos) = self.angle_in(theta, e, s).sin_cos();
             sum[0] += w * cos;

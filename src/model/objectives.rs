@@ -254,8 +254,16 @@ pub fn shape_error(solution: &Solution, target: &Target, points: usize) -> f64 {
         return 0.0;
     }
     let s: Vec<f64> = (1..=points).map(|i| i as f64 * length / points as f64).collect();
-    let actual = solution.positions_at(&s);
-    let wanted = target.points_at(length, &s);
+    shape_error_at(&solution.positions_at(&s), &s, target, length)
+}
+
+/// f_shape from the positions `actual` already computed at the arc lengths `s` (those of
+/// [`shape_error`]: s_i = i L / N, i = 1..N).
+pub fn shape_error_at(actual: &[[f64; 2]], s: &[f64], target: &Target, length: f64) -> f64 {
+    if s.is_empty() || length <= 0.0 {
+        return 0.0;
+    }
+    let wanted = target.points_at(length, s);
     let sum: f64 = actual
         .iter()
         .zip(&wanted)

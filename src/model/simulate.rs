@@ -4,7 +4,7 @@ use serde::Serialize;
 
 use crate::model::document::Simulation;
 use crate::model::error::{Error, InputError, SolveError};
-use crate::model::objectives::ObjectiveValues;
+use crate::model::objectives::{self, Objective, ObjectiveValues};
 use crate::model::solve::{self, Diagnostics, Event, StepRecord, Tip};
 
 /// The result document (documents.md, "Simulation result").
@@ -45,7 +45,14 @@ pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
     let shape = solution.positions_at(&s);
     let mut values = ObjectiveValues::default();
     for objective in objectives {
-        values.set(objective.kind(), objective.evaluate(beam, scene, &solution));
+        let value = match objective {
+            // The output shape samples the same arc lengths (k L / N): no second pass.
+            Objective::Shape { target, points } if *points == output.points && *points > 0 => {
+                objectives::shape_error_at(&shape[1..], &s[1..], target, length)
+            }
+            _ => objective.evaluate(beam, scene, &solution),
+        };
+        values.set(objective.kind(), value);
     }
     let steps = if output.every_step { solution.steps.clone() } else { Vec::new() };
     Ok(SimulationResult {
