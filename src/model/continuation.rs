@@ -92,6 +92,10 @@ struct Path<'c> {
     last_stage: usize,
     events: Vec<Event>,
     steps: Vec<StepRecord>,
+    /// Newton's update, reused between solves.
+    step: Vec<f64>,
+    /// Largest observed |δ_{k+1}| / |δ_k|² of Newton in this stage on this mesh (0: none yet).
+    contraction: f64,
 }
 
 /// Outcome of a Newton solve that converged.
@@ -122,6 +126,8 @@ impl<'c> Path<'c> {
             last_stage: 0,
             events: Vec::new(),
             steps: Vec::new(),
+            step: Vec::new(),
+            contraction: 0.0,
         };
         path.install_mesh();
         path
@@ -248,6 +254,8 @@ impl<'c> Path<'c> {
         let mut trial = theta.clone();
         // The last accepted state and increment of this stage, for the secant predictor.
         let mut previous: Option<(Vec<f64>, f64)> = None;
+        // The contraction of Newton changes with the loads a stage ramps.
+        self.contraction = 0.0;
         while fraction < 1.0 - 1e-12 {
             self.increments += 1;
             let target =
@@ -269,11 +277,13 @@ impl<'c> Path<'c> {
             self.set_loads(effects, levels);
             let step = target - fraction;
             predict(&mut trial, theta, previous.as_ref(), step);
-            let mut outcome = self.newton(&mut trial, theta);
+            // Recorded states are output: they take the full criterion too.
+            let intermediate = target < 1.0 && !self.config.record_steps;
+            let mut outcome = self.newton(&mut trial, theta, intermediate);
             if outcome.is_none() && previous.is_some() {
                 // The predictor can overshoot near a turning point: retry from the last state.
                 trial.copy_from_slice(theta);
-                outcome = self.newton(&mut trial, theta);
+                outcome = self.newton(&mut trial, theta, intermediate);
             }
             match outcome {
                 Some(converged)

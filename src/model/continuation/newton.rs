@@ -7,13 +7,41 @@ use crate::model::stability;
 
 /// Largest angle update of one Newton iteration (rad); larger steps are scaled down.
 const NEWTON_STEP_CAP: f64 = 1.0;
+/// Updates (rad) below which Newton is taken to contract quadratically: the contraction estimate
+/// and the predicted convergence of intermediate states use only these.
+const CONTRACTION_RANGE: f64 = 1e-2;
 
 impl Path<'_> {
     /// Newton on ∇Π = 0 from `theta` (changed in place). `None` when it fails to converge, yields
     /// non-finite values, or wanders more than twice `max_step_angle` from `start`.
-    pub(super) fn newton(&mut self, theta: &mut [f64], start: &[f64]) -> Option<Converged> {
+    ///
+    /// Converged: the last update is below `tolerance`. On an `intermediate` state (not the end of
+    /// a stage: only its successor's start depends on it) also when the update *after* this one is
+    /// predicted below `tolerance` from the observed quadratic contraction (|δ_{k+1}| ≤ C |δ_k|²,
+    /// C the largest ratio seen in this stage): that skips the confirming iteration, and the next
+    /// increment's Newton removes the remaining error. Stage ends always take the full criterion.
+    pub(super) fn newton(
+        &mut self,
+        theta: &mut [f64],
+        start: &[f64],
+        intermediate: bool,
+    ) -> Option<Converged> {
+        let mut step = std::mem::take(&mut self.step);
+        step.resize(theta.len() - 1, 0.0);
+        let outcome = self.newton_with(theta, start, intermediate, &mut step);
+        self.step = step;
+        outcome
+    }
+
+    fn newton_with(
+        &mut self,
+        theta: &mut [f64],
+        start: &[f64],
+        intermediate: bool,
+        step: &mut [f64],
+    ) -> Option<Converged> {
         let cfg = self.config;
-        let mut step = vec![0.0; theta.len() - 1];
+        let mut previous_size = f64::NAN;
         for iteration in 1..=cfg.max_iterations {
             self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
             if !self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
@@ -22,20 +50,29 @@ impl Path<'_> {
             for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
                 *s = -g;
             }
-            self.factor.solve_in_place(&mut step);
+            self.factor.solve_in_place(step);
             let size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
             if !size.is_finite() {
                 return None;
             }
             let scale = if size > NEWTON_STEP_CAP { NEWTON_STEP_CAP / size } else { 1.0 };
-            for (t, s) in theta[1..].iter_mut().zip(&step) {
+            for (t, s) in theta[1..].iter_mut().zip(step.iter()) {
                 *t += scale * s;
             }
             self.newton_iterations += 1;
             if max_difference(theta, start) > 2.0 * cfg.max_step_angle {
                 return None;
             }
-            if size < cfg.tolerance {
+            if scale == 1.0 && previous_size > 0.0 && previous_size < CONTRACTION_RANGE {
+                // Only full steps in the quadratic range say anything about the contraction.
+                self.contraction = self.contraction.max(size / (previous_size * previous_size));
+            }
+            // No estimate yet (contraction 0): the full criterion only.
+            let predicted_converged = intermediate
+                && self.contraction > 0.0
+                && size < CONTRACTION_RANGE
+                && self.contraction * size * size < cfg.tolerance;
+            if size < cfg.tolerance || predicted_converged {
                 if max_difference(theta, start) > cfg.max_step_angle {
                     return None;
                 }
@@ -44,6 +81,7 @@ impl Path<'_> {
                     negative_pivots: self.factor.negative_pivots(),
                 });
             }
+            previous_size = if scale == 1.0 { size } else { f64::NAN };
         }
         None
     }

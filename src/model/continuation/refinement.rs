@@ -96,5 +96,6 @@ impl Path<'_> {
         self.stiffness_scale = max_ei / min_h;
         self.moment_scale = max_ei / self.mesh.length;
         self.assembly = self.mesh.new_assembly();
+        self.contraction = 0.0;
     }
 }
