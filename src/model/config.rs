@@ -42,7 +42,10 @@ pub struct SolverConfig {
     /// Number of elements over the whole length (distributed over segments by length, at least
     /// one per non-empty segment).
     pub elements: usize,
-    /// Newton stops when the largest angle update is below this (rad).
+    /// Newton stops when the largest angle update is below this (rad). Inside a stage (not its
+    /// last increment, and unless every step is recorded) it also stops when the next update is
+    /// predicted below this from the observed quadratic contraction: only the stage's end state
+    /// is output, and the next increment's Newton corrects the rest.
     pub tolerance: f64,
     /// Newton iterations per increment before it counts as failed.
     pub max_iterations: usize,
