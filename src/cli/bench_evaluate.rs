@@ -33,7 +33,8 @@ pub fn run(args: Args) -> Result<(), String> {
     println!("| evaluation | runs | median µs | p10–p90 µs |");
     println!("|---|---:|---:|---:|");
     if value.get("variables").is_some() {
-        let problem = DesignProblem::from_json(&value).map_err(|e| format!("{}: {e}", args.file))?;
+        let problem =
+            DesignProblem::from_json(&value).map_err(|e| format!("{}: {e}", args.file))?;
         let points = if problem.initial.is_empty() {
             vec![centre(problem.variables())]
         } else {
@@ -44,7 +45,8 @@ pub fn run(args: Args) -> Result<(), String> {
             time(&label, &args, || problem.evaluate(x).map(drop))?;
         }
     } else {
-        let simulation = Simulation::from_json(&value).map_err(|e| format!("{}: {e}", args.file))?;
+        let simulation =
+            Simulation::from_json(&value).map_err(|e| format!("{}: {e}", args.file))?;
         time("document (simulate_json)", &args, || {
             beamopt::model::simulate_json(&value).map(drop).map_err(|e| e.to_string())
         })?;
