@@ -6,6 +6,7 @@
 //! [`sweep`] validate their documents once, with errors that name the field.
 
 pub mod algorithm;
+mod documents;
 pub mod figures;
 pub mod objectives;
 pub mod pointer;

@@ -6,6 +6,7 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
+use super::documents::DocumentPool;
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
 use super::simulation::{simulate_with_model, SimulatedDesign, SimulationFailure, Simulator};
@@ -37,6 +38,8 @@ pub struct DesignProblem {
     /// `algorithm.initial` as flat points.
     pub initial: Vec<Vec<f64>>,
     simulator: Simulator,
+    /// Base documents with the objectives set, reused between evaluations.
+    documents: DocumentPool,
 }
 
 /// One design and everything the result documents report of it.
@@ -101,6 +104,7 @@ impl DesignProblem {
             algorithm,
             initial,
             simulator,
+            documents: DocumentPool::default(),
         };
         problem.trial()?;
         Ok(problem)
@@ -138,8 +142,15 @@ impl DesignProblem {
     }
 
     fn simulate(&self, x: &[f64]) -> Result<SimulatedDesign, SimulationFailure> {
-        let document = self.document(x).map_err(SimulationFailure::Solve)?;
-        (self.simulator)(&document)
+        // As `document(x)`, on a pooled copy of the base: every pointer is overwritten each time.
+        self.documents.with(
+            || self.base.clone(),
+            |document| {
+                self.variables.apply(x, document).map_err(SimulationFailure::Solve)?;
+                document["objectives"] = self.objectives.specs.clone();
+                (self.simulator)(document)
+            },
+        )
     }
 
     /// Objective kinds in order (`shape`, `cost`, `work`).
