@@ -7,6 +7,7 @@
 
 pub mod accuracy_study;
 pub mod algorithm;
+mod documents;
 pub mod error;
 pub mod figures;
 pub mod objectives;

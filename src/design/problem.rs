@@ -7,6 +7,7 @@ use serde::Deserialize;
 use serde_json::{Map, Value};
 
 use super::algorithm::TERMINATION_KEYS;
+use super::documents::DocumentPool;
 use super::error::Error;
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
@@ -44,6 +45,8 @@ pub struct DesignProblem {
     pub initial: Vec<Vec<f64>>,
     simulator: Simulator,
     fingerprint: String,
+    /// Base documents with the objectives set, reused between evaluations.
+    documents: DocumentPool,
 }
 
 /// One design and everything the result documents report of it.
@@ -129,6 +132,7 @@ impl DesignProblem {
             initial,
             simulator,
             fingerprint,
+            documents: DocumentPool::default(),
         };
         for x in problem.variables.extremes() {
             problem.check_design(&x, validator, limits)?;
@@ -193,8 +197,15 @@ impl DesignProblem {
     }
 
     fn simulate(&self, x: &[f64]) -> Result<SimulatedDesign, SimulationFailure> {
-        let document = self.document(x).map_err(SimulationFailure::Solve)?;
-        (self.simulator)(&document)
+        // As `document(x)`, on a pooled copy of the base: every pointer is overwritten each time.
+        self.documents.with(
+            || self.base.clone(),
+            |document| {
+                self.variables.apply(x, document).map_err(SimulationFailure::Solve)?;
+                document["objectives"] = self.objectives.specs.clone();
+                (self.simulator)(document)
+            },
+        )
     }
 
     /// Objective kinds in order (`shape`, `cost`, `work`).

@@ -41,6 +41,9 @@ struct ReferenceBasis {
     points: Vec<f64>,
     /// 1 / Π_{m≠k} (x_k − x_m) of the equispaced nodes: N_k(ξ) = this · Π_{m≠k} (ξ − x_m).
     inverse_denominators: Vec<f64>,
+    /// The 5-point Gauss rule on [0, 1] of `chord`, computed once (not per chord).
+    chord_points: [f64; 5],
+    chord_weights: [f64; 5],
 }
 
 /// Loads at one point of the path, laid out for assembly.
@@ -136,7 +139,16 @@ impl ReferenceBasis {
         let inverse_denominators = (0..=p)
             .map(|k| 1.0 / (0..=p).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>())
             .collect();
-        Self { weights, values, slopes, points: xs, inverse_denominators }
+        let (chord_points, chord_weights) = gauss_legendre(5);
+        Self {
+            weights,
+            values,
+            slopes,
+            points: xs,
+            inverse_denominators,
+            chord_points: chord_points.try_into().expect("5 points"),
+            chord_weights: chord_weights.try_into().expect("5 weights"),
+        }
     }
 }
 
@@ -255,38 +267,75 @@ impl Mesh {
         with_energy: bool,
         out: &mut Assembly,
     ) {
-        let p = self.degree;
-        let np = p + 1;
-        let nq = self.points_per_element();
+        // The kernel is compiled per degree: fixed-size loops unroll and lose their bounds
+        // checks (assembly is about half of an evaluation).
+        match (self.degree, self.points_per_element()) {
+            (1, 2) => self.assemble_fixed::<2, 2>(theta, stiffness, loads, with_energy, out),
+            (2, 3) => self.assemble_fixed::<3, 3>(theta, stiffness, loads, with_energy, out),
+            (3, 4) => self.assemble_fixed::<4, 4>(theta, stiffness, loads, with_energy, out),
+            _ => unreachable!("degree 1–3 with degree + 1 Gauss points"),
+        }
+    }
+
+    /// [`assemble`](Self::assemble) for `NP` = degree + 1 nodes and `NQ` Gauss points per
+    /// element.
+    fn assemble_fixed<const NP: usize, const NQ: usize>(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        with_energy: bool,
+        out: &mut Assembly,
+    ) {
+        let p = NP - 1;
         let basis = &self.basis;
+        let mut values = [[0.0; NP]; NQ];
+        let mut slopes = [[0.0; NP]; NQ];
+        for q in 0..NQ {
+            values[q].copy_from_slice(&basis.values[q * NP..(q + 1) * NP]);
+            slopes[q].copy_from_slice(&basis.slopes[q * NP..(q + 1) * NP]);
+        }
+        let weights: [f64; NQ] = basis.weights[..NQ].try_into().expect("NQ weights");
+        let elements = self.elements.len();
+        assert!(
+            stiffness.len() >= elements
+                && loads.eigen_curvature.len() >= elements
+                && theta.len() == elements * p + 1
+                && out.gradient.len() == elements * p
+                && out.hessian.size() == elements * p
+                && out.hessian.half_bandwidth() == p
+        );
+        let has_field = !loads.field.is_empty();
+        if has_field {
+            assert!(loads.field.len() >= elements * NQ);
+        }
         out.gradient.iter_mut().for_each(|g| *g = 0.0);
         out.hessian.clear();
+        let width = p + 1;
+        let band = out.hessian.band_mut();
         let mut energy = 0.0;
-        let has_field = !loads.field.is_empty();
-        let mut local_g = [0.0; 4];
-        let mut local_h = [[0.0; 4]; 4];
         for (e, el) in self.elements.iter().enumerate() {
             let h = el.length;
             let ei = stiffness[e];
             let k_e = loads.eigen_curvature[e];
             let first = e * p;
-            let th = &theta[first..first + np];
-            local_g[..np].iter_mut().for_each(|v| *v = 0.0);
-            local_h[..np].iter_mut().for_each(|row| row[..np].iter_mut().for_each(|v| *v = 0.0));
-            for q in 0..nq {
-                let nv = &basis.values[q * np..(q + 1) * np];
-                let ns = &basis.slopes[q * np..(q + 1) * np];
-                let w = basis.weights[q] * h;
+            let th: [f64; NP] = theta[first..first + NP].try_into().expect("NP angles");
+            let mut local_g = [0.0; NP];
+            let mut local_h = [[0.0; NP]; NP];
+            for q in 0..NQ {
+                let nv = &values[q];
+                let ns = &slopes[q];
+                let w = weights[q] * h;
                 let mut angle = 0.0;
                 let mut slope = 0.0;
-                for k in 0..np {
+                for k in 0..NP {
                     angle += nv[k] * th[k];
                     slope += ns[k] * th[k];
                 }
                 slope /= h;
                 let moment = ei * (slope - k_e);
                 let (vt, vn) = if has_field {
-                    let v = loads.field[e * nq + q];
+                    let v = loads.field[e * NQ + q];
                     let (sin, cos) = angle.sin_cos();
                     (v[0] * cos + v[1] * sin, -v[0] * sin + v[1] * cos)
                 } else {
@@ -296,25 +345,20 @@ impl Mesh {
                     energy += w * (0.5 * moment * (slope - k_e) - vt);
                 }
                 let stiff = w * ei / (h * h);
-                for k in 0..np {
+                for k in 0..NP {
                     local_g[k] += w * (moment * ns[k] / h - vn * nv[k]);
                     for l in 0..=k {
                         local_h[k][l] += stiff * ns[k] * ns[l] + w * vt * nv[k] * nv[l];
                     }
                 }
             }
-            for k in 0..np {
-                let node = first + k;
-                if node == 0 {
-                    continue;
-                }
-                out.gradient[node - 1] += local_g[k];
-                for l in 0..=k {
-                    let other = first + l;
-                    if other == 0 {
-                        continue;
-                    }
-                    out.hessian.add(node - 1, other - 1, local_h[k][l]);
+            // Free unknown i is node i + 1; the clamp (node 0) only enters the first element.
+            let skip = usize::from(e == 0);
+            for k in skip..NP {
+                let row = first + k - 1;
+                out.gradient[row] += local_g[k];
+                for l in skip..=k {
+                    band[row * width + (k - l)] += local_h[k][l];
                 }
             }
         }
@@ -342,16 +386,35 @@ impl Mesh {
         let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
         // Lagrange form with the constant denominators precomputed: no divisions on this path
         // (it runs five times for every output point of every evaluation).
-        let mut differences = [0.0; 4];
-        for (m, d) in differences.iter_mut().enumerate().take(p + 1) {
+        match p {
+            1 => self.angle_fixed::<2>(theta, e, xi),
+            2 => self.angle_fixed::<3>(theta, e, xi),
+            _ => self.angle_fixed::<4>(theta, e, xi),
+        }
+    }
+
+    /// The Lagrange interpolant of element `e` at ξ for `NP` = degree + 1 nodes.
+    #[inline]
+    fn angle_fixed<const NP: usize>(&self, theta: &[f64], e: usize, xi: f64) -> f64 {
+        let p = NP - 1;
+        let mut differences = [0.0; NP];
+        for (m, d) in differences.iter_mut().enumerate() {
             *d = xi - m as f64 / p as f64;
         }
-        (0..=p)
-            .map(|k| {
-                let product: f64 = (0..=p).filter(|&m| m != k).map(|m| differences[m]).product();
-                self.basis.inverse_denominators[k] * product * theta[e * p + k]
-            })
-            .sum()
+        let th = &theta[e * p..e * p + NP];
+        let inverse = &self.basis.inverse_denominators[..NP];
+        // Summed from 0.0 in k order, products from 1.0 in m order: as `Iterator::sum/product`.
+        let mut sum = 0.0;
+        for k in 0..NP {
+            let mut product = 1.0;
+            for (m, d) in differences.iter().enumerate() {
+                if m != k {
+                    product *= d;
+                }
+            }
+            sum += inverse[k] * product * th[k];
+        }
+        sum
     }
 
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
@@ -366,8 +429,8 @@ impl Mesh {
             return arc_chord(ta, tb, b - a);
         }
         let mut sum = [0.0, 0.0];
-        let (xs, ws) = gauss_legendre(5);
-        for (x, w) in xs.iter().zip(&ws) {
+        let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
+        for (x, w) in xs.iter().zip(ws) {
             let s = a + x * (b - a);
             let (sin, cos) = self.angle_in(theta, e, s).sin_cos();
             sum[0] += w * cos;
