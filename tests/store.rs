@@ -469,7 +469,7 @@ async fn takeover_fences_the_old_lease(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
     let old = claim(&store, "old", SHORT).await.lease;
     // Until someone takes over, the lease still writes (expired or not).
-    assert_eq!(record(&store, &old, 1).await.unwrap(), false);
+    assert!(!record(&store, &old, 1).await.unwrap());
     outlive().await;
     let new = claim(&store, "new", LONG).await.lease;
     assert_eq!((new.job, new.attempt), (id, 2));
@@ -493,7 +493,7 @@ async fn takeover_fences_the_old_lease(store: Arc<dyn Store>) {
 
     // The new lease works.
     store.renew(&new, LONG).await.unwrap();
-    assert_eq!(record(&store, &new, 2).await.unwrap(), false);
+    assert!(!record(&store, &new, 2).await.unwrap());
     store.finish(&new, succeeded()).await.unwrap();
     assert_eq!(job(&store, "acme", id).await.status, JobStatus::Succeeded);
     // After the end, even the lease that finished the job is fenced.

@@ -3,6 +3,8 @@
 //! - Claiming locks the candidate row with `FOR UPDATE SKIP LOCKED`, so concurrent claimers
 //!   never wait on each other and never take the same job; the other worker writes re-check their
 //!   fence on the row's latest version (READ COMMITTED), so a lease that was taken over is refused.
+//! - Sessions idle inside a transaction for 10 s are ended by the server, so a worker stopped
+//!   mid-transaction cannot hold its job's row lock (and keep it from being taken over) forever.
 //! - Leases and attempt times come from the database's clock (`now()`), so machines whose clocks
 //!   disagree still agree on when a lease expired.
 //! - Creating a job takes a transaction-scoped advisory lock on its tenant, so the queue limit
@@ -48,6 +50,9 @@ const JOB_COLUMNS: &str = "id, tenant, kind, status, label, created_at, started_
 /// attempt. The update's own values are `$4` onwards.
 const FENCE: &str = "id = $1 AND attempts = $2 AND lease_owner = $3 AND status = 'running'";
 
+/// How long the server lets a session sit idle inside a transaction before ending it.
+const IDLE_IN_TRANSACTION: &str = "10s";
+
 /// Advisory lock class of job creation (the second key is the tenant's hash).
 const CREATE_LOCK: i32 = 0x6265_616d; // "beam"
 
@@ -56,22 +61,27 @@ impl PostgresStore {
     /// database without its password.
     pub async fn open(url: &str) -> Result<Self, String> {
         let options = PgConnectOptions::from_str(url)
-            .map_err(|e| format!("database {}: {e}", redact(url)))?;
-        let describe = |e: &dyn std::fmt::Display| format!("database {}: {e}", describe(&options));
+            .map_err(|e| format!("database {}: {e}", redact(url)))?
+            // A process stopped inside a transaction (SIGSTOP, a frozen VM) would hold its job's
+            // row lock, and so its job, for as long as it stays stopped; the server ends such
+            // sessions instead. Every transaction here is a few statements with no computation
+            // between them.
+            .options([("idle_in_transaction_session_timeout", IDLE_IN_TRANSACTION)]);
+        let failed = |e: &dyn std::fmt::Display| format!("database {}: {e}", describe(&options));
         // One direct connection first: it fails at once with the reason (refused, unknown
         // database, authentication), where a pool would retry until its timeout.
-        let probe = options.connect().await.map_err(|e| describe(&e))?;
-        probe.close().await.map_err(|e| describe(&e))?;
+        let probe = options.connect().await.map_err(|e| failed(&e))?;
+        probe.close().await.map_err(|e| failed(&e))?;
         let pool = PgPoolOptions::new()
             .max_connections(8)
             .acquire_timeout(Duration::from_secs(30))
             .connect_with(options.clone())
             .await
-            .map_err(|e| describe(&e))?;
-        sqlx::migrate!("./migrations/postgres").run(&pool).await.map_err(|e| describe(&e))?;
+            .map_err(|e| failed(&e))?;
+        sqlx::migrate!("./migrations/postgres").run(&pool).await.map_err(|e| failed(&e))?;
         let (changes, _) = broadcast::channel(1024);
         // Listening before `open` returns: no write made after it is missed.
-        let listener = listen(&options).await.map_err(|e| describe(&e))?;
+        let listener = listen(&options).await.map_err(|e| failed(&e))?;
         let relay = tokio::spawn(relay(listener, options, changes.clone()));
         Ok(Self { pool, changes, relay })
     }
