@@ -76,17 +76,19 @@ impl SqliteStore {
         row.map(|r| job_from_row(&r)).transpose()
     }
 
-    /// Ends the job's open attempt row.
+    /// Ends the job's open attempt row at `now` (the transaction's one clock reading, so an
+    /// attempt taken over ends exactly when the next one starts).
     async fn end_attempt(
         tx: &mut Transaction<'static, Sqlite>,
         job: Uuid,
         attempt: u32,
         outcome: &str,
+        now: i64,
     ) -> StoreResult<()> {
         sqlx::query(
             "UPDATE attempts SET ended_at = ?, outcome = ? WHERE job_id = ? AND attempt = ? AND ended_at IS NULL",
         )
-        .bind(now_ms())
+        .bind(now)
         .bind(outcome)
         .bind(job.to_string())
         .bind(attempt as i64)
@@ -431,7 +433,7 @@ impl Store for SqliteStore {
             touched.push(id);
             if row.try_get::<String, _>("status")? == "running" {
                 // Its worker stopped renewing the lease: that attempt failed.
-                Self::end_attempt(&mut tx, id, attempts as u32, "lease expired").await?;
+                Self::end_attempt(&mut tx, id, attempts as u32, "lease expired", now).await?;
                 failed += 1;
                 sqlx::query("UPDATE jobs SET failed_attempts = ? WHERE id = ?")
                     .bind(failed)
@@ -589,7 +591,7 @@ impl Store for SqliteStore {
             ),
         };
         Self::fenced(&mut tx, &set, binds, lease).await?;
-        Self::end_attempt(&mut tx, lease.job, lease.attempt, &ended).await?;
+        Self::end_attempt(&mut tx, lease.job, lease.attempt, &ended, now).await?;
         tx.commit().await?;
         self.changed(lease.job);
         Ok(())
