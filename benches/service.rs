@@ -17,7 +17,12 @@ use std::time::{Duration, Instant};
 use futures_util::StreamExt;
 use serde_json::Value;
 
-const BIN: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/beamopt");
+/// The binary under test: `BEAMOPT_BIN`, or the release build.
+fn bin() -> String {
+    std::env::var("BEAMOPT_BIN").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/beamopt").to_string()
+    })
+}
 
 fn example(name: &str) -> Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
@@ -31,7 +36,7 @@ struct Server {
 
 impl Server {
     fn start(database: &str) -> Self {
-        let mut child = Command::new(BIN)
+        let mut child = Command::new(bin())
             .args(["serve", "--bind", "127.0.0.1:0", "--database-url", database])
             .env("RUST_LOG", "warn")
             .stdout(Stdio::piped())
@@ -101,7 +106,7 @@ async fn main() {
     // 1. Wall time: the CLI, then the same document through the service.
     let m_shape = example("m-shape.json");
     let started = Instant::now();
-    let cli = Command::new(BIN)
+    let cli = Command::new(bin())
         .args(["optimize", "examples/m-shape.json", "--json"])
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .output()
