@@ -43,9 +43,9 @@ pub struct SolverConfig {
     /// one per non-empty segment).
     pub elements: usize,
     /// Newton stops when the largest angle update is below this (rad). Inside a stage (not its
-    /// last increment, and unless every step is recorded) it also stops when the next update is
-    /// predicted below this from the observed quadratic contraction: only the stage's end state
-    /// is output, and the next increment's Newton corrects the rest.
+    /// last increment) it also stops when the next update is predicted below this from the
+    /// observed quadratic contraction: the next increment's Newton corrects the rest. Recorded
+    /// steps (`every_step`) follow the same path, so recording changes no result.
     pub tolerance: f64,
     /// Newton iterations per increment before it counts as failed.
     pub max_iterations: usize,

@@ -316,8 +316,10 @@ impl<'c> Path<'c> {
             self.set_loads(effects, levels);
             let step = target - fraction;
             predict(&mut trial, theta, previous.as_ref(), step);
-            // Recorded states are output: they take the full criterion too.
-            let intermediate = target < 1.0 && !self.config.record_steps;
+            // The same criterion whether or not steps are recorded: a design simulated again with
+            // `output.every_step` (the service's design pages) must end in the same state, bit
+            // for bit, as the evaluation that ranked it.
+            let intermediate = target < 1.0;
             let mut outcome = self.newton(&mut trial, theta, intermediate);
             if outcome.is_none() && previous.is_some() {
                 // The predictor can overshoot near a turning point: retry from the last state.
