@@ -293,6 +293,16 @@ fn generation_from_row(row: &PgRow) -> StoreResult<GenerationRecord> {
     })
 }
 
+/// Ends a transaction that changed nothing before returning: a dropped transaction rolls back
+/// only when its connection is next used, and until then it keeps its locks (rows that claimers
+/// would skip; SQLite's write lock).
+async fn finish_early<T>(
+    tx: Transaction<'static, Postgres>,
+    value: StoreResult<T>,
+) -> StoreResult<T> {
+    tx.rollback().await?;
+    value
+}
 #[async_trait]
 impl Store for PostgresStore {
     async fn create_job(&self, job: NewJob) -> StoreResult<Created> {
@@ -314,10 +324,11 @@ impl Store for PostgresStore {
             if let Some(row) = existing {
                 let stored_hash: Option<String> = row.try_get("body_hash")?;
                 if stored_hash.as_deref() != Some(hash.as_str()) {
-                    return Ok(Created::KeyReused);
+                    return finish_early(tx, Ok(Created::KeyReused)).await;
                 }
                 let found = Self::job_in(&mut tx, row.try_get("id")?).await?;
-                return Ok(found.map_or(Created::KeyReused, Created::Existing));
+                return finish_early(tx, Ok(found.map_or(Created::KeyReused, Created::Existing)))
+                    .await;
             }
         }
         let queued: i64 =
@@ -326,7 +337,7 @@ impl Store for PostgresStore {
                 .fetch_one(&mut *tx)
                 .await?;
         if queued as usize >= job.max_queued {
-            return Ok(Created::QueueFull);
+            return finish_early(tx, Ok(Created::QueueFull)).await;
         }
         let (key, hash) = job.idempotency.clone().unzip();
         sqlx::query(
@@ -432,7 +443,7 @@ impl Store for PostgresStore {
         let mut tx = self.write().await?;
         let Some(job) = Self::job_for_update(&mut tx, id).await?.filter(|j| j.tenant == tenant)
         else {
-            return Ok(Change::NotFound);
+            return finish_early(tx, Ok(Change::NotFound)).await;
         };
         match job.status {
             JobStatus::Queued => {
@@ -449,7 +460,7 @@ impl Store for PostgresStore {
                     .execute(&mut *tx)
                     .await?;
             }
-            finished => return Ok(Change::Conflict(finished)),
+            finished => return finish_early(tx, Ok(Change::Conflict(finished))).await,
         }
         let job = Self::job_in(&mut tx, id).await?;
         Self::notify(&mut tx, id).await?;
@@ -461,10 +472,10 @@ impl Store for PostgresStore {
         let mut tx = self.write().await?;
         let Some(job) = Self::job_for_update(&mut tx, id).await?.filter(|j| j.tenant == tenant)
         else {
-            return Ok(Change::NotFound);
+            return finish_early(tx, Ok(Change::NotFound)).await;
         };
         if !job.status.is_finished() {
-            return Ok(Change::Conflict(job.status));
+            return finish_early(tx, Ok(Change::Conflict(job.status))).await;
         }
         // Generations and attempts go with it (ON DELETE CASCADE).
         sqlx::query("DELETE FROM jobs WHERE id = $1").bind(id).execute(&mut *tx).await?;

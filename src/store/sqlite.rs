@@ -130,6 +130,16 @@ enum Bind {
     Int(i64),
 }
 
+/// Ends a transaction that changed nothing before returning: a dropped transaction rolls back
+/// only when its connection is next used, and until then it keeps its locks (rows that claimers
+/// would skip; SQLite's write lock).
+async fn finish_early<T>(
+    tx: Transaction<'static, Sqlite>,
+    value: StoreResult<T>,
+) -> StoreResult<T> {
+    tx.rollback().await?;
+    value
+}
 fn now_ms() -> i64 {
     Utc::now().timestamp_millis()
 }
@@ -192,12 +202,13 @@ impl Store for SqliteStore {
             if let Some(row) = existing {
                 let stored_hash: Option<String> = row.try_get("body_hash")?;
                 if stored_hash.as_deref() != Some(hash.as_str()) {
-                    return Ok(Created::KeyReused);
+                    return finish_early(tx, Ok(Created::KeyReused)).await;
                 }
                 let id: String = row.try_get("id")?;
                 let id = Uuid::parse_str(&id).map_err(|e| decode_error("job id", e))?;
                 let found = Self::job_in(&mut tx, id).await?;
-                return Ok(found.map_or(Created::KeyReused, Created::Existing));
+                return finish_early(tx, Ok(found.map_or(Created::KeyReused, Created::Existing)))
+                    .await;
             }
         }
         let queued: i64 =
@@ -206,7 +217,7 @@ impl Store for SqliteStore {
                 .fetch_one(&mut *tx)
                 .await?;
         if queued as usize >= job.max_queued {
-            return Ok(Created::QueueFull);
+            return finish_early(tx, Ok(Created::QueueFull)).await;
         }
         let (key, hash) = job.idempotency.clone().unzip();
         sqlx::query(
@@ -311,7 +322,7 @@ impl Store for SqliteStore {
     async fn request_cancel(&self, tenant: &str, id: Uuid) -> StoreResult<Change> {
         let mut tx = self.write().await?;
         let Some(job) = Self::job_in(&mut tx, id).await?.filter(|j| j.tenant == tenant) else {
-            return Ok(Change::NotFound);
+            return finish_early(tx, Ok(Change::NotFound)).await;
         };
         match job.status {
             JobStatus::Queued => {
@@ -327,7 +338,7 @@ impl Store for SqliteStore {
                     .execute(&mut *tx)
                     .await?;
             }
-            finished => return Ok(Change::Conflict(finished)),
+            finished => return finish_early(tx, Ok(Change::Conflict(finished))).await,
         }
         let job = Self::job_in(&mut tx, id).await?;
         tx.commit().await?;
@@ -338,10 +349,10 @@ impl Store for SqliteStore {
     async fn delete_job(&self, tenant: &str, id: Uuid) -> StoreResult<Change> {
         let mut tx = self.write().await?;
         let Some(job) = Self::job_in(&mut tx, id).await?.filter(|j| j.tenant == tenant) else {
-            return Ok(Change::NotFound);
+            return finish_early(tx, Ok(Change::NotFound)).await;
         };
         if !job.status.is_finished() {
-            return Ok(Change::Conflict(job.status));
+            return finish_early(tx, Ok(Change::Conflict(job.status))).await;
         }
         for sql in [
             "DELETE FROM generations WHERE job_id = ?",
