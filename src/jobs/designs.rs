@@ -29,6 +29,16 @@ pub struct DesignCache {
 pub struct JobDesigns {
     pub problem: DesignProblem,
     reports: Mutex<HashMap<Vec<u64>, Arc<DesignReport>>>,
+    /// Held while simulating missing designs, so that concurrent requests for a new front wait
+    /// for one computation instead of each simulating the same designs (which, under load,
+    /// queued work faster than the cores could do it).
+    computing: tokio::sync::Mutex<()>,
+}
+
+/// The points whose reports are not kept yet.
+fn missing_points(designs: &JobDesigns, points: &[Vec<f64>]) -> Vec<Vec<f64>> {
+    let reports = designs.reports.lock().expect("cache lock");
+    points.iter().filter(|x| !reports.contains_key(&key(x))).cloned().collect()
 }
 
 fn key(x: &[f64]) -> Vec<u64> {
@@ -46,7 +56,11 @@ impl DesignCache {
             on_rayon(None, move || PreparedRun::from_json(&document, &Overrides::default()))
                 .await??
                 .problem;
-        let designs = Arc::new(JobDesigns { problem, reports: Mutex::default() });
+        let designs = Arc::new(JobDesigns {
+            problem,
+            reports: Mutex::default(),
+            computing: tokio::sync::Mutex::new(()),
+        });
         let mut problems = self.problems.lock().expect("cache lock");
         if problems.len() >= MAX_PROBLEMS {
             problems.clear();
@@ -67,10 +81,13 @@ impl JobDesigns {
         self: &Arc<Self>,
         points: Vec<Vec<f64>>,
     ) -> Result<Vec<Arc<DesignReport>>, String> {
-        let missing: Vec<Vec<f64>> = {
-            let reports = self.reports.lock().expect("cache lock");
-            points.iter().filter(|x| !reports.contains_key(&key(x))).cloned().collect()
-        };
+        let _computing;
+        let mut missing = missing_points(self, &points);
+        if !missing.is_empty() {
+            // Whoever held the lock may have simulated these meanwhile.
+            _computing = self.computing.lock().await;
+            missing = missing_points(self, &points);
+        }
         if !missing.is_empty() {
             let this = self.clone();
             let computed = on_rayon(None, move || {
