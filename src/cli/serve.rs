@@ -176,7 +176,6 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
             queued_per_tenant: args.max_queued_per_tenant,
             max_attempts: args.worker.max_attempts,
         },
-        body_bytes: args.max_body_bytes,
         simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
     };
     let shutdown = CancellationToken::new();

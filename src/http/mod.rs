@@ -37,19 +37,13 @@ use crate::store::Store;
 #[derive(Debug, Clone)]
 pub struct ServiceLimits {
     pub jobs: JobLimits,
-    /// Request bodies, in bytes.
-    pub body_bytes: usize,
     /// Time limit of `POST /v1/simulations`.
     pub simulation_time: Duration,
 }
 
 impl Default for ServiceLimits {
     fn default() -> Self {
-        Self {
-            jobs: JobLimits::default(),
-            body_bytes: 4 << 20,
-            simulation_time: Duration::from_secs(10),
-        }
+        Self { jobs: JobLimits::default(), simulation_time: Duration::from_secs(10) }
     }
 }
 
@@ -117,7 +111,8 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 /// The whole application.
 pub fn app(state: AppState) -> Router {
     let (routes, openapi) = api();
-    let body_limit = state.limits.body_bytes;
+    // Request bodies are documents: one limit for both.
+    let body_limit = state.limits.jobs.documents.input_bytes;
     let docs = utoipa_swagger_ui::SwaggerUi::new("/docs").url("/openapi.json", openapi);
     routes
         .merge(docs)
