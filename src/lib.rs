@@ -10,12 +10,15 @@
 //!   simulations; SVG rendering of shapes and fronts.
 //!
 //! Dependencies point one way: `design → optim, model`. `model` and `optim` know nothing of each
-//! other, of HTTP, async or databases. The command-line front end lives in the binary (`src/cli`).
+//! other, of HTTP, async or databases; both use the leaf modules [`limits`], [`cancel`] and
+//! [`pareto`]. The command-line front end lives in the binary (`src/cli`).
 
+pub mod cancel;
 pub mod design;
 pub mod http;
 pub mod jobs;
 pub mod limits;
 pub mod model;
 pub mod optim;
+pub mod pareto;
 pub mod store;

@@ -293,7 +293,7 @@ fn a_checkpoint_of_another_problem_is_refused() {
 }
 
 #[test]
-fn ctrl_c_stops_at_a_generation_and_keeps_the_work() {
+fn ctrl_c_cancels_the_generation_under_way_and_keeps_the_last_whole_one() {
     let dir = temp_dir("interrupt");
     let mut problem = small_problem();
     problem["algorithm"]["generations"] = json!(10_000);
@@ -323,8 +323,9 @@ fn ctrl_c_stops_at_a_generation_and_keeps_the_work() {
     assert!(err.contains("interrupted after generation"), "{err}");
     let result: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();
-    assert_eq!(result["stopped_by"], json!("callback"));
+    assert_eq!(result["stopped_by"], json!("cancelled"));
     let generations = result["generations"].as_u64().unwrap();
+    assert_eq!(result["evaluations"].as_u64(), Some(generations * 8), "whole generations only");
     assert!((1..10_000).contains(&generations), "{generations}");
     let saved: Value =
         serde_json::from_str(&std::fs::read_to_string(&checkpoint).unwrap()).unwrap();

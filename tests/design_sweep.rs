@@ -55,7 +55,6 @@ fn a_two_by_two_sweep_reports_every_design_and_marks_the_front() {
         let objectives = &design["objectives"];
         assert!(objectives["shape"].as_f64().unwrap() >= 0.0, "{design}");
         assert!(objectives["cost"].as_f64().unwrap() > 0.0, "{design}");
-        assert_eq!(design["shape"].as_array().unwrap().len(), 101);
     }
     // Same lengths, more remanence: costlier. So the cheapest design of each length is on the front
     // only if it is not dominated; at least one design is, and the marks agree with dominance.
@@ -70,6 +69,11 @@ fn a_two_by_two_sweep_reports_every_design_and_marks_the_front() {
         let dominated =
             points.iter().any(|q| q[0] <= points[i][0] && q[1] <= points[i][1] && q != &points[i]);
         assert_eq!(d["non_dominated"], json!(!dominated), "design {i}");
+        // Shapes are kept for the non-dominated designs only (memory bounded by the front).
+        match d["shape"].as_array() {
+            Some(shape) => assert!(!dominated && shape.len() == 101, "design {i}"),
+            None => assert!(dominated, "design {i} lost its shape"),
+        }
     }
     let written: Value =
         serde_json::from_str(&std::fs::read_to_string(out_dir.join("result.json")).unwrap())

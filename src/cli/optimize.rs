@@ -4,17 +4,16 @@
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::Instant;
 
+use beamopt::cancel::CancelToken;
 use beamopt::design::algorithm::Overrides;
 use beamopt::design::run::{
     check_budget, parse_checkpoint, result_document, PreparedRun, ResultDocument,
 };
 use beamopt::design::{figures, DesignProblem};
 use beamopt::limits::Limits;
-use beamopt::optim::{self, Checkpoint, Control, Generation, Nsga2Config};
+use beamopt::optim::{Checkpoint, Control, Generation, Nsga2Config, Run};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
 
@@ -94,7 +93,7 @@ pub fn run(args: Args) -> Result<(), String> {
     if let Some(dir) = &out {
         check_writable(dir)?;
     }
-    let interrupted = interrupt_flag();
+    let interrupted = interrupt_token();
     let progress = progress_bar(args.json, &config, problem.objective_kinds());
     let started = Instant::now();
     let kinds = problem.objective_kinds().to_vec();
@@ -112,17 +111,16 @@ pub fn run(args: Args) -> Result<(), String> {
                 return Control::Stop;
             }
         }
-        if interrupted.load(Ordering::SeqCst) {
-            Control::Stop
-        } else {
-            Control::Continue
-        }
+        Control::Continue
     };
-    let outcome = with_threads(args.threads, || match checkpoint {
-        Some(checkpoint) => {
-            optim::resume(&problem, checkpoint, config.termination.clone(), on_generation)
-        }
-        None => optim::optimize(&problem, &config, on_generation),
+    let outcome = with_threads(args.threads, || {
+        let run = match checkpoint {
+            Some(checkpoint) => {
+                Run::from_checkpoint(&problem, checkpoint, config.termination.clone())
+            }
+            None => Run::new(&problem, &config),
+        };
+        run.map(|run| run.with_cancel(interrupted.clone()).observe(on_generation))
     })?;
     progress.finish_and_clear();
     let result = outcome?;
@@ -142,7 +140,7 @@ pub fn run(args: Args) -> Result<(), String> {
             write_file(&dir.join("shapes.svg"), &shapes_svg(&problem, &document)?)?;
         }
     }
-    if interrupted.load(Ordering::SeqCst) {
+    if interrupted.is_cancelled() {
         match &out {
             Some(dir) => eprintln!(
                 "interrupted after generation {generations}: result and checkpoint written to {}; \
@@ -174,18 +172,20 @@ fn check_writable(dir: &Path) -> Result<(), String> {
 
 /// Set on the first Ctrl-C (SIGINT): the run then stops at the end of the generation in
 /// progress and writes its result and checkpoint. A second Ctrl-C quits at once.
-fn interrupt_flag() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    let set = Arc::clone(&flag);
+/// Raised by Ctrl-C: the run stops within one Newton iteration and keeps its last complete
+/// generation (the checkpoint of every generation is already written).
+fn interrupt_token() -> CancelToken {
+    let token = CancelToken::new();
+    let set = token.clone();
     let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build();
     if let Ok(runtime) = runtime {
         std::thread::spawn(move || {
             runtime.block_on(async {
                 if tokio::signal::ctrl_c().await.is_ok() {
-                    set.store(true, Ordering::SeqCst);
+                    set.cancel();
                     eprintln!(
-                        "\ninterrupted: stopping after the generation in progress (Ctrl-C again \
-                         to quit at once)"
+                        "\ninterrupted: stopping; the result keeps the last complete generation \
+                         (Ctrl-C again to quit at once)"
                     );
                     if tokio::signal::ctrl_c().await.is_ok() {
                         std::process::exit(130);
@@ -194,7 +194,7 @@ fn interrupt_flag() -> Arc<AtomicBool> {
             })
         });
     }
-    flag
+    token
 }
 
 fn read_checkpoint(path: &Path) -> Result<Checkpoint, String> {
@@ -289,7 +289,7 @@ fn print_summary(document: &ResultDocument, out: Option<&Path>) {
         document.elapsed_seconds,
         document.stopped_by,
         document.front.len(),
-        document.failures.len()
+        document.failed_evaluations
     );
     if let Some(hv) = document.hypervolume.last() {
         outln!("hypervolume {hv:.6e}");

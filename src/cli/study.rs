@@ -12,9 +12,6 @@ use std::path::PathBuf;
 use beamopt::design::accuracy_study::{study, subject_from_document, AccuracyReport};
 use beamopt::model::accuracy::{Plan, Row, Subject, SubjectStudy};
 
-#[path = "study_plot.rs"]
-mod plot;
-
 #[derive(clap::Subcommand)]
 pub enum Command {
     /// Error against time for every discretisation, resolution and tolerance.
@@ -52,7 +49,7 @@ fn accuracy_study(
         None => vec![Subject::case_study(), Subject::elastica()],
     };
     let report = study(&subjects, quick, |_| {})?;
-    let svg = plot::accuracy_svg(&report.studies);
+    let svg = beamopt::design::svg::accuracy::render(&report.studies);
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let svg_path = out.join("accuracy.svg");
     std::fs::write(&svg_path, svg).map_err(|e| format!("{}: {e}", svg_path.display()))?;

@@ -88,10 +88,11 @@ fn reference_in_order(kinds: &[String], reference: &Value) -> Result<Value, Stri
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cancel::CancelToken;
     use crate::design::simulation::{SimulatedDesign, SimulationFailure, Tip};
     use serde_json::json;
 
-    fn flat(_: &Value) -> Result<SimulatedDesign, SimulationFailure> {
+    fn flat(_: &Value, _: &CancelToken) -> Result<SimulatedDesign, SimulationFailure> {
         Ok(SimulatedDesign {
             tip: Tip { x: 0.0, z: 0.0, angle_deg: 0.0 },
             shape: vec![],

@@ -118,14 +118,23 @@ pub fn sweep_shapes(sweep: &Sweep, result: &SweepResult, count: usize) -> Result
     ranked.truncate(count);
     let documents: Vec<Value> =
         ranked.iter().map(|d| sweep.document(&d.index)).collect::<Result<_, _>>()?;
+    // The result keeps the shapes of non-dominated designs only; the others are simulated again.
+    let shapes: Vec<Vec<[f64; 2]>> = ranked
+        .iter()
+        .map(|d| match &d.shape {
+            Some(shape) => Ok(shape.clone()),
+            None => sweep.shape_of(&d.index),
+        })
+        .collect::<Result<_, _>>()?;
     let pictures: Vec<BeamPicture> = ranked
         .iter()
         .zip(&documents)
-        .map(|(d, document)| BeamPicture {
+        .zip(&shapes)
+        .map(|((d, document), shape)| BeamPicture {
             title: d.label.clone(),
             caption: caption(&result.objectives, d.objective_values.as_deref().unwrap_or_default()),
             document,
-            shape: d.shape.as_deref().unwrap_or_default(),
+            shape,
         })
         .collect();
     Ok(beam::render(

@@ -16,6 +16,7 @@ use super::simulation::{
     Validator,
 };
 use super::variables::{deserialize, VariableSet};
+use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::optim::{self, Evaluation, Variable};
 
@@ -154,7 +155,7 @@ impl DesignProblem {
         let document = self.document(x).map_err(Error::input_text)?;
         let outcome = match validator {
             Some(validate) => validate(&document, limits),
-            None => (self.simulator)(&document).map(|_| ()),
+            None => (self.simulator)(&document, &CancelToken::default()).map(|_| ()),
         };
         match outcome {
             Err(SimulationFailure::Input { path, message }) => {
@@ -197,13 +198,21 @@ impl DesignProblem {
     }
 
     fn simulate(&self, x: &[f64]) -> Result<SimulatedDesign, SimulationFailure> {
+        self.simulate_cancellable(x, &CancelToken::default())
+    }
+
+    fn simulate_cancellable(
+        &self,
+        x: &[f64],
+        cancel: &CancelToken,
+    ) -> Result<SimulatedDesign, SimulationFailure> {
         // As `document(x)`, on a pooled copy of the base: every pointer is overwritten each time.
         self.documents.with(
             || self.base.clone(),
             |document| {
                 self.variables.apply(x, document).map_err(SimulationFailure::Solve)?;
                 document["objectives"] = self.objectives.specs.clone();
-                (self.simulator)(document)
+                (self.simulator)(document, cancel)
             },
         )
     }
@@ -321,7 +330,13 @@ impl optim::Problem for DesignProblem {
     }
 
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, String> {
-        let design = self.simulate(x).map_err(|f| self.describe(f))?;
+        self.evaluate_cancellable(x, &CancelToken::default())
+    }
+
+    /// The token reaches the solver's own limit checks: a cancelled run stops within one
+    /// Newton iteration, not one evaluation.
+    fn evaluate_cancellable(&self, x: &[f64], cancel: &CancelToken) -> Result<Evaluation, String> {
+        let design = self.simulate_cancellable(x, cancel).map_err(|f| self.describe(f))?;
         let objectives = design.objective_values(&self.objectives.kinds)?;
         let mut constraints = Vec::with_capacity(self.constraint_count());
         for c in &self.constraints {
@@ -340,7 +355,7 @@ mod tests {
 
     /// An analytic stand-in for the model: tip x = total length, shape objective = remanence²,
     /// cost = remanence; refuses a negative length the way the model would.
-    fn fake(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
+    fn fake(document: &Value, _: &CancelToken) -> Result<SimulatedDesign, SimulationFailure> {
         let segments = document["beam"]["segments"].as_array().unwrap();
         for (i, s) in segments.iter().enumerate() {
             if s["length"].as_f64().unwrap() < 0.0 {

@@ -12,7 +12,7 @@ use super::problem::DesignProblem;
 use super::simulation::Tip;
 use crate::limits::Limits;
 use crate::model::strict::Strict;
-use crate::optim::{self, Checkpoint, Individual, Nsga2Config, RunResult};
+use crate::optim::{self, Checkpoint, Individual, Nsga2Config, RunResult, StopReason};
 
 /// A problem document made ready to run: the validated problem and its optimiser settings.
 pub struct PreparedRun {
@@ -123,7 +123,12 @@ pub struct ResultDocument {
     pub front: Vec<FrontDesign>,
     /// Hypervolume of the front after each generation.
     pub hypervolume: Vec<f64>,
+    /// The first failed evaluations with their reasons (at most
+    /// [`KEPT_FAILURES`](crate::optim::KEPT_FAILURES)).
     pub failures: Vec<FailureRecord>,
+    /// Failed evaluations in all, kept in `failures` or not.
+    #[serde(default)]
+    pub failed_evaluations: usize,
     pub evaluations: usize,
     pub generations: usize,
     pub stopped_by: String,
@@ -184,6 +189,14 @@ pub fn front_design(problem: &DesignProblem, individual: &Individual) -> FrontDe
     }
 }
 
+/// The name of a stop reason as the documents write it (`time_limit`, `cancelled`, …).
+pub fn stop_reason_name(reason: StopReason) -> String {
+    match serde_json::to_value(reason) {
+        Ok(Value::String(name)) => name,
+        _ => format!("{reason:?}"),
+    }
+}
+
 /// The result document of a finished run. The feasible front is simulated again, in parallel,
 /// for tips and shapes (cheap and exact: evaluations are pure).
 pub fn result_document(problem: &DesignProblem, result: RunResult, elapsed: f64) -> ResultDocument {
@@ -216,9 +229,10 @@ pub fn result_document(problem: &DesignProblem, result: RunResult, elapsed: f64)
         front,
         hypervolume: result.hypervolume_history,
         failures,
+        failed_evaluations: result.failed_evaluations,
         evaluations: result.evaluations,
         generations: result.generations,
-        stopped_by: format!("{:?}", result.stopped_by).to_lowercase(),
+        stopped_by: stop_reason_name(result.stopped_by),
         elapsed_seconds: elapsed,
         checkpoint: Some(result.checkpoint),
     }

@@ -7,6 +7,7 @@
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
+use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model;
 use crate::model::objectives::ObjectiveKind;
@@ -56,7 +57,8 @@ impl std::fmt::Display for SimulationFailure {
 
 /// A function from a complete simulation document to its simulated design; the model's
 /// [`simulate_with_model`] in production, something cheap and analytic in unit tests.
-pub type Simulator = fn(&Value) -> Result<SimulatedDesign, SimulationFailure>;
+/// The token stops a solve early (its result is then discarded).
+pub type Simulator = fn(&Value, &CancelToken) -> Result<SimulatedDesign, SimulationFailure>;
 
 /// Checks a complete simulation document under limits without solving it; the model's
 /// [`validate_with_model`] in production.
@@ -76,11 +78,16 @@ pub fn validate_with_model(document: &Value, limits: &Limits) -> Result<(), Simu
 }
 
 /// Simulates with the real model.
-pub fn simulate_with_model(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
-    let result = model::simulate_json(document).map_err(|error| match error {
-        model::Error::Input(input) => input_failure(input),
-        model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
-    })?;
+pub fn simulate_with_model(
+    document: &Value,
+    cancel: &CancelToken,
+) -> Result<SimulatedDesign, SimulationFailure> {
+    let result = model::simulate_json_cancellable(document, &Limits::default(), cancel).map_err(
+        |error| match error {
+            model::Error::Input(input) => input_failure(input),
+            model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
+        },
+    )?;
     let objectives = ObjectiveKind::ALL
         .into_iter()
         .filter_map(|kind| result.objectives.get(kind).map(|v| (kind.name().to_string(), Some(v))))

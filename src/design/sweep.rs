@@ -14,7 +14,9 @@ use super::simulation::{
     Validator,
 };
 use super::variables::deserialize;
+use crate::cancel::CancelToken;
 use crate::limits::Limits;
+use crate::pareto::dominates;
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -194,7 +196,7 @@ impl Sweep {
         let document = self.document(index).map_err(Error::input_text)?;
         let outcome = match validator {
             Some(validate) => validate(&document, limits),
-            None => (self.simulator)(&document).map(|_| ()),
+            None => (self.simulator)(&document, &CancelToken::default()).map(|_| ()),
         };
         match outcome {
             Err(SimulationFailure::Input { path, message }) => {
@@ -219,32 +221,41 @@ impl Sweep {
     /// Evaluates every design of the grid on rayon's pool; designs come back in grid order (the
     /// last axis varying fastest).
     pub fn run(&self) -> SweepResult {
-        let never = std::sync::atomic::AtomicBool::new(false);
-        self.run_with(|_| {}, &never).expect("never cancelled")
+        self.run_with(|_| {}, &CancelToken::default()).expect("never cancelled")
     }
 
     /// As [`run`](Self::run), in batches: `progress` sees the counts after each batch, and a
-    /// set `cancelled` stops at the next batch (`None`). The result does not depend on the batch
-    /// size or the number of threads.
+    /// raised `cancel` stops the solves under way and returns `None`. The result does not depend
+    /// on the batch size or the number of threads.
+    ///
+    /// Memory stays bounded by the front, not the grid: a design's shape is kept only while no
+    /// design evaluated so far dominates it, so the result has the shapes of the non-dominated
+    /// designs (any other shape is one simulation of [`document`](Self::document) away).
     pub fn run_with(
         &self,
         mut progress: impl FnMut(SweepProgress),
-        cancelled: &std::sync::atomic::AtomicBool,
+        cancel: &CancelToken,
     ) -> Option<SweepResult> {
         let started = std::time::Instant::now();
         let total = self.size();
         let batch = (rayon::current_num_threads() * 8).max(1);
         let mut designs: Vec<SweepDesign> = Vec::with_capacity(total);
         let mut failures = 0;
+        let mut front_so_far: Vec<usize> = Vec::new();
         for first in (0..total).step_by(batch) {
-            if cancelled.load(std::sync::atomic::Ordering::Relaxed) {
+            let end = (first + batch).min(total);
+            let done: Vec<SweepDesign> = (first..end)
+                .into_par_iter()
+                .map(|k| self.evaluate(&self.grid_index(k), cancel))
+                .collect();
+            if cancel.is_cancelled() {
                 return None;
             }
-            let end = (first + batch).min(total);
-            let done: Vec<SweepDesign> =
-                (first..end).into_par_iter().map(|k| self.evaluate(&self.grid_index(k))).collect();
             failures += done.iter().filter(|d| d.failure.is_some()).count();
             designs.extend(done);
+            for k in first..end {
+                keep_shape_if_non_dominated(&mut designs, &mut front_so_far, k);
+            }
             progress(SweepProgress { done: designs.len(), total, failures });
         }
         mark_non_dominated(&mut designs);
@@ -279,12 +290,22 @@ impl Sweep {
         Ok(document)
     }
 
-    fn simulate(&self, index: &[usize]) -> Result<SimulatedDesign, SimulationFailure> {
-        let document = self.document(index).map_err(SimulationFailure::Solve)?;
-        (self.simulator)(&document)
+    /// The shape of the design at `index`, simulated again (a result keeps the shapes of its
+    /// non-dominated designs only).
+    pub fn shape_of(&self, index: &[usize]) -> Result<Vec<[f64; 2]>, String> {
+        self.simulate(index, &CancelToken::default()).map(|d| d.shape).map_err(|f| f.to_string())
     }
 
-    fn evaluate(&self, index: &[usize]) -> SweepDesign {
+    fn simulate(
+        &self,
+        index: &[usize],
+        cancel: &CancelToken,
+    ) -> Result<SimulatedDesign, SimulationFailure> {
+        let document = self.document(index).map_err(SimulationFailure::Solve)?;
+        (self.simulator)(&document, cancel)
+    }
+
+    fn evaluate(&self, index: &[usize], cancel: &CancelToken) -> SweepDesign {
         let values = self
             .axes
             .iter()
@@ -308,7 +329,7 @@ impl Sweep {
             shape: None,
             objective_values: None,
         };
-        let outcome = self.simulate(index).map_err(|f| match f {
+        let outcome = self.simulate(index, cancel).map_err(|f| match f {
             SimulationFailure::Input { path, message }
             | SimulationFailure::Limit { path, message } => self.trace(&path, &message),
             SimulationFailure::Solve(reason) => reason,
@@ -403,6 +424,31 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
     Ok(Axis { name: doc.name, paths: doc.paths, values: doc.values, labels, numbers })
 }
 
+/// Updates the non-dominated designs so far with design `k`: the shape of a dominated design is
+/// dropped, whether `k` is dominated or dominates some of them.
+fn keep_shape_if_non_dominated(designs: &mut [SweepDesign], front: &mut Vec<usize>, k: usize) {
+    fn values(design: &SweepDesign) -> &[f64] {
+        design.objective_values.as_deref().unwrap_or_default()
+    }
+    if designs[k].objective_values.is_none() {
+        return;
+    }
+    if front.iter().any(|&j| dominates(values(&designs[j]), values(&designs[k]))) {
+        designs[k].shape = None;
+        return;
+    }
+    let mut kept = Vec::with_capacity(front.len() + 1);
+    for &j in front.iter() {
+        if dominates(values(&designs[k]), values(&designs[j])) {
+            designs[j].shape = None;
+        } else {
+            kept.push(j);
+        }
+    }
+    kept.push(k);
+    *front = kept;
+}
+
 /// Marks the designs no other successful design dominates (all objectives ≤, one <). Designs
 /// are visited in lexicographic order of their objectives, so a design can only be dominated by
 /// one visited before it, and only the non-dominated ones so far need comparing: O(n log n + n·f)
@@ -430,18 +476,13 @@ fn mark_non_dominated(designs: &mut [SweepDesign]) {
     }
 }
 
-/// Whether `a` dominates `b` (minimisation).
-pub fn dominates(a: &[f64], b: &[f64]) -> bool {
-    a.iter().zip(b).all(|(x, y)| x <= y) && a.iter().zip(b).any(|(x, y)| x < y)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use serde_json::json;
 
     /// Stand-in model: shape = (a − 1)², cost = a + b; b = 3 fails to solve.
-    fn fake(document: &Value) -> Result<SimulatedDesign, SimulationFailure> {
+    fn fake(document: &Value, _: &CancelToken) -> Result<SimulatedDesign, SimulationFailure> {
         let a = document["a"].as_f64().unwrap();
         let b = document["b"][0].as_f64().unwrap();
         if b == 3.0 {
@@ -483,6 +524,10 @@ mod tests {
             result.designs.iter().filter(|d| d.non_dominated).map(|d| d.label.as_str()).collect();
         // (a=0,b=0): shape 1, cost 0; (a=1,b=0): shape 0, cost 1. Everything else is dominated.
         assert_eq!(front, ["a=0 b=zero", "a=1 b=zero"]);
+        // Only the non-dominated designs keep their shapes.
+        let shaped: Vec<&str> =
+            result.designs.iter().filter(|d| d.shape.is_some()).map(|d| d.label.as_str()).collect();
+        assert_eq!(shaped, front);
         // The figure rings exactly those two (plus the legend's ring).
         let svg = crate::design::figures::sweep_front(&result, None).unwrap();
         assert_eq!(svg.matches(r#"fill="none" stroke="black""#).count(), 2 + 1);

@@ -5,7 +5,7 @@
 //! the next generation boundary.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
+use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -14,11 +14,12 @@ use tokio::sync::mpsc;
 use tokio_util::sync::CancellationToken;
 
 use super::panic_message;
+use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
 use crate::design::algorithm::Overrides;
 use crate::design::run::{parse_checkpoint, result_document, PreparedRun};
 use crate::design::{Sweep, SweepProgress};
-use crate::optim::{self, Control, Generation};
+use crate::optim::{Control, Generation, Run};
 use crate::store::{
     Ack, Claimed, FrontMatrix, FrontRow, GenerationRecord, JobKind, Lease, Outcome, Store,
     StoreError,
@@ -42,8 +43,16 @@ enum Stop {
     Lost = 3,
 }
 
-#[derive(Clone, Default)]
-struct StopFlag(Arc<AtomicU8>);
+/// The reason, and a token raised with any reason: the optimiser and the solver check it, so a
+/// stop takes effect within one Newton iteration, not at the end of the generation.
+#[derive(Clone)]
+struct StopFlag(Arc<AtomicU8>, CancelToken);
+
+impl Default for StopFlag {
+    fn default() -> Self {
+        Self(Arc::default(), CancelToken::new())
+    }
+}
 
 impl StopFlag {
     fn get(&self) -> Stop {
@@ -58,6 +67,11 @@ impl StopFlag {
     /// Raises the flag; a stronger reason (lost > shutdown > cancelled) is never lowered.
     fn raise(&self, stop: Stop) {
         self.0.fetch_max(stop as u8, Ordering::AcqRel);
+        self.1.cancel();
+    }
+
+    fn token(&self) -> CancelToken {
+        self.1.clone()
     }
 }
 
@@ -260,7 +274,7 @@ fn spawn_optimization(
                 "generation": g.generation,
                 "generations": generations,
                 "evaluations": g.evaluations,
-                "failures": state.failures.len(),
+                "failures": state.failed_evaluations,
                 "hypervolume": g.hypervolume,
             });
             let (first, last) = seen.unwrap_or((g.evaluations, g.evaluations));
@@ -280,11 +294,10 @@ fn spawn_optimization(
             }
         };
         let run = match checkpoint {
-            Some(state) => {
-                optim::resume(&problem, state, config.termination.clone(), on_generation)
-            }
-            None => optim::optimize(&problem, &config, on_generation),
-        }?;
+            Some(state) => Run::from_checkpoint(&problem, state, config.termination.clone())?,
+            None => Run::new(&problem, &config)?,
+        };
+        let run = run.with_cancel(stop.token()).observe(on_generation);
         if stop.get() == Stop::Lost || stop.get() == Stop::Shutdown {
             return Ok(Value::Null); // not recorded: the job resumes from its checkpoint
         }
@@ -305,19 +318,15 @@ fn spawn_sweep(
     let document = claimed.run_document.clone();
     spawn_computation(context, send, move |send| {
         let sweep = Sweep::from_json(&document)?;
-        let cancelled = AtomicBool::new(false);
         let mut last_sent = Instant::now();
         let on_progress = |p: SweepProgress| {
-            if stop.get() != Stop::Running {
-                cancelled.store(true, Ordering::Relaxed);
-            }
             // Progress at most every 0.5 s: events go out every second at the latest.
             if last_sent.elapsed() >= Duration::from_millis(500) || p.done == p.total {
                 last_sent = Instant::now();
                 let _ = send.blocking_send(Message::Progress(json!(p)));
             }
         };
-        match sweep.run_with(on_progress, &cancelled) {
+        match sweep.run_with(on_progress, &stop.token()) {
             Some(result) => {
                 serde_json::to_value(&result).map_err(|e| format!("internal error: {e}"))
             }

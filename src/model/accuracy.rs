@@ -439,7 +439,7 @@ pub fn measure_preset(
 
 /// True when `a` is at least as good as `b` in both error and time and better in one.
 pub fn dominates(a: (f64, f64), b: (f64, f64)) -> bool {
-    a.0 <= b.0 && a.1 <= b.1 && (a.0 < b.0 || a.1 < b.1)
+    crate::pareto::dominates(&[a.0, a.1], &[b.0, b.1])
 }
 
 /// Marks the rows no other row dominates in (tip error, time); failed rows are never marked.

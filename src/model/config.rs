@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cancel::CancelToken;
+
 /// Discretisation of the energy in θ(s): Lagrange finite elements of degree 1, 2 or 3 with Gauss
 /// quadrature, nodes on every segment boundary. Tip position converges as h², h⁴ and h⁶.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -63,19 +65,27 @@ pub struct SolverConfig {
     /// Keep a record of every converged increment (`output.every_step`).
     #[serde(default)]
     pub record_steps: bool,
+    /// Raised by whoever runs the solve (an optimiser being cancelled): every loop that checks
+    /// the time limit stops at the same check, with [`SolveErrorKind::Cancelled`].
+    ///
+    /// [`SolveErrorKind::Cancelled`]: crate::model::error::SolveErrorKind::Cancelled
+    #[serde(skip)]
+    pub cancel: CancelToken,
 }
 
 impl SolverConfig {
     /// Named presets: `fast`, `balanced` (the default) and `accurate`.
     pub fn preset(name: &str) -> Option<Self> {
-        // Chosen from `beamopt study accuracy` (docs/accuracy.md). On the case study: fast
-        // (cubic, one element per segment) 6.5e-5·L at about half balanced's time, and faster
-        // and 11× more accurate than quadratic elements at 16; balanced 2.1e-7·L; accurate
-        // 1.6e-11·L: 64 elements gave only 9.0e-10·L here and 6–8e-9·L on other length
-        // distributions and on the ramp case. The Newton tolerance changes no error beyond 1e-6.
+        // Chosen from `beamopt study accuracy` (docs/accuracy.md) on the case study, three
+        // other length distributions and the ramp case. fast (cubic, one element per segment):
+        // 6.5e-5·L on the case study, 1.2e-4·L on the ramp. balanced: tip ≤ 5.7e-7·L and f_shape,
+        // f_work ≤ 6.1e-7 relative on all five; 16 elements met the tip everywhere but left
+        // f_shape at 4.3e-6 (Υ = 1/3) and 1.8e-6 (Υ = 7), which refinement does not detect.
+        // accurate: ≤ 1.2e-11·L on all five; 64 elements gave only 6–9e-9·L on some. The Newton
+        // tolerance changes no error beyond 1e-6.
         let balanced = Self {
             method: Method::FemP3,
-            elements: 16,
+            elements: 24,
             tolerance: 1e-6,
             max_iterations: 30,
             max_step_angle: 0.6,
@@ -83,6 +93,7 @@ impl SolverConfig {
             time_limit_ms: 10_000,
             refine_tolerance: 1e-2,
             record_steps: false,
+            cancel: CancelToken::default(),
         };
         match name {
             "fast" => {

@@ -17,7 +17,7 @@ use crate::model::effects::{self, Context, Effect};
 use crate::model::error::{SolveError, SolveErrorKind};
 use crate::model::fem::{Assembly, LoadState, Mesh};
 use crate::model::scene::{Input, Scene};
-use crate::model::solve::{Diagnostics, Event, EventKind, Solution, StepRecord};
+use crate::model::solution::{Diagnostics, Event, EventKind, Solution, StepRecord};
 use crate::model::stability;
 
 mod newton;
@@ -33,23 +33,26 @@ const MODE_PERTURBATION: f64 = 0.05;
 pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
     let started = Instant::now();
     follow_from(beam, scene, config, started).map_err(|error| {
-        // The correctors give up as soon as the time is out; whatever failure that caused is
-        // reported as what it was, the time limit.
-        if out_of_time(started, config) && error.kind != SolveErrorKind::TimeLimit {
-            SolveError {
-                kind: SolveErrorKind::TimeLimit,
-                reason: format!("time limit of {} ms reached", config.time_limit_ms),
-                ..error
-            }
-        } else {
-            error
+        // The correctors give up as soon as the time is out or the solve is cancelled; whatever
+        // failure that caused is reported as what it was.
+        match out_of_budget(started, config) {
+            Some((kind, reason)) if error.kind != kind => SolveError { kind, reason, ..error },
+            _ => error,
         }
     })
 }
 
-/// Whether the simulation started at `started` has used up `solver.time_limit_ms`.
-fn out_of_time(started: Instant, config: &SolverConfig) -> bool {
-    started.elapsed().as_millis() >= u128::from(config.time_limit_ms)
+/// Whether the simulation started at `started` must stop: `solver.time_limit_ms` used up, or
+/// its cancellation token raised (with the error kind and reason to report).
+fn out_of_budget(started: Instant, config: &SolverConfig) -> Option<(SolveErrorKind, String)> {
+    if config.cancel.is_cancelled() {
+        Some((SolveErrorKind::Cancelled, "the simulation was cancelled".to_string()))
+    } else if started.elapsed().as_millis() >= u128::from(config.time_limit_ms) {
+        let reason = format!("time limit of {} ms reached", config.time_limit_ms);
+        Some((SolveErrorKind::TimeLimit, reason))
+    } else {
+        None
+    }
 }
 
 fn follow_from(
@@ -163,9 +166,10 @@ impl<'c> Path<'c> {
         path
     }
 
-    /// True once the time limit is used up: every loop of the solver checks it.
+    /// True once the time limit is used up or the solve cancelled: every loop of the solver
+    /// checks it.
     fn out_of_time(&self) -> bool {
-        out_of_time(self.started, self.config)
+        out_of_budget(self.started, self.config).is_some()
     }
 
     fn context(&self) -> Context<'_> {
@@ -300,11 +304,8 @@ impl<'c> Path<'c> {
             let target =
                 if fraction + increment > 1.0 - 1e-12 { 1.0 } else { fraction + increment };
             let fail = |kind, reason: String| SolveError { kind, stage, fraction: target, reason };
-            if self.out_of_time() {
-                return Err(fail(
-                    SolveErrorKind::TimeLimit,
-                    format!("time limit of {} ms reached", self.config.time_limit_ms),
-                ));
+            if let Some((kind, reason)) = out_of_budget(self.started, self.config) {
+                return Err(fail(kind, reason));
             }
             if self.increments > self.max_increments {
                 return Err(fail(
@@ -477,7 +478,7 @@ impl<'c> Path<'c> {
         self.steps.push(StepRecord {
             stage,
             fraction,
-            tip: crate::model::solve::Tip {
+            tip: crate::model::solution::Tip {
                 x: tip[0],
                 z: tip[1],
                 angle_deg: theta[theta.len() - 1].to_degrees(),

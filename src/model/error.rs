@@ -44,6 +44,8 @@ pub enum SolveErrorKind {
     NoConvergence,
     /// The time budget (`solver.time_limit_ms`) ran out.
     TimeLimit,
+    /// The caller raised the solve's cancellation token (`SolverConfig::cancel`).
+    Cancelled,
     /// A value became non-finite (overflowing input).
     NonFinite,
     /// The minimiser ended in a state that is not a stable equilibrium.

@@ -8,6 +8,7 @@
 pub mod accuracy;
 pub mod banded;
 pub mod beam;
+mod checks;
 pub mod config;
 mod continuation;
 pub mod document;
@@ -19,10 +20,14 @@ pub mod objectives;
 pub mod reference;
 pub mod scene;
 pub mod simulate;
+pub mod solution;
 pub mod solve;
 pub mod stability;
 pub mod strict;
 
 pub use crate::limits::Limits;
 pub use error::{Error, InputError, SolveError};
-pub use simulate::{simulate, simulate_json, simulate_json_with, simulate_with, SimulationResult};
+pub use simulate::{
+    simulate, simulate_json, simulate_json_cancellable, simulate_json_with, simulate_with,
+    SimulationResult,
+};

@@ -11,7 +11,7 @@ use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, Serialize};
 
 use crate::model::beam::Beam;
-use crate::model::document::{check_finite, check_positive, fmt_number};
+use crate::model::checks::{check_finite, check_positive, fmt_number};
 use crate::model::error::InputError;
 use crate::model::scene::Scene;
 use crate::model::solve::Solution;

@@ -2,6 +2,7 @@
 
 use serde::Serialize;
 
+use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::document::Simulation;
 use crate::model::error::{Error, InputError, SolveError};
@@ -33,7 +34,18 @@ pub fn simulate_json_with(
     doc: &serde_json::Value,
     limits: &Limits,
 ) -> Result<SimulationResult, Error> {
-    let simulation = Simulation::from_json_with(doc, limits)?;
+    simulate_json_cancellable(doc, limits, &CancelToken::default())
+}
+
+/// As [`simulate_json_with`]; raising `cancel` stops the solve at its next limit check with
+/// [`SolveErrorKind::Cancelled`](crate::model::error::SolveErrorKind::Cancelled).
+pub fn simulate_json_cancellable(
+    doc: &serde_json::Value,
+    limits: &Limits,
+    cancel: &CancelToken,
+) -> Result<SimulationResult, Error> {
+    let mut simulation = Simulation::from_json_with(doc, limits)?;
+    simulation.solver.cancel = cancel.clone();
     Ok(run(&simulation)?)
 }
 

@@ -4,7 +4,8 @@
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::nsga2::{Individual, Nsga2Config};
+use super::config::Nsga2Config;
+use super::population::Individual;
 
 /// Bumped when the layout changes, so old checkpoints are refused rather than misread.
 /// Version 2 added the problem's fingerprint.
@@ -28,7 +29,12 @@ pub struct Checkpoint {
     pub hypervolume_reference: Option<Vec<f64>>,
     /// One value per generation, of the feasible first front.
     pub hypervolume_history: Vec<f64>,
+    /// The first [`KEPT_FAILURES`](super::population::KEPT_FAILURES) failed evaluations.
     pub failures: Vec<Failure>,
+    /// Failed evaluations in all, kept or not (0 in checkpoints written before it was counted:
+    /// then `failures` holds them all).
+    #[serde(default)]
+    pub failed_evaluations: usize,
     /// Wall-clock time spent so far, over every run that led here.
     pub elapsed_seconds: f64,
 }

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::cancel::CancelToken;
+
 /// A design variable. A point `x` handed to [`Problem::evaluate`] is the concatenation, in the
 /// order of [`Problem::variables`], of one number per `Real` and `size` numbers per `Simplex`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -48,6 +50,13 @@ pub trait Problem: Sync {
     /// Evaluates a point; `Err(reason)` marks an evaluation that failed (e.g. no equilibrium):
     /// the optimiser records it as infeasible and carries on.
     fn evaluate(&self, x: &[f64]) -> Result<Evaluation, String>;
+    /// As [`evaluate`](Self::evaluate), giving up early once `cancel` is raised (what it returns
+    /// then is discarded). The default ignores the token: the optimiser still checks it between
+    /// evaluations.
+    fn evaluate_cancellable(&self, x: &[f64], cancel: &CancelToken) -> Result<Evaluation, String> {
+        let _ = cancel;
+        self.evaluate(x)
+    }
     /// A fingerprint of the problem's definition, stored in checkpoints: a checkpoint is resumed
     /// only on a problem with the same fingerprint. `None` (the default) skips the check.
     fn fingerprint(&self) -> Option<String> {

@@ -3,10 +3,8 @@
 
 use std::cmp::Ordering;
 
-/// Whether `a` Pareto-dominates `b`: no worse in every objective and better in at least one.
-pub fn dominates(a: &[f64], b: &[f64]) -> bool {
-    compare(a, b) == Ordering::Less
-}
+use crate::pareto::compare;
+pub use crate::pareto::dominates;
 
 /// Fronts of indices into `points`, best first (front 0 is the non-dominated set). Points with
 /// equal objectives share a front; indices within a front are in lexicographic order of objectives.
@@ -17,26 +15,6 @@ pub fn non_dominated_sort(points: &[Vec<f64>]) -> Vec<Vec<usize>> {
     let mut sorter = Sorter::default();
     sorter.sort(points.len(), width, &flat, None);
     (0..sorter.front_count()).map(|f| sorter.front(f).to_vec()).collect()
-}
-
-/// `Less`: `a` dominates `b`; `Greater`: `b` dominates `a`; `Equal`: neither.
-pub(crate) fn compare(a: &[f64], b: &[f64]) -> Ordering {
-    let (mut a_better, mut b_better) = (false, false);
-    for (x, y) in a.iter().zip(b) {
-        if x < y {
-            a_better = true;
-        } else if y < x {
-            b_better = true;
-        }
-        if a_better && b_better {
-            return Ordering::Equal;
-        }
-    }
-    match (a_better, b_better) {
-        (true, false) => Ordering::Less,
-        (false, true) => Ordering::Greater,
-        _ => Ordering::Equal,
-    }
 }
 
 /// Deb's constrained domination: a feasible point (violation 0) beats an infeasible one, a smaller

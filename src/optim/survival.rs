@@ -5,7 +5,7 @@ use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::nsga2::Individual;
+use super::population::Individual;
 use super::sorting::{compare_constrained, Sorter};
 use std::cmp::Ordering;
 

@@ -75,6 +75,13 @@ impl Svg {
         }
     }
 
+    /// A filled polygon through `points`.
+    pub fn polygon(&mut self, points: &[[f64; 2]], fill: &str) {
+        let coords: Vec<String> =
+            points.iter().map(|p| format!("{},{}", n(p[0]), n(p[1]))).collect();
+        let _ = writeln!(self.body, r#"<polygon points="{}" fill="{fill}"/>"#, coords.join(" "));
+    }
+
     pub fn rect(&mut self, corner: [f64; 2], size: [f64; 2], fill: &str, stroke: &str) {
         let _ = writeln!(
             self.body,

@@ -6,7 +6,7 @@ import {
   h, append, clear, num, value, time, duration, count, statusBadge, progressBar, errorBox, download, throttle,
   axisLabel, objectiveKinds, FINISHED, designHref, compareList, setCompareList, compareHref,
 } from './util.js';
-import { getJson, request, del, followEvents, jobPath, ApiError } from './api.js';
+import { getJson, postJson, request, del, followEvents, jobPath, ApiError } from './api.js';
 import { plotFront, plotHypervolume, plotSweep, plotAccuracy, purge, hasWebGL } from './plots.js';
 import { beamSvg, legend } from './beam.js';
 
@@ -383,11 +383,14 @@ function sweepView(body, job, base) {
     async function showDesign(d) {
       clear(detail, h('h3', {}, d.label), h('p', {}, d.non_dominated ? 'Non-dominated.' : 'Dominated by another design of the sweep.'),
         h('ul', {}, Object.entries(d.objectives || {}).map(([k, v]) => h('li', {}, `${axisLabel(k)}: ${num(v, 4)}`))));
-      if (!d.shape) return;
+      if (!d.objectives) return;
       try {
         sweepDocument ??= await getJson(`${base}/document`);
         const doc = sweepDesignDocument(sweepDocument, result, d);
-        detail.append(beamSvg(doc, d.shape, { width: Math.round(Math.min(640, Math.max(300, detail.clientWidth || 600))), testid: 'sweep-shape', title: `${d.label}: deformed shape over the target` }), legend(doc));
+        // A sweep keeps the shapes of its non-dominated designs only; the others are simulated
+        // again on demand, from the same document.
+        const shape = d.shape || (await postJson('/v1/simulations', doc)).shape;
+        detail.append(beamSvg(doc, shape, { width: Math.round(Math.min(640, Math.max(300, detail.clientWidth || 600))), testid: 'sweep-shape', title: `${d.label}: deformed shape over the target` }), legend(doc));
       } catch (e) {
         detail.append(errorBox(e, { title: 'The design could not be drawn' }));
       }

@@ -1,0 +1,169 @@
+//! The accuracy study's figure: one log–log panel per scene, tip error / L against time per
+//! evaluation. Colour = method, marker = tolerance, a line per method through the best tolerance
+//! at each resolution, a black ring on the Pareto-optimal rows.
+
+use super::writer::Svg;
+use crate::model::accuracy::{Row, SubjectStudy};
+use crate::model::config::Method;
+
+/// Errors below this (round-off) are drawn at it: a log axis has no zero.
+const ERROR_FLOOR: f64 = 1e-16;
+const PANEL_WIDTH: f64 = 520.0;
+const PANEL_HEIGHT: f64 = 420.0;
+const MARGIN_LEFT: f64 = 70.0;
+const MARGIN_RIGHT: f64 = 20.0;
+const MARGIN_TOP: f64 = 40.0;
+const MARGIN_BOTTOM: f64 = 50.0;
+const LEGEND_HEIGHT: f64 = 60.0;
+const GRID: &str = "#ddd";
+
+/// The SVG document of `studies`.
+pub fn render(studies: &[SubjectStudy]) -> String {
+    let panels = studies.len().max(1) as f64;
+    let width = PANEL_WIDTH * panels;
+    let mut svg = Svg::new(width, PANEL_HEIGHT + LEGEND_HEIGHT);
+    let tolerances: Vec<f64> = {
+        let mut t: Vec<f64> =
+            studies.iter().flat_map(|st| st.rows.iter().map(|r| r.tolerance)).collect();
+        t.sort_by(|a, b| b.total_cmp(a));
+        t.dedup();
+        t
+    };
+    let tolerance_index = |tol: f64| tolerances.iter().position(|&t| t == tol).unwrap_or(0);
+    for (k, study) in studies.iter().enumerate() {
+        let left = k as f64 * PANEL_WIDTH + MARGIN_LEFT;
+        let right = (k + 1) as f64 * PANEL_WIDTH - MARGIN_RIGHT;
+        let (top, bottom) = (MARGIN_TOP, PANEL_HEIGHT - MARGIN_BOTTOM);
+        let points: Vec<(f64, f64)> = study.rows.iter().filter_map(Row::point).collect();
+        let (x_lo, x_hi) = decades(points.iter().map(|p| p.1));
+        let (y_lo, y_hi) = decades(points.iter().map(|p| p.0.max(ERROR_FLOOR)));
+        let x_of = |t: f64| left + (t.log10() - x_lo) / (x_hi - x_lo) * (right - left);
+        let y_of =
+            |e: f64| bottom - (e.max(ERROR_FLOOR).log10() - y_lo) / (y_hi - y_lo) * (bottom - top);
+        let at = |(error, time): (f64, f64)| [x_of(time), y_of(error)];
+        svg.text([0.5 * (left + right), 22.0], &study.name, 13.0, "middle", 0.0);
+        svg.rect([left, top], [right - left, bottom - top], "none", "black");
+        for d in x_lo as i32..=x_hi as i32 {
+            let x = x_of(10f64.powi(d));
+            svg.line([x, top], [x, bottom], GRID, 1.0);
+            svg.text([x, bottom + 16.0], &format!("1e{d}"), 12.0, "middle", 0.0);
+        }
+        let y_step = ((y_hi - y_lo) / 8.0).ceil().max(1.0) as usize;
+        for d in (y_lo as i32..=y_hi as i32).step_by(y_step) {
+            let y = y_of(10f64.powi(d));
+            svg.line([left, y], [right, y], GRID, 1.0);
+            svg.text([left - 6.0, y + 4.0], &format!("1e{d}"), 12.0, "end", 0.0);
+        }
+        let axis_x = [0.5 * (left + right), bottom + 36.0];
+        svg.text(axis_x, "time per evaluation (µs)", 12.0, "middle", 0.0);
+        svg.text([left - 52.0, 0.5 * (top + bottom)], "tip error / L", 12.0, "middle", -90.0);
+        for method in Method::ALL {
+            let line = best_per_resolution(&study.rows, method);
+            if line.len() > 1 {
+                let path: Vec<[f64; 2]> = line.into_iter().map(at).collect();
+                svg.polyline(&path, colour(method), 1.5, "");
+            }
+        }
+        for row in &study.rows {
+            let Some(point) = row.point() else { continue };
+            let centre = at(point);
+            marker(&mut svg, tolerance_index(row.tolerance), centre, colour(row.method));
+            if row.pareto {
+                svg.ring(centre, 8.0, "black", "");
+            }
+        }
+    }
+    legend(&mut svg, &tolerances);
+    svg.finish()
+}
+
+/// Methods, the Pareto ring, then the tolerances' markers.
+fn legend(svg: &mut Svg, tolerances: &[f64]) {
+    let y = PANEL_HEIGHT + 10.0;
+    let mut x = MARGIN_LEFT;
+    for method in Method::ALL {
+        svg.line([x, y], [x + 24.0, y], colour(method), 3.0);
+        svg.text([x + 30.0, y + 4.0], method.name(), 12.0, "start", 0.0);
+        x += 100.0;
+    }
+    svg.ring([x + 8.0, y], 8.0, "black", "");
+    svg.text([x + 22.0, y + 4.0], "Pareto-optimal", 12.0, "start", 0.0);
+    let y = y + 24.0;
+    let mut x = MARGIN_LEFT;
+    for (i, tol) in tolerances.iter().enumerate() {
+        marker(svg, i, [x + 8.0, y], "#555");
+        svg.text([x + 20.0, y + 4.0], &format!("tolerance {tol:e}"), 12.0, "start", 0.0);
+        x += 130.0;
+    }
+    svg.text(
+        [MARGIN_LEFT, y + 22.0],
+        "lines: best tolerance per resolution; errors below 1e-16 drawn at 1e-16",
+        12.0,
+        "start",
+        0.0,
+    );
+}
+
+fn colour(method: Method) -> &'static str {
+    match method {
+        Method::FemP1 => "#1f77b4",
+        Method::FemP2 => "#d95f02",
+        Method::FemP3 => "#1b9e77",
+    }
+}
+
+/// A decade range [lo, hi] (log10) covering `values`.
+fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = values
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    let (lo, hi) = (lo.log10().floor(), hi.log10().ceil());
+    if hi > lo {
+        (lo, hi)
+    } else {
+        (lo, lo + 1.0)
+    }
+}
+
+/// Marker `index` (one per tolerance: circle, square, triangle, diamond) centred at `[x, y]`.
+fn marker(svg: &mut Svg, index: usize, [x, y]: [f64; 2], fill: &str) {
+    let r = 4.5;
+    match index % 4 {
+        0 => svg.circle([x, y], r, fill, ""),
+        1 => svg.rect([x - r, y - r], [2.0 * r, 2.0 * r], fill, "none"),
+        2 => svg.polygon(
+            &[[x, y - 1.2 * r], [x - 1.1 * r, y + 0.8 * r], [x + 1.1 * r, y + 0.8 * r]],
+            fill,
+        ),
+        _ => svg.polygon(
+            &[[x, y - 1.3 * r], [x + 1.3 * r, y], [x, y + 1.3 * r], [x - 1.3 * r, y]],
+            fill,
+        ),
+    }
+}
+
+/// At each (method, elements): the fastest row whose error is within 1.5× of the least error
+/// there — the tolerance at which the tolerance stops mattering.
+fn best_per_resolution(rows: &[Row], method: Method) -> Vec<(f64, f64)> {
+    let mut resolutions: Vec<usize> =
+        rows.iter().filter(|r| r.method == method).map(|r| r.elements).collect();
+    resolutions.dedup();
+    resolutions
+        .into_iter()
+        .filter_map(|n| {
+            let points: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| r.method == method && r.elements == n)
+                .filter_map(Row::point)
+                .collect();
+            let least = points.iter().map(|p| p.0.max(ERROR_FLOOR)).fold(f64::INFINITY, f64::min);
+            points
+                .into_iter()
+                .filter(|p| p.0.max(ERROR_FLOOR) <= 1.5 * least)
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        })
+        .collect()
+}

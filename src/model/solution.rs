@@ -1,0 +1,134 @@
+//! What a solve returns: the final configuration with its tip, events, per-step records and
+//! diagnostics. Its own file so that the path-following code and the solver's public face both
+//! depend on it, not on each other.
+
+use serde::Serialize;
+
+use crate::model::fem::Mesh;
+
+/// Tip position and angle of a configuration.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Tip {
+    pub x: f64,
+    pub z: f64,
+    pub angle_deg: f64,
+}
+
+/// Something the path did that a converged Newton step alone would not show.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Event {
+    pub kind: EventKind,
+    /// Stage index (0-based).
+    pub stage: usize,
+    /// Fraction of the stage's ramp at which it happened.
+    pub fraction: f64,
+    pub detail: String,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EventKind {
+    /// The branch followed became unstable; the solver moved to the stable buckled branch.
+    Bifurcation,
+    /// No nearby equilibrium existed (limit point); the beam snapped to another stable state.
+    Snap,
+}
+
+/// One converged increment.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepRecord {
+    pub stage: usize,
+    pub fraction: f64,
+    pub tip: Tip,
+    /// Lowest eigenvalue of the discrete tangent stiffness (the second variation of the energy
+    /// in the nodal angles) at this state: positive for the stable states the path records, and
+    /// near zero just before a bifurcation or a snap. Its size depends on the mesh; its trend
+    /// along the path shows how close the beam is to losing stability. `None` for closed-form
+    /// paths (no shape-dependent load: always stable).
+    pub stability_margin: Option<f64>,
+    pub newton_iterations: usize,
+}
+
+/// How the answer was obtained.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Diagnostics {
+    pub method: String,
+    pub nodes: usize,
+    pub newton_iterations: usize,
+    /// Largest nodal residual of the discrete equilibrium, relative to the bending-moment scale.
+    pub max_residual: f64,
+    /// Number of times an increment was halved.
+    pub subdivisions: usize,
+    /// Mesh refinement rounds (elements split where the moment jumped between elements).
+    pub refinements: usize,
+    /// Largest jump of the bending moment between neighbouring elements relative to the largest
+    /// moment: an estimate of the discretisation error (0 for closed forms).
+    pub discretisation_error: f64,
+    pub elapsed_us: u64,
+    /// Converged increments (including subdivisions).
+    pub steps: usize,
+    /// True when the equilibrium was computed in closed form (piecewise circular arcs).
+    pub closed_form: bool,
+    /// Stability of the final state (second variation positive definite).
+    pub stable: bool,
+}
+
+/// The final configuration and the record of the path to it.
+#[derive(Debug, Clone)]
+pub struct Solution {
+    pub events: Vec<Event>,
+    pub steps: Vec<StepRecord>,
+    pub diagnostics: Diagnostics,
+    mesh: Mesh,
+    /// Nodal angles (rad, unwrapped), clamp first.
+    theta: Vec<f64>,
+    preload_tip: [f64; 2],
+}
+
+impl Solution {
+    pub(crate) fn new(
+        mesh: Mesh,
+        theta: Vec<f64>,
+        events: Vec<Event>,
+        steps: Vec<StepRecord>,
+        diagnostics: Diagnostics,
+        preload_tip: [f64; 2],
+    ) -> Self {
+        Self { events, steps, diagnostics, mesh, theta, preload_tip }
+    }
+
+    pub fn length(&self) -> f64 {
+        self.mesh.length
+    }
+
+    pub fn tip(&self) -> Tip {
+        let [x, z] = self.mesh.positions_at(&self.theta, &[self.mesh.length])[0];
+        Tip { x, z, angle_deg: self.theta[self.theta.len() - 1].to_degrees() }
+    }
+
+    /// Tip position when the tip force had reached its final value (for `f_work`); the undeformed
+    /// tip if no stage ramps a tip force.
+    pub fn preload_tip(&self) -> [f64; 2] {
+        self.preload_tip
+    }
+
+    /// Positions r(s) of the neutral axis at arc lengths `s` (ascending, clamped into [0, L]).
+    pub fn positions_at(&self, s: &[f64]) -> Vec<[f64; 2]> {
+        self.mesh.positions_at(&self.theta, s)
+    }
+
+    /// Tangent angle θ(s) (rad, unwrapped) at arc lengths `s` (ascending, within [0, L]).
+    pub fn angles_at(&self, s: &[f64]) -> Vec<f64> {
+        self.mesh.angles_at(&self.theta, s)
+    }
+
+    /// Curvature θ'(s) of the discrete solution at arc lengths `s` (ascending, within [0, L]).
+    pub fn curvatures_at(&self, s: &[f64]) -> Vec<f64> {
+        self.mesh.curvatures_at(&self.theta, s)
+    }
+
+    /// Arc lengths of the discretisation's nodes and the angles there.
+    pub fn nodes(&self) -> (Vec<f64>, &[f64]) {
+        (self.mesh.node_positions(), &self.theta)
+    }
+}
