@@ -78,14 +78,14 @@ impl SolverConfig {
     pub fn preset(name: &str) -> Option<Self> {
         // Chosen from `beamopt study accuracy` (docs/accuracy.md) on the case study, three
         // other length distributions and the ramp case. fast (cubic, one element per segment):
-        // 6.5e-5·L on the case study, 1.2e-4·L on the ramp. balanced: tip ≤ 5.7e-7·L and f_shape,
-        // f_work ≤ 6.1e-7 relative on all five; 16 elements met the tip everywhere but left
-        // f_shape at 4.3e-6 (Υ = 1/3) and 1.8e-6 (Υ = 7), which refinement does not detect.
-        // accurate: ≤ 1.2e-11·L on all five; 64 elements gave only 6–9e-9·L on some. The Newton
-        // tolerance changes no error beyond 1e-6.
+        // 6.5e-5·L on the case study, 1.2e-4·L on the ramp. balanced: tip 1.1–3.3e-7·L on all
+        // five, f_shape and f_work ≤ 1.1e-6 relative except at Υ = 1/3 (f_shape 4.3e-6) and
+        // Υ = 7 (both 1.8e-6); 24 elements bring every objective within 6.1e-7 for 13–45 % more
+        // instructions, so that is left to an override. accurate: ≤ 1.2e-11·L on all five; 64
+        // elements gave only 6–9e-9·L on some. The Newton tolerance changes no error beyond 1e-6.
         let balanced = Self {
             method: Method::FemP3,
-            elements: 24,
+            elements: 16,
             tolerance: 1e-6,
             max_iterations: 30,
             max_step_angle: 0.6,
