@@ -112,6 +112,40 @@ mod tests {
         }
     }
 
+    /// Random symmetric banded matrices, definite and indefinite, against nalgebra's dense
+    /// symmetric eigen-decomposition: bifurcation detection rests on this value's sign.
+    #[test]
+    fn lowest_eigenvalue_matches_a_dense_eigendecomposition() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for case in 0..40 {
+            let n = rng.gen_range(3..40);
+            let bandwidth = rng.gen_range(1..4).min(n - 1);
+            let shift = [0.0, 2.0, 5.0][case % 3]; // more or fewer negative eigenvalues
+            let mut a = SymmetricBanded::zeros(n, bandwidth);
+            let mut dense = nalgebra::DMatrix::<f64>::zeros(n, n);
+            for i in 0..n {
+                for j in i.saturating_sub(bandwidth)..=i {
+                    let value: f64 =
+                        rng.gen_range(-1.0..1.0) + if i == j { 3.0 - shift } else { 0.0 };
+                    a.add(i, j, value);
+                    dense[(i, j)] = value;
+                    dense[(j, i)] = value;
+                }
+            }
+            let exact = dense.clone().symmetric_eigen().eigenvalues.min();
+            let lambda = lowest_eigenvalue(&a);
+            let (pair, vector) = lowest_eigenpair(&a);
+            let scale = exact.abs().max(1.0);
+            assert!((lambda - exact).abs() < 1e-9 * scale, "case {case}: {lambda} vs {exact}");
+            assert!((pair - exact).abs() < 1e-9 * scale, "case {case}: {pair} vs {exact}");
+            // The vector is an eigenvector: ‖A v − λ v‖ small against ‖v‖ = 1.
+            let v = nalgebra::DVector::from_vec(vector);
+            let residual = (&dense * &v - &v * pair).norm();
+            assert!(residual < 1e-6 * scale, "case {case}: residual {residual}");
+        }
+    }
+
     #[test]
     fn unresolvable_spectra_give_nan_in_bounded_time() {
         // Entries near overflow (a 1e-200 m element) and non-finite entries once made the

@@ -323,6 +323,19 @@ test('a sweep’s page shows f_shape against f_cost', async () => {
   await point.click({ force: true });
   await page.getByTestId('sweep-shape').locator('path.centre-line').waitFor({ timeout: 10000 });
   await shot(page, '07-sweep');
+  // A dominated design has no stored shape (a sweep keeps those of its front only): the page
+  // simulates it again from the sweep's document.
+  const points = page.locator('[data-testid=sweep-chart] .scatterlayer .trace').first().locator('.point');
+  let dominatedDrawn = false;
+  for (let i = 0, n = await points.count(); i < n && !dominatedDrawn; i++) {
+    await points.nth(i).click({ force: true });
+    if ((await page.locator('.sweep-detail').innerText()).includes('Dominated by another design')) {
+      await page.getByTestId('sweep-shape').locator('path.centre-line').waitFor({ timeout: 20000 });
+      dominatedDrawn = true;
+    }
+  }
+  assert.ok(dominatedDrawn, 'a dominated design of the sweep was clicked and drawn');
+  await shot(page, '07b-sweep-dominated');
   await page.close();
   assertClean('sweep page');
 });
