@@ -10,8 +10,9 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
-use tokio::sync::mpsc;
+use tokio::sync::{broadcast, mpsc};
 use tokio_util::sync::CancellationToken;
+use uuid::Uuid;
 
 use super::panic_message;
 use crate::cancel::CancelToken;
@@ -22,7 +23,7 @@ use crate::design::{Sweep, SweepProgress};
 use crate::optim::{Control, Generation, Run};
 use crate::store::{
     Ack, Claimed, FrontMatrix, FrontRow, GenerationRecord, JobKind, Lease, Outcome, Store,
-    StoreError,
+    StoreError, ANY_JOB,
 };
 
 pub(super) struct Context {
@@ -120,18 +121,49 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
     finish(context, &lease, outcome).await;
 }
 
-/// Stores what the computation sends until it finishes; shutdown raises the stop flag.
+/// How long after a change of the job (seen on the store's change feed) the worker asks whether
+/// it was a cancel, unless a write of its own answered that first: its own writes are changes
+/// too, and a run storing a generation every few milliseconds must not pay a second
+/// transaction for each.
+const CHANGE_CHECK_DELAY: Duration = Duration::from_millis(200);
+
+/// Stores what the computation sends until it finishes; shutdown raises the stop flag. A cancel
+/// is heard from every write's acknowledgement, from the heartbeat, and from the change feed
+/// (within [`CHANGE_CHECK_DELAY`], however long a generation takes).
 async fn record(
     context: &Context,
     lease: &Lease,
     stop: &StopFlag,
     mut receive: mpsc::Receiver<Message>,
 ) -> Result<Value, String> {
+    let mut changes = Some(context.store.changes());
+    let mut check_at: Option<tokio::time::Instant> = None;
     loop {
         let message = tokio::select! {
             message = receive.recv() => message,
             _ = context.shutdown.cancelled(), if stop.get() < Stop::Shutdown => {
                 stop.raise(Stop::Shutdown);
+                continue;
+            }
+            changed = next_change(&mut changes) => {
+                let ours = match changed {
+                    Ok(job) => job == lease.job || job == ANY_JOB,
+                    Err(broadcast::error::RecvError::Lagged(_)) => true,
+                    Err(broadcast::error::RecvError::Closed) => {
+                        changes = None;
+                        false
+                    }
+                };
+                if ours && check_at.is_none() {
+                    check_at = Some(tokio::time::Instant::now() + CHANGE_CHECK_DELAY);
+                }
+                continue;
+            }
+            _ = sleep_until(check_at) => {
+                check_at = None;
+                if stop.get() < Stop::Lost {
+                    acknowledge(context.store.renew(lease, context.lease_duration).await, stop, lease);
+                }
                 continue;
             }
         };
@@ -154,7 +186,27 @@ async fn record(
                 context.store.record_progress(lease, &progress).await
             }
         };
+        // The acknowledgement says whether the job was cancelled: no separate check needed.
+        check_at = None;
         acknowledge(written, stop, lease);
+    }
+}
+
+/// The next change on the feed; never, once it is closed.
+async fn next_change(
+    feed: &mut Option<broadcast::Receiver<Uuid>>,
+) -> Result<Uuid, broadcast::error::RecvError> {
+    match feed {
+        Some(feed) => feed.recv().await,
+        None => std::future::pending().await,
+    }
+}
+
+/// Sleeps until `at`; never, without one.
+async fn sleep_until(at: Option<tokio::time::Instant>) {
+    match at {
+        Some(at) => tokio::time::sleep_until(at).await,
+        None => std::future::pending().await,
     }
 }
 
