@@ -19,10 +19,14 @@ pub enum Command {
     Solver(super::bench_solver::Args),
     /// One evaluation of a simulation or problem document, as a run pays it.
     Evaluate(evaluate::Args),
+    /// NSGA-II with the full budget against half of it plus a gradient polish of the front.
+    Polish(polish::Args),
 }
 
 #[path = "bench_evaluate.rs"]
 mod evaluate;
+#[path = "bench_polish.rs"]
+mod polish;
 
 /// Arguments of `beamopt bench optimizer`.
 #[derive(clap::Args)]
@@ -54,6 +58,7 @@ pub fn run(command: Command) -> Result<(), String> {
         Command::Optimizer(args) => bench_optimizer(&args),
         Command::Solver(args) => super::bench_solver::run(args),
         Command::Evaluate(args) => evaluate::run(args),
+        Command::Polish(args) => polish::run(args),
     }
 }
 

@@ -8,6 +8,7 @@
 
 use std::time::Instant;
 
+use beamopt::design::sensitivities::objectives_and_gradients as evaluate_with_gradient;
 use beamopt::design::DesignProblem;
 use beamopt::model::document::Simulation;
 use beamopt::optim::{Problem, Variable};
@@ -24,6 +25,10 @@ pub struct Args {
     /// Minimum measuring time per row (ms); 0 for exactly `--runs` evaluations.
     #[arg(long, default_value_t = 500)]
     pub millis: u64,
+    /// For a problem document, also time each design with the sensitivities of its objectives
+    /// with respect to every variable (`output.sensitivities`).
+    #[arg(long)]
+    pub sensitivities: bool,
 }
 
 pub fn run(args: Args) -> Result<(), String> {
@@ -43,6 +48,10 @@ pub fn run(args: Args) -> Result<(), String> {
         for (i, x) in points.iter().enumerate() {
             let label = format!("problem design {i}");
             time(&label, &args, || problem.evaluate(x).map(drop))?;
+            if args.sensitivities {
+                let label = format!("problem design {i} with sensitivities");
+                time(&label, &args, || evaluate_with_gradient(&problem, x).map(drop))?;
+            }
         }
     } else {
         let simulation =

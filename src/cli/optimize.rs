@@ -12,7 +12,7 @@ use beamopt::design::algorithm::Overrides;
 use beamopt::design::run::{
     check_budget, parse_checkpoint, result_document, PreparedRun, ResultDocument,
 };
-use beamopt::design::{figures, DesignProblem};
+use beamopt::design::{figures, sensitivities, verify, DesignProblem};
 use beamopt::limits::Limits;
 use beamopt::optim::{self, Checkpoint, Control, Generation, Nsga2Config};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -51,6 +51,14 @@ pub struct Args {
     /// Write front.svg (pairwise projections) and shapes.svg (the best design of each objective).
     #[arg(long)]
     pub svg: bool,
+    /// Simulate every front design again at the accurate preset and flag those another design
+    /// would then dominate.
+    #[arg(long)]
+    pub verify: bool,
+    /// Give every front design the exact derivatives of its objectives and tip with respect to
+    /// the problem's variables.
+    #[arg(long)]
+    pub sensitivities: bool,
 }
 
 pub fn run(args: Args) -> Result<(), String> {
@@ -131,7 +139,16 @@ pub fn run(args: Args) -> Result<(), String> {
     }
     let elapsed = started.elapsed().as_secs_f64();
     let generations = result.generations;
-    let document = with_threads(args.threads, || result_document(&problem, result, elapsed))?;
+    let mut document = with_threads(args.threads, || result_document(&problem, result, elapsed))?;
+    if args.verify {
+        let summary = with_threads(args.threads, || verify::verify_front(&problem, &mut document))?;
+        eprintln!("{}", verify::describe(&summary));
+    }
+    if args.sensitivities {
+        let seconds =
+            with_threads(args.threads, || sensitivities::attach(&problem, &mut document))?;
+        eprintln!("sensitivities of {} front designs in {seconds:.2} s", document.front.len());
+    }
     let json = serde_json::to_string_pretty(&document).map_err(|e| e.to_string())?;
     if let Some(dir) = &out {
         write_file(&dir.join("result.json"), &json)?;

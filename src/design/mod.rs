@@ -12,12 +12,15 @@ pub mod error;
 pub mod figures;
 pub mod objectives;
 pub mod pointer;
+pub mod polish;
 pub mod problem;
 pub mod run;
+pub mod sensitivities;
 pub mod simulation;
 pub mod svg;
 pub mod sweep;
 pub mod variables;
+pub mod verify;
 
 pub use error::Error;
 pub use problem::{DesignProblem, DesignReport};

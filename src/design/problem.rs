@@ -213,6 +213,11 @@ impl DesignProblem {
         &self.objectives.kinds
     }
 
+    /// The pointers of each variable (one for a real, one per member of a simplex), in order.
+    pub fn variable_pointers(&self) -> &[Vec<String>] {
+        &self.variables.pointers
+    }
+
     /// `{"name": value}` of a point.
     pub fn named_variables(&self, x: &[f64]) -> Map<String, Value> {
         self.variables.named(x)

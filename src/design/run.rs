@@ -130,6 +130,9 @@ pub struct ResultDocument {
     pub elapsed_seconds: f64,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub checkpoint: Option<Checkpoint>,
+    /// `optimize --verify`: the front simulated again at the accurate preset.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub verification: Option<super::verify::VerificationSummary>,
 }
 
 /// One design of a front: its variables by name, its objectives by kind, and (when simulated
@@ -147,6 +150,12 @@ pub struct FrontDesign {
     /// Set if the design could not be simulated again (never expected: evaluations are pure).
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub failure: Option<String>,
+    /// `optimize --verify`: the objectives at the accurate preset.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub verified: Option<super::verify::Verified>,
+    /// `optimize --sensitivities`: derivatives with respect to the problem's variables.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub sensitivities: Option<super::sensitivities::DesignSensitivities>,
 }
 
 /// A failed evaluation, by generation.
@@ -181,6 +190,8 @@ pub fn front_design(problem: &DesignProblem, individual: &Individual) -> FrontDe
         tip: None,
         shape: None,
         failure: None,
+        verified: None,
+        sensitivities: None,
     }
 }
 
@@ -221,5 +232,6 @@ pub fn result_document(problem: &DesignProblem, result: RunResult, elapsed: f64)
         stopped_by: format!("{:?}", result.stopped_by).to_lowercase(),
         elapsed_seconds: elapsed,
         checkpoint: Some(result.checkpoint),
+        verification: None,
     }
 }

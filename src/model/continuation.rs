@@ -197,6 +197,7 @@ impl<'c> Path<'c> {
             .fold(MAX_INCREMENTS, |total, stage| total.saturating_add(stage.steps));
         let mut levels = [0.0; 5];
         let mut preload_tip = None;
+        let mut preload_state = None;
         let present: Vec<Input> = effects.iter().map(|e| e.input()).collect();
         let present = |input: Input| present.contains(&input);
         for (stage_index, stage) in scene.sequence.iter().enumerate() {
@@ -211,6 +212,7 @@ impl<'c> Path<'c> {
                 // A stage whose inputs change nothing is skipped.
                 if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                     preload_tip = Some(self.tip_position(&theta));
+                    preload_state = Some((self.mesh.clone(), theta.clone()));
                 }
                 continue;
             }
@@ -262,9 +264,10 @@ impl<'c> Path<'c> {
             }
             if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                 preload_tip = Some(self.tip_position(&theta));
+                preload_state = Some((self.mesh.clone(), theta.clone()));
             }
         }
-        self.finish(theta, preload_tip, closed_form)
+        Ok(self.finish(theta, preload_tip, closed_form)?.with_preload_state(preload_state))
     }
 
     /// θ of the exact piecewise-circular solution (linear elements, one per segment).

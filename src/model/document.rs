@@ -261,6 +261,9 @@ pub struct OutputDocument {
     pub points: Option<usize>,
     #[serde(default)]
     pub every_step: Option<bool>,
+    /// JSON pointers to differentiate the outputs by (read by `model::sensitivity::requests`).
+    #[serde(default)]
+    pub sensitivities: Option<Vec<String>>,
 }
 
 // ---------------------------------------------------------------------------------------------

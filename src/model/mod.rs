@@ -18,6 +18,7 @@ pub mod fem;
 pub mod objectives;
 pub mod reference;
 pub mod scene;
+pub mod sensitivity;
 pub mod simulate;
 pub mod solve;
 pub mod stability;

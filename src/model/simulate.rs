@@ -1,11 +1,14 @@
 //! A simulation document in, a result document out: validation, solve, objectives.
 
+use std::collections::BTreeMap;
+
 use serde::Serialize;
 
 use crate::limits::Limits;
 use crate::model::document::Simulation;
 use crate::model::error::{Error, InputError, SolveError};
 use crate::model::objectives::{self, Objective, ObjectiveValues};
+use crate::model::sensitivity::{self, Conditioning, OutputDerivatives};
 use crate::model::solve::{self, Diagnostics, Event, StepRecord, Tip};
 
 /// The result document (documents.md, "Simulation result").
@@ -21,6 +24,12 @@ pub struct SimulationResult {
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub steps: Vec<StepRecord>,
     pub diagnostics: Diagnostics,
+    /// Derivatives of the outputs by pointer, only when `output.sensitivities` asks for them.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensitivities: Option<BTreeMap<String, OutputDerivatives>>,
+    /// How close the state the sensitivities describe is to singular (with `sensitivities`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensitivity_conditioning: Option<Conditioning>,
 }
 
 /// Simulates a parsed JSON document under the default [`Limits`].
@@ -34,7 +43,19 @@ pub fn simulate_json_with(
     limits: &Limits,
 ) -> Result<SimulationResult, Error> {
     let simulation = Simulation::from_json_with(doc, limits)?;
-    Ok(run(&simulation)?)
+    let requests = sensitivity::requests(doc, &simulation)?;
+    let solution = solve::solve(&simulation.beam, &simulation.scene, &simulation.solver)?;
+    let derivatives = if requests.is_empty() {
+        None
+    } else {
+        Some(sensitivity::sensitivities(&requests, &simulation, &solution)?)
+    };
+    let mut result = result_of(&simulation, solution);
+    if let Some(s) = derivatives {
+        result.sensitivities = Some(s.derivatives);
+        result.sensitivity_conditioning = Some(s.conditioning);
+    }
+    Ok(result)
 }
 
 /// Simulates a document given as text under the default [`Limits`].
@@ -58,8 +79,13 @@ pub fn simulate_with(text: &str, limits: &Limits) -> Result<SimulationResult, Er
 
 /// Solves a validated simulation and evaluates its objectives.
 pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
-    let Simulation { beam, scene, solver, objectives, output } = simulation;
-    let solution = solve::solve(beam, scene, solver)?;
+    let solution = solve::solve(&simulation.beam, &simulation.scene, &simulation.solver)?;
+    Ok(result_of(simulation, solution))
+}
+
+/// The result document of `solution` of `simulation` (no sensitivities).
+fn result_of(simulation: &Simulation, solution: solve::Solution) -> SimulationResult {
+    let Simulation { beam, scene, objectives, output, .. } = simulation;
     let length = solution.length();
     let s: Vec<f64> =
         (0..=output.points).map(|k| k as f64 * length / output.points as f64).collect();
@@ -76,14 +102,16 @@ pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
         values.set(objective.kind(), value);
     }
     let steps = if output.every_step { solution.steps.clone() } else { Vec::new() };
-    Ok(SimulationResult {
+    SimulationResult {
         tip: solution.tip(),
         shape,
         objectives: values,
         events: solution.events,
         steps,
         diagnostics: solution.diagnostics,
-    })
+        sensitivities: None,
+        sensitivity_conditioning: None,
+    }
 }
 
 #[cfg(test)]

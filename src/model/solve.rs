@@ -88,6 +88,8 @@ pub struct Solution {
     /// Nodal angles (rad, unwrapped), clamp first.
     theta: Vec<f64>,
     preload_tip: [f64; 2],
+    /// Mesh and nodal angles when `preload_tip` was taken (for sensitivities of `f_work`).
+    preload_state: Option<(Mesh, Vec<f64>)>,
 }
 
 impl Solution {
@@ -99,7 +101,23 @@ impl Solution {
         diagnostics: Diagnostics,
         preload_tip: [f64; 2],
     ) -> Self {
-        Self { events, steps, diagnostics, mesh, theta, preload_tip }
+        Self { events, steps, diagnostics, mesh, theta, preload_tip, preload_state: None }
+    }
+
+    pub(crate) fn with_preload_state(mut self, state: Option<(Mesh, Vec<f64>)>) -> Self {
+        self.preload_state = state;
+        self
+    }
+
+    /// The final discretisation and its nodal angles (clamp first).
+    pub fn final_state(&self) -> (&Mesh, &[f64]) {
+        (&self.mesh, &self.theta)
+    }
+
+    /// The discretisation and nodal angles of the preloaded state; `None` when no stage ramps a
+    /// tip force (the preload tip is then the undeformed one).
+    pub fn preload_state(&self) -> Option<(&Mesh, &[f64])> {
+        self.preload_state.as_ref().map(|(mesh, theta)| (mesh, theta.as_slice()))
     }
 
     pub fn length(&self) -> f64 {

@@ -1,0 +1,141 @@
+//! How far the final state is from losing stability, which is how far its derivatives can be
+//! trusted: dθ/dp grows like 1 / λ_min(H) and is infinite at a bifurcation or a limit point.
+//!
+//! The measure is the lowest eigenvalue of the tangent stiffness divided by that of the bending
+//! stiffness alone (no loads): both scale alike with the mesh, so the ratio is a property of the
+//! state (1: the loads do not soften the beam; 0: critical). It comes from inverse iteration with
+//! the factor already computed.
+
+use serde::Serialize;
+
+use super::state::State;
+use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::beam::Beam;
+use crate::model::fem::LoadState;
+use crate::model::scene::{Input, Scene};
+use crate::model::solve::{EventKind, Solution};
+
+/// Below this stiffness ratio the derivatives describe a nearly singular state.
+pub const NEARLY_SINGULAR_RATIO: f64 = 1e-2;
+/// An event within this fraction of the last stage's load from its end is "at the final load".
+pub const NEAR_EVENT_DISTANCE: f64 = 1e-2;
+/// Inverse iterations: the Rayleigh quotient converges as (λ1/λ2)^(2k).
+const INVERSE_ITERATIONS: usize = 8;
+
+/// Reported next to the sensitivities (documents.md, "Sensitivities").
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Conditioning {
+    /// λ_min of the tangent stiffness over λ_min of the bending stiffness alone, at the final state.
+    pub stiffness_ratio: f64,
+    /// Whether the final state is stable (the tangent stiffness positive definite).
+    pub stable: bool,
+    /// The path's last bifurcation or snap, if any.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub last_event: Option<LastEvent>,
+    /// True when the state is unstable, the stiffness ratio is below 1e-2, or the last event lies
+    /// within 1 % of the final load: the derivatives then hold only very close to this design.
+    pub nearly_singular: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct LastEvent {
+    pub kind: EventKind,
+    pub stage: usize,
+    pub fraction: f64,
+    /// 1 − fraction when the event happened in the last stage that changes a load (how much of
+    /// that stage's ramp was left); absent when later stages changed the loads.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub load_distance: Option<f64>,
+}
+
+pub(super) fn conditioning(
+    state: &State,
+    beam: &Beam,
+    scene: &Scene,
+    solution: &Solution,
+) -> Conditioning {
+    let stable = state.factor.negative_pivots() == 0;
+    let loaded = lowest_eigenvalue(&state.hessian, &state.factor);
+    let mut bending = state.mesh.new_assembly();
+    let unloaded = LoadState {
+        eigen_curvature: vec![0.0; state.mesh.elements.len()],
+        field: Vec::new(),
+        tip_moment: 0.0,
+    };
+    state.mesh.assemble(state.theta, &state.stiffness, &unloaded, false, &mut bending);
+    let mut factor = Ldlt::empty();
+    let reference = if bending.hessian.factor_shifted_into(0.0, &mut factor) {
+        lowest_eigenvalue(&bending.hessian, &factor)
+    } else {
+        f64::NAN
+    };
+    let stiffness_ratio = loaded / reference;
+    let last_stage = last_loading_stage(beam, scene);
+    let last_event = solution.events.last().map(|event| LastEvent {
+        kind: event.kind,
+        stage: event.stage,
+        fraction: event.fraction,
+        load_distance: (Some(event.stage) == last_stage).then_some(1.0 - event.fraction),
+    });
+    let near_event =
+        last_event.as_ref().and_then(|e| e.load_distance).is_some_and(|d| d < NEAR_EVENT_DISTANCE);
+    // A NaN ratio (spectrum not resolved) counts as singular.
+    let nearly_singular = !stable
+        || stiffness_ratio.is_nan()
+        || stiffness_ratio < NEARLY_SINGULAR_RATIO
+        || near_event;
+    Conditioning { stiffness_ratio, stable, last_event, nearly_singular }
+}
+
+/// The last stage that ramps a load which is on (non-zero and acting on some material).
+fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
+    let on = |input: Input| match input {
+        Input::TipForce => scene.tip_force != [0.0, 0.0],
+        Input::TipMoment => scene.tip_moment != 0.0,
+        Input::Gravity => scene.gravity != [0.0, 0.0],
+        Input::MagneticField => scene.magnetic_field.strength != 0.0 && beam.has_magnetization(),
+        Input::ElectricField => scene.electric_field != 0.0 && beam.has_electro_active(),
+    };
+    scene.sequence.iter().rposition(|stage| stage.ramp.iter().any(|&i| on(i)))
+}
+
+/// The eigenvalue of `a` nearest zero (the lowest, when `a` is positive definite) by inverse
+/// iteration with its factor.
+fn lowest_eigenvalue(a: &SymmetricBanded, factor: &Ldlt) -> f64 {
+    let n = a.size();
+    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
+    let normalise = |v: &mut [f64]| {
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|x| *x /= norm);
+    };
+    for _ in 0..INVERSE_ITERATIONS {
+        normalise(&mut v);
+        factor.solve_in_place(&mut v);
+    }
+    normalise(&mut v);
+    let mut av = vec![0.0; n];
+    a.multiply(&v, &mut av);
+    v.iter().zip(&av).map(|(x, y)| x * y).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_iteration_finds_the_lowest_eigenvalue() {
+        // Tridiagonal (2, −1): eigenvalues 2 − 2 cos(kπ/(n+1)).
+        let n = 30;
+        let mut a = SymmetricBanded::zeros(n, 1);
+        for i in 0..n {
+            a.add(i, i, 2.0);
+            if i > 0 {
+                a.add(i, i - 1, -1.0);
+            }
+        }
+        let factor = a.factor().expect("positive definite");
+        let exact = 2.0 - 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
+        let got = lowest_eigenvalue(&a, &factor);
+        assert!((got - exact).abs() < 1e-6 * exact, "{got} vs {exact}");
+    }
+}

@@ -1,0 +1,89 @@
+//! Explicit derivatives of the positions in the segment lengths at fixed nodal angles: a segment
+//! stretches with its nodes' angles held, so every material point beyond it moves by the
+//! segment's chord per unit length, and a point inside it by its part of the chord.
+//!
+//! For a sample at arc length s_j = j L / N in segment i (σ_j = (s_j − start_i) / l_i), with
+//! ΔR_k the chord of segment k and τ_j the tangent at s_j:
+//! `∂r(s_j)/∂l_k = ΔR_k / l_k − τ_j` (k < i), `(r_j − r(start_i)) / l_i − σ_j τ_j` (k = i),
+//! `0` (k > i), plus `τ_j s_j / L` for every k (the sample itself moves with L).
+
+use crate::model::fem::Mesh;
+
+/// Positions at the start of every segment and at the tip, and each segment's chord ΔR.
+pub(super) struct SegmentGeometry {
+    pub starts: Vec<f64>,
+    pub start_positions: Vec<[f64; 2]>,
+    pub chords: Vec<[f64; 2]>,
+}
+
+impl SegmentGeometry {
+    pub fn new(mesh: &Mesh, theta: &[f64], lengths: &[f64]) -> Self {
+        let mut starts = Vec::with_capacity(lengths.len() + 1);
+        let mut s = 0.0;
+        for l in lengths {
+            starts.push(s);
+            s += l;
+        }
+        starts.push(s);
+        let positions = mesh.positions_at(theta, &starts);
+        let chords = positions.windows(2).map(|w| [w[1][0] - w[0][0], w[1][1] - w[0][1]]).collect();
+        Self { starts, start_positions: positions, chords }
+    }
+
+    /// ∂r_tip/∂l_k at fixed angles: the chord per unit length of segment k.
+    pub fn tip_partials(&self, lengths: &[f64]) -> Vec<[f64; 2]> {
+        self.chords
+            .iter()
+            .zip(lengths)
+            .map(|(c, &l)| if l > 0.0 { [c[0] / l, c[1] / l] } else { [0.0, 0.0] })
+            .collect()
+    }
+}
+
+/// ∂/∂l_k of Σ_j weights_j · r(s_j) at fixed nodal angles, for ascending samples s_j = j L / N
+/// (which move with L); `positions` and `tangents` at the samples.
+pub(super) fn weighted_position_partials(
+    geometry: &SegmentGeometry,
+    lengths: &[f64],
+    samples: &[f64],
+    positions: &[[f64; 2]],
+    tangents: &[[f64; 2]],
+    weights: &[[f64; 2]],
+) -> Vec<f64> {
+    let total = *geometry.starts.last().unwrap_or(&0.0);
+    let segments = lengths.len();
+    let mut out = vec![0.0; segments];
+    let next_non_empty = |from: usize| (from..segments).find(|&k| lengths[k] > 0.0);
+    let mut i = next_non_empty(0).unwrap_or(0);
+    for j in 0..samples.len() {
+        let s = samples[j];
+        // The segment holding s_j: the last non-empty one starting at or before it (on a
+        // boundary either side gives the same derivative).
+        while let Some(next) = next_non_empty(i + 1) {
+            if geometry.starts[next] > s {
+                break;
+            }
+            i = next;
+        }
+        let w = weights[j];
+        let t = tangents[j];
+        let w_dot_t = w[0] * t[0] + w[1] * t[1];
+        for k in 0..segments {
+            let l = lengths[k];
+            let mut value = w_dot_t * s / total;
+            if l > 0.0 {
+                if k < i {
+                    let c = geometry.chords[k];
+                    value += (w[0] * c[0] + w[1] * c[1]) / l - w_dot_t;
+                } else if k == i {
+                    let r0 = geometry.start_positions[k];
+                    let sigma = ((s - geometry.starts[k]) / l).clamp(0.0, 1.0);
+                    let r = positions[j];
+                    value += (w[0] * (r[0] - r0[0]) + w[1] * (r[1] - r0[1])) / l - sigma * w_dot_t;
+                }
+            }
+            out[k] += value;
+        }
+    }
+    out
+}

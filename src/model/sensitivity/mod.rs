@@ -1,0 +1,354 @@
+//! Exact sensitivities of a simulation (documents.md, "Sensitivities"; model.md, "Sensitivities").
+//!
+//! At the final converged equilibrium g(θ; p) = ∇Π(θ; p) = 0, so dθ/dp = −H⁻¹ ∂g/∂p and, for an
+//! output y(θ, p), `dy/dp = ∂y/∂p − λᵀ ∂g/∂p` with the adjoint `λ = H⁻¹ ∂y/∂θ`: one
+//! back-substitution per output with the tangent stiffness H factorised once, however many
+//! parameters are asked for. `f_work` also depends on the preloaded state, an equilibrium of its
+//! own: it gets a second adjoint there. The path enters only through the branch it ends on.
+//!
+//! [`parameter`] reads the pointers; [`inputs`] gives the section and load quantities a
+//! parameter moves (central differences of closed-form section formulas, never of a solve);
+//! [`channels`] contracts the residual's response to those quantities with λ; [`gradients`] and
+//! [`explicit`] are ∂y/∂θ and ∂y/∂p; [`conditioning`] says how close the state is to singular.
+
+mod basis;
+mod channels;
+mod conditioning;
+mod explicit;
+mod gradients;
+mod inputs;
+mod parameter;
+mod state;
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVENT_DISTANCE};
+pub use parameter::{requests, CostField, Parameter, Request};
+
+use channels::{channels, Channels};
+use explicit::{weighted_position_partials, SegmentGeometry};
+use gradients::positions_gradient;
+use inputs::ModelInputs;
+use state::{levels_after, State};
+
+use crate::model::document::Simulation;
+use crate::model::effects::level_index;
+use crate::model::error::{Error, InputError};
+use crate::model::objectives::{Objective, Target};
+use crate::model::scene::Input;
+use crate::model::solve::Solution;
+
+/// Derivatives of the outputs with respect to one number of the document (per unit of that
+/// number as written: per degree for an `_deg` field). Objectives only when the document has them.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct OutputDerivatives {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub shape: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub work: Option<f64>,
+    pub tip_x: f64,
+    pub tip_z: f64,
+    pub tip_angle_deg: f64,
+}
+
+impl OutputDerivatives {
+    /// The derivative of the objective named `kind` (`shape`, `cost`, `work`), if computed.
+    pub fn objective(&self, kind: &str) -> Option<f64> {
+        match kind {
+            "shape" => self.shape,
+            "cost" => self.cost,
+            "work" => self.work,
+            _ => None,
+        }
+    }
+}
+
+/// Derivatives by pointer, and how far the state they describe is from singular.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Sensitivities {
+    pub derivatives: BTreeMap<String, OutputDerivatives>,
+    pub conditioning: Conditioning,
+}
+
+/// One output's adjoint at the final state (and, for f_work, at the preloaded state).
+struct Adjoint {
+    at_final: Channels,
+    at_preload: Option<Channels>,
+}
+
+/// The sensitivities asked for by `requests` (from [`requests`]) of the solved `simulation`.
+pub fn sensitivities(
+    requests: &[Request],
+    simulation: &Simulation,
+    solution: &Solution,
+) -> Result<Sensitivities, Error> {
+    let Simulation { beam, scene, objectives, .. } = simulation;
+    let lengths: Vec<f64> = beam.segments.iter().map(|s| s.length).collect();
+    let total = solution.length();
+    let (mesh, theta) = solution.final_state();
+    let final_state = State::new(beam, scene, mesh, theta, levels_after(&scene.sequence))?;
+    let preload_stage = scene.sequence.iter().position(|s| s.ramp.contains(&Input::TipForce));
+    let preload_state = match (solution.preload_state(), preload_stage) {
+        (Some((mesh, theta)), Some(k)) => {
+            Some(State::new(beam, scene, mesh, theta, levels_after(&scene.sequence[..=k]))?)
+        }
+        _ => None,
+    };
+    let electric = level_index(Input::ElectricField);
+    let electric_levels =
+        [final_state.levels[electric], preload_state.as_ref().map_or(0.0, |s| s.levels[electric])];
+    let cost_parameters = objectives.iter().find_map(|o| match o {
+        Objective::Cost(c) => Some(*c),
+        _ => None,
+    });
+    let shape_objective = objectives.iter().find_map(|o| match o {
+        Objective::Shape { target, points } => Some((target, *points)),
+        _ => None,
+    });
+    let has_work = objectives.iter().any(|o| matches!(o, Objective::Work));
+    let base = ModelInputs::new(beam, scene, cost_parameters, electric_levels);
+
+    // Adjoints of the tip at the final state.
+    let final_channels = |lambda: &[f64]| {
+        channels(mesh, theta, &final_state.stiffness, &final_state.loads, &lengths, lambda)
+    };
+    let tip_gradient = |weight: [f64; 2]| positions_gradient(mesh, theta, &[total], &[weight]);
+    let lambda_x = final_state.adjoint(&tip_gradient([1.0, 0.0]));
+    let lambda_z = final_state.adjoint(&tip_gradient([0.0, 1.0]));
+    let mut angle_gradient = vec![0.0; theta.len()];
+    angle_gradient[theta.len() - 1] = 1f64.to_degrees();
+    let tip_x = Adjoint { at_final: final_channels(&lambda_x), at_preload: None };
+    let tip_z = Adjoint { at_final: final_channels(&lambda_z), at_preload: None };
+    let tip_angle = Adjoint {
+        at_final: final_channels(&final_state.adjoint(&angle_gradient)),
+        at_preload: None,
+    };
+    let final_geometry = SegmentGeometry::new(mesh, theta, &lengths);
+    let final_tip_partials = final_geometry.tip_partials(&lengths);
+    let tip = mesh.positions_at(theta, &[total])[0];
+
+    let shape = shape_objective.map(|(target, points)| {
+        ShapeAdjoint::new(&final_state, &final_geometry, &lengths, target, points, total)
+    });
+    let shape_adjoint = shape.as_ref().map(|s| Adjoint {
+        at_final: final_channels(&final_state.adjoint(&s.gradient)),
+        at_preload: None,
+    });
+
+    // f_work = F · (r_tip − r_tip,preloaded).
+    let force = scene.tip_force;
+    let (preload_tip, preload_tip_partials) = match &preload_state {
+        Some(state) => {
+            let geometry = SegmentGeometry::new(state.mesh, state.theta, &lengths);
+            (state.mesh.positions_at(state.theta, &[total])[0], geometry.tip_partials(&lengths))
+        }
+        None => {
+            let direction = [beam.clamp_angle.cos(), beam.clamp_angle.sin()];
+            ([total * direction[0], total * direction[1]], vec![direction; lengths.len()])
+        }
+    };
+    let work_adjoint = has_work.then(|| {
+        let lambda: Vec<f64> =
+            lambda_x.iter().zip(&lambda_z).map(|(x, z)| force[0] * x + force[1] * z).collect();
+        let at_preload = preload_state.as_ref().map(|state| {
+            let gradient =
+                positions_gradient(state.mesh, state.theta, &[total], &[[-force[0], -force[1]]]);
+            channels(
+                state.mesh,
+                state.theta,
+                &state.stiffness,
+                &state.loads,
+                &lengths,
+                &state.adjoint(&gradient),
+            )
+        });
+        Adjoint { at_final: final_channels(&lambda), at_preload }
+    });
+
+    let final_levels = final_state.channel_levels();
+    let preload_levels = preload_state.as_ref().map(State::channel_levels);
+    let closed_form = solution.diagnostics.closed_form;
+    let mut derivatives = BTreeMap::new();
+    for request in requests {
+        let plus = base.with(beam, &request.parameter, request.value + request.step);
+        let minus = base.with(beam, &request.parameter, request.value - request.step);
+        check_admissible(request, &base, &plus, &minus, &final_state, closed_form)?;
+        let step = request.step;
+        let d = |a: f64, b: f64| (a - b) / (2.0 * step);
+        let dl: Vec<f64> = plus.length.iter().zip(&minus.length).map(|(a, b)| d(*a, *b)).collect();
+        let along = |partials: &[[f64; 2]]| {
+            dl.iter()
+                .zip(partials)
+                .fold([0.0, 0.0], |acc, (l, p)| [acc[0] + l * p[0], acc[1] + l * p[1]])
+        };
+        // λᵀ ∂g/∂p at each state the output depends on.
+        let response = |adjoint: &Adjoint| {
+            let at_final =
+                adjoint
+                    .at_final
+                    .contract(final_levels, &base, &plus, &minus, step, |i| &i.eigen_final);
+            let at_preload = match (&adjoint.at_preload, preload_levels) {
+                (Some(c), Some(levels)) => {
+                    c.contract(levels, &base, &plus, &minus, step, |i| &i.eigen_preload)
+                }
+                _ => 0.0,
+            };
+            at_final + at_preload
+        };
+        let tip_move = along(&final_tip_partials);
+        let mut out = OutputDerivatives {
+            tip_x: tip_move[0] - response(&tip_x),
+            tip_z: tip_move[1] - response(&tip_z),
+            tip_angle_deg: -response(&tip_angle),
+            ..OutputDerivatives::default()
+        };
+        if let (Some(shape), Some(adjoint)) = (&shape, &shape_adjoint) {
+            let explicit: f64 = dl.iter().zip(&shape.length_partials).map(|(l, p)| l * p).sum();
+            out.shape = Some(explicit - response(adjoint));
+        }
+        if cost_parameters.is_some() {
+            out.cost = Some(plus.cost.iter().zip(&minus.cost).map(|(a, b)| d(*a, *b)).sum());
+        }
+        if let Some(adjoint) = &work_adjoint {
+            let dforce = [
+                d(plus.tip_force[0], minus.tip_force[0]),
+                d(plus.tip_force[1], minus.tip_force[1]),
+            ];
+            let pre_move = along(&preload_tip_partials);
+            let explicit = dforce[0] * (tip[0] - preload_tip[0])
+                + dforce[1] * (tip[1] - preload_tip[1])
+                + force[0] * (tip_move[0] - pre_move[0])
+                + force[1] * (tip_move[1] - pre_move[1]);
+            out.work = Some(explicit - response(adjoint));
+        }
+        derivatives.insert(request.pointer.clone(), out);
+    }
+    let conditioning = conditioning::conditioning(&final_state, beam, scene, solution);
+    Ok(Sensitivities { derivatives, conditioning })
+}
+
+/// Refuses a parameter whose change the final discretisation cannot represent.
+fn check_admissible(
+    request: &Request,
+    base: &ModelInputs,
+    plus: &ModelInputs,
+    minus: &ModelInputs,
+    state: &State,
+    closed_form: bool,
+) -> Result<(), InputError> {
+    let moves = |a: &[f64; 2], b: &[f64; 2]| a != b;
+    let couples = |inputs: &ModelInputs| -> Vec<[f64; 2]> {
+        inputs.moment.iter().map(|m| inputs::magnetic_couple(inputs.field, *m)).collect()
+    };
+    let shape_dependent = moves(&plus.tip_force, &minus.tip_force)
+        || moves(&plus.gravity, &minus.gravity)
+        || couples(plus) != couples(minus)
+        || (base.gravity != [0.0, 0.0] && plus.mass != minus.mass);
+    if closed_form && shape_dependent {
+        return Err(InputError::new(
+            &request.field,
+            format!(
+                "{}: the path has no shape-dependent load (it is solved in closed form, one \
+                 element per segment), so the derivative with respect to a load that would \
+                 make it shape-dependent is not computed",
+                request.pointer
+            ),
+        ));
+    }
+    let unramped = |input: Input, changes: bool| changes && state.levels[level_index(input)] == 0.0;
+    let not_ramped = [
+        (Input::TipForce, moves(&plus.tip_force, &minus.tip_force)),
+        (Input::TipMoment, plus.tip_moment != minus.tip_moment),
+        (Input::Gravity, moves(&plus.gravity, &minus.gravity)),
+        (Input::MagneticField, plus.field != minus.field),
+        (Input::ElectricField, plus.electric_field != minus.electric_field),
+    ]
+    .into_iter()
+    .find(|&(input, changes)| unramped(input, changes));
+    if let Some((input, _)) = not_ramped {
+        return Err(InputError::new(
+            &request.field,
+            format!(
+                "{}: no stage of scene.sequence ramps {}, so it cannot change",
+                request.pointer,
+                input.name()
+            ),
+        ));
+    }
+    let gravity_on = state.levels[level_index(Input::Gravity)] != 0.0
+        && (base.gravity != [0.0, 0.0] || moves(&plus.gravity, &minus.gravity));
+    if gravity_on && base.mass.iter().zip(&base.length).any(|(m, &l)| m.is_none() && l > 0.0) {
+        return Err(InputError::new(
+            &request.field,
+            format!("{}: gravity needs the density of every layer", request.pointer),
+        ));
+    }
+    Ok(())
+}
+
+/// The shape error's adjoint right-hand side and explicit length derivatives at the final state.
+struct ShapeAdjoint {
+    /// ∂f_shape/∂θ over every node.
+    gradient: Vec<f64>,
+    /// ∂f_shape/∂l_k at fixed nodal angles.
+    length_partials: Vec<f64>,
+}
+
+impl ShapeAdjoint {
+    fn new(
+        state: &State,
+        geometry: &SegmentGeometry,
+        lengths: &[f64],
+        target: &Target,
+        points: usize,
+        total: f64,
+    ) -> Self {
+        let (mesh, theta) = (state.mesh, state.theta);
+        // The samples of `objectives::shape_error`: s_i = i L / N.
+        let samples: Vec<f64> = (1..=points).map(|i| i as f64 * total / points as f64).collect();
+        let positions = mesh.positions_at(theta, &samples);
+        let wanted = target.points_at(total, &samples);
+        let scale = 2.0 / (total * total);
+        let weights: Vec<[f64; 2]> = positions
+            .iter()
+            .zip(&wanted)
+            .map(|(r, t)| [scale * (r[0] - t[0]), scale * (r[1] - t[1])])
+            .collect();
+        let value: f64 = positions
+            .iter()
+            .zip(&wanted)
+            .map(|(r, t)| (r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2))
+            .sum::<f64>()
+            / (total * total);
+        let gradient = positions_gradient(mesh, theta, &samples, &weights);
+        let tangents: Vec<[f64; 2]> = mesh
+            .angles_at(theta, &samples)
+            .into_iter()
+            .map(|a| {
+                let (sin, cos) = a.sin_cos();
+                [cos, sin]
+            })
+            .collect();
+        let mut length_partials = weighted_position_partials(
+            geometry, lengths, &samples, &positions, &tangents, &weights,
+        );
+        // A panel target scales with L (r_t(s_i) = L ρ(i/N)); a polyline target is resampled at
+        // i·(its length)/N, independent of L. And f has 1/L².
+        let target_scales = !matches!(target, Target::Points(_));
+        let target_term: f64 = if target_scales {
+            weights.iter().zip(&wanted).map(|(w, t)| (w[0] * t[0] + w[1] * t[1]) / total).sum()
+        } else {
+            0.0
+        };
+        for (k, partial) in length_partials.iter_mut().enumerate() {
+            if lengths[k] > 0.0 {
+                *partial -= target_term + 2.0 * value / total;
+            }
+        }
+        Self { gradient, length_partials }
+    }
+}

@@ -1,0 +1,83 @@
+//! An equilibrium the sensitivities are taken at: its mesh and nodal angles, the load levels it
+//! was solved for, and its tangent stiffness H = ∇²Π, assembled and factorised once. Every adjoint
+//! solve is one back-substitution with that factor.
+
+use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::beam::{Beam, Section};
+use crate::model::effects::{self, level_index, Context};
+use crate::model::error::{SolveError, SolveErrorKind};
+use crate::model::fem::{LoadState, Mesh};
+use crate::model::scene::{Input, Scene, Stage};
+
+use super::channels::Levels;
+
+pub(super) struct State<'a> {
+    pub mesh: &'a Mesh,
+    pub theta: &'a [f64],
+    pub levels: [f64; 5],
+    /// EI per element.
+    pub stiffness: Vec<f64>,
+    pub loads: LoadState,
+    pub hessian: SymmetricBanded,
+    pub factor: Ldlt,
+}
+
+impl<'a> State<'a> {
+    pub fn new(
+        beam: &Beam,
+        scene: &Scene,
+        mesh: &'a Mesh,
+        theta: &'a [f64],
+        levels: [f64; 5],
+    ) -> Result<Self, SolveError> {
+        let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
+        let quadrature_points = mesh.quadrature_points();
+        let context = Context { mesh, sections: &sections, quadrature_points: &quadrature_points };
+        let present = effects::effects_of(beam, scene, &context)?;
+        let mut loads = LoadState::default();
+        effects::load_state(&present, &levels, &context, &mut loads);
+        let stiffness: Vec<f64> =
+            mesh.elements.iter().map(|e| sections[e.segment].bending_stiffness).collect();
+        let mut assembly = mesh.new_assembly();
+        mesh.assemble(theta, &stiffness, &loads, false, &mut assembly);
+        let mut factor = Ldlt::empty();
+        if !assembly.hessian.factor_shifted_into(0.0, &mut factor) {
+            return Err(SolveError {
+                kind: SolveErrorKind::Unstable,
+                stage: scene.sequence.len().saturating_sub(1),
+                fraction: 1.0,
+                reason: "the tangent stiffness of the final state is singular: no sensitivities"
+                    .into(),
+            });
+        }
+        Ok(Self { mesh, theta, levels, stiffness, loads, hessian: assembly.hessian, factor })
+    }
+
+    /// λ = H⁻¹ ∂y/∂θ for an output gradient over every node (the clamp's entry is dropped).
+    pub fn adjoint(&self, gradient: &[f64]) -> Vec<f64> {
+        let mut lambda = gradient[1..].to_vec();
+        self.factor.solve_in_place(&mut lambda);
+        lambda
+    }
+
+    pub fn channel_levels(&self) -> Levels {
+        Levels {
+            tip_force: self.levels[level_index(Input::TipForce)],
+            tip_moment: self.levels[level_index(Input::TipMoment)],
+            gravity: self.levels[level_index(Input::Gravity)],
+            magnetic_field: self.levels[level_index(Input::MagneticField)],
+        }
+    }
+}
+
+/// The levels every input has reached after `stages`: a stage ramps its inputs to their final
+/// value, so each input is at 1 once a stage has ramped it and at 0 before.
+pub(super) fn levels_after(stages: &[Stage]) -> [f64; 5] {
+    let mut levels = [0.0; 5];
+    for stage in stages {
+        for &input in &stage.ramp {
+            levels[level_index(input)] = 1.0;
+        }
+    }
+    levels
+}
