@@ -19,6 +19,7 @@ pub mod fem;
 pub mod objectives;
 pub mod reference;
 pub mod scene;
+pub mod sensitivity;
 pub mod simulate;
 pub mod solution;
 pub mod solve;
