@@ -9,7 +9,7 @@
 //! and, with the nodal values held while the element is stretched, `∂Λ_e/∂h = −Σ w (EI θ' λ' + v_n λ)`.
 
 use super::basis::ElementBasis;
-use super::inputs::{magnetic_couple, ModelInputs};
+use super::inputs::ModelInputs;
 use crate::model::fem::{LoadState, Mesh};
 
 /// Responses of Λ per segment (indexed like `Beam::segments`).
@@ -28,24 +28,28 @@ pub(super) struct Channels {
     pub tip_moment: f64,
 }
 
-/// The channels of `lambda` (free nodes) at the state `theta` on `mesh`.
+/// The channels of each adjoint vector of `lambdas` (free nodes) at the state `theta` on
+/// `mesh`, in one pass over the elements.
 pub(super) fn channels(
     mesh: &Mesh,
     theta: &[f64],
     stiffness: &[f64],
     loads: &LoadState,
     segment_lengths: &[f64],
-    lambda: &[f64],
-) -> Channels {
+    lambdas: &[&[f64]],
+) -> Vec<Channels> {
     let segments = segment_lengths.len();
-    let mut out = Channels {
-        bending: vec![0.0; segments],
-        eigen_curvature: vec![0.0; segments],
-        field: vec![[0.0; 2]; segments],
-        length: vec![0.0; segments],
-        outboard: vec![[0.0; 2]; segments],
-        tip_moment: -lambda[lambda.len() - 1],
-    };
+    let mut out: Vec<Channels> = lambdas
+        .iter()
+        .map(|lambda| Channels {
+            bending: vec![0.0; segments],
+            eigen_curvature: vec![0.0; segments],
+            field: vec![[0.0; 2]; segments],
+            length: vec![0.0; segments],
+            outboard: vec![[0.0; 2]; segments],
+            tip_moment: -lambda[lambda.len() - 1],
+        })
+        .collect();
     let mut segment_end = Vec::with_capacity(segments);
     let mut end = 0.0;
     for l in segment_lengths {
@@ -57,32 +61,23 @@ pub(super) fn channels(
     let per = basis.points.len();
     let has_field = !loads.field.is_empty();
     // Σ_q c_q (end of its segment − s_q): the part of the outboard sum inside the segment.
-    let mut inner = vec![[0.0; 2]; segments];
-    // λ on every node, zero at the clamp (not an unknown).
-    let node_lambda = |n: usize| if n == 0 { 0.0 } else { lambda[n - 1] };
+    let mut inner = vec![vec![[0.0; 2]; segments]; lambdas.len()];
+    // Per Gauss point of an element: θ', sin θ, cos θ, v_n and the segment length beyond it.
+    let mut at_points = [[0.0f64; 5]; 4];
     for (e, el) in mesh.elements.iter().enumerate() {
         let s = el.segment;
         let h = el.length;
         let ei = stiffness[e];
         let k_e = loads.eigen_curvature[e];
         let first = e * p;
-        let mut length_response = 0.0;
         for q in 0..per {
             let (nv, ns) = (&basis.values[q], &basis.slopes[q]);
             let mut angle = 0.0;
             let mut slope = 0.0;
-            let mut lam = 0.0;
-            let mut lam_slope = 0.0;
             for k in 0..=p {
                 angle += nv[k] * theta[first + k];
                 slope += ns[k] * theta[first + k];
-                let l = node_lambda(first + k);
-                lam += nv[k] * l;
-                lam_slope += ns[k] * l;
             }
-            slope /= h;
-            lam_slope /= h;
-            let w = basis.weights[q];
             let (sin, cos) = angle.sin_cos();
             let vn = if has_field {
                 let v = loads.field[e * per + q];
@@ -90,27 +85,59 @@ pub(super) fn channels(
             } else {
                 0.0
             };
-            out.bending[s] += w * h * (slope - k_e) * lam_slope;
-            out.eigen_curvature[s] -= ei * w * h * lam_slope;
-            let c = [w * h * lam * sin, -w * h * lam * cos];
-            out.field[s][0] += c[0];
-            out.field[s][1] += c[1];
             let beyond = segment_end[s] - (el.start + basis.points[q] * h);
-            inner[s][0] += c[0] * beyond;
-            inner[s][1] += c[1] * beyond;
-            length_response -= w * (ei * slope * lam_slope + vn * lam);
+            at_points[q] = [slope / h, sin, cos, vn, beyond];
         }
-        // Every element of a segment stretches with it: dh/dl = h / l.
-        out.length[s] += length_response * h / segment_lengths[s];
+        for (i, lambda) in lambdas.iter().enumerate() {
+            // λ on the element's nodes, zero at the clamp (not an unknown).
+            let mut nodal = [0.0; 4];
+            for (k, value) in nodal.iter_mut().enumerate().take(p + 1) {
+                let node = first + k;
+                *value = if node == 0 { 0.0 } else { lambda[node - 1] };
+            }
+            let (mut bending, mut eigen, mut length) = (0.0, 0.0, 0.0);
+            let (mut field, mut within) = ([0.0; 2], [0.0; 2]);
+            for q in 0..per {
+                let (nv, ns) = (&basis.values[q], &basis.slopes[q]);
+                let [slope, sin, cos, vn, beyond] = at_points[q];
+                let mut lam = 0.0;
+                let mut lam_slope = 0.0;
+                for k in 0..=p {
+                    lam += nv[k] * nodal[k];
+                    lam_slope += ns[k] * nodal[k];
+                }
+                lam_slope /= h;
+                let wh = basis.weights[q] * h;
+                bending += wh * (slope - k_e) * lam_slope;
+                eigen -= ei * wh * lam_slope;
+                let cq = [wh * lam * sin, -wh * lam * cos];
+                field[0] += cq[0];
+                field[1] += cq[1];
+                within[0] += cq[0] * beyond;
+                within[1] += cq[1] * beyond;
+                length -= basis.weights[q] * (ei * slope * lam_slope + vn * lam);
+            }
+            let c = &mut out[i];
+            c.bending[s] += bending;
+            c.eigen_curvature[s] += eigen;
+            c.field[s][0] += field[0];
+            c.field[s][1] += field[1];
+            inner[i][s][0] += within[0];
+            inner[i][s][1] += within[1];
+            // Every element of a segment stretches with it: dh/dl = h / l.
+            c.length[s] += length * h / segment_lengths[s];
+        }
     }
-    let mut before = [0.0; 2];
-    for s in 0..segments {
-        out.outboard[s] = [
-            segment_lengths[s] * before[0] + inner[s][0],
-            segment_lengths[s] * before[1] + inner[s][1],
-        ];
-        before[0] += out.field[s][0];
-        before[1] += out.field[s][1];
+    for (c, inner) in out.iter_mut().zip(&inner) {
+        let mut before = [0.0; 2];
+        for s in 0..segments {
+            c.outboard[s] = [
+                segment_lengths[s] * before[0] + inner[s][0],
+                segment_lengths[s] * before[1] + inner[s][1],
+            ];
+            before[0] += c.field[s][0];
+            before[1] += c.field[s][1];
+        }
     }
     out
 }
@@ -125,47 +152,103 @@ pub(super) struct Levels {
 }
 
 impl Channels {
-    /// λᵀ ∂g/∂p from the model inputs at p ± step (`plus`, `minus`); `base` at p. The
-    /// eigen-curvatures compared are those of this state's electric level (`eigen` picks them).
-    pub fn contract(
-        &self,
-        levels: Levels,
-        base: &ModelInputs,
+    /// The channels of `a·λ_x + b·λ_z` from those of λ_x and λ_z (they are linear in λ).
+    pub fn combination(x: &Self, a: f64, z: &Self, b: f64) -> Self {
+        let mix = |u: &[f64], v: &[f64]| -> Vec<f64> {
+            u.iter().zip(v).map(|(u, v)| a * u + b * v).collect()
+        };
+        let mix2 = |u: &[[f64; 2]], v: &[[f64; 2]]| -> Vec<[f64; 2]> {
+            u.iter().zip(v).map(|(u, v)| [a * u[0] + b * v[0], a * u[1] + b * v[1]]).collect()
+        };
+        Self {
+            bending: mix(&x.bending, &z.bending),
+            eigen_curvature: mix(&x.eigen_curvature, &z.eigen_curvature),
+            field: mix2(&x.field, &z.field),
+            length: mix(&x.length, &z.length),
+            outboard: mix2(&x.outboard, &z.outboard),
+            tip_moment: a * x.tip_moment + b * z.tip_moment,
+        }
+    }
+
+    /// λᵀ ∂g/∂p from the derivatives `d` of the model inputs at a state with `levels`; `base` at
+    /// p (for the gravity terms, products of two inputs).
+    pub fn contract(&self, levels: Levels, base: &ModelInputs, d: &StateDerivative) -> f64 {
+        let mut total = self.tip_moment * levels.tip_moment * d.tip_moment;
+        for s in 0..self.bending.len() {
+            let field = [
+                levels.magnetic_field * d.couple[s][0] + levels.tip_force * d.tip_force[0],
+                levels.magnetic_field * d.couple[s][1] + levels.tip_force * d.tip_force[1],
+            ];
+            total += self.bending[s] * d.stiffness[s]
+                + self.eigen_curvature[s] * d.eigen_curvature[s]
+                + self.field[s][0] * field[0]
+                + self.field[s][1] * field[1]
+                + self.length[s] * d.length[s];
+            if levels.gravity != 0.0 {
+                // V_q = g · m_q: the outboard mass responds to ρA and to stretched segments.
+                let mass = base.mass[s].unwrap_or(0.0);
+                let stretch =
+                    if base.length[s] > 0.0 { mass * d.length[s] / base.length[s] } else { 0.0 };
+                let g = base.gravity;
+                let o = self.outboard[s];
+                total += levels.gravity
+                    * (o[0] * (d.gravity[0] * mass + g[0] * (d.mass[s] + stretch))
+                        + o[1] * (d.gravity[1] * mass + g[1] * (d.mass[s] + stretch)));
+            }
+        }
+        total
+    }
+}
+
+/// Derivatives of the model inputs in one parameter, as a state sees them (its electric level
+/// picks the eigen-curvature; the magnetic couple field Q at full strength).
+pub(super) struct StateDerivative {
+    pub stiffness: Vec<f64>,
+    pub eigen_curvature: Vec<f64>,
+    pub couple: Vec<[f64; 2]>,
+    pub mass: Vec<f64>,
+    pub length: Vec<f64>,
+    pub tip_force: [f64; 2],
+    pub tip_moment: f64,
+    pub gravity: [f64; 2],
+}
+
+impl StateDerivative {
+    /// Central differences of the inputs at p ± step; `eigen` picks the state's eigen-curvatures.
+    pub fn new(
         plus: &ModelInputs,
         minus: &ModelInputs,
         step: f64,
         eigen: fn(&ModelInputs) -> &[f64],
-    ) -> f64 {
+    ) -> Self {
         let d = |a: f64, b: f64| (a - b) / (2.0 * step);
-        let force =
-            [d(plus.tip_force[0], minus.tip_force[0]), d(plus.tip_force[1], minus.tip_force[1])];
-        let gravity = [d(plus.gravity[0], minus.gravity[0]), d(plus.gravity[1], minus.gravity[1])];
-        let mut total = self.tip_moment * levels.tip_moment * d(plus.tip_moment, minus.tip_moment);
-        let (eigen_plus, eigen_minus) = (eigen(plus), eigen(minus));
-        for s in 0..self.bending.len() {
-            let q_plus = magnetic_couple(plus.field, plus.moment[s]);
-            let q_minus = magnetic_couple(minus.field, minus.moment[s]);
-            let field = [
-                levels.magnetic_field * d(q_plus[0], q_minus[0]) + levels.tip_force * force[0],
-                levels.magnetic_field * d(q_plus[1], q_minus[1]) + levels.tip_force * force[1],
-            ];
-            let dl = d(plus.length[s], minus.length[s]);
-            total += self.bending[s] * d(plus.stiffness[s], minus.stiffness[s])
-                + self.eigen_curvature[s] * d(eigen_plus[s], eigen_minus[s])
-                + self.field[s][0] * field[0]
-                + self.field[s][1] * field[1]
-                + self.length[s] * dl;
-            if levels.gravity != 0.0 {
-                // V_q = g · m_q: the outboard mass responds to ρA and to stretched segments.
-                let mass = base.mass[s].unwrap_or(0.0);
-                let dmass = d(plus.mass[s].unwrap_or(0.0), minus.mass[s].unwrap_or(0.0));
-                let stretch = if base.length[s] > 0.0 { mass * dl / base.length[s] } else { 0.0 };
-                let o = self.outboard[s];
-                total += levels.gravity
-                    * (o[0] * (gravity[0] * mass + base.gravity[0] * (dmass + stretch))
-                        + o[1] * (gravity[1] * mass + base.gravity[1] * (dmass + stretch)));
-            }
+        let each = |a: &[f64], b: &[f64]| -> Vec<f64> {
+            a.iter().zip(b).map(|(a, b)| d(*a, *b)).collect()
+        };
+        let couple = plus
+            .couple
+            .iter()
+            .zip(&minus.couple)
+            .map(|(qp, qm)| [d(qp[0], qm[0]), d(qp[1], qm[1])])
+            .collect();
+        let mass = plus
+            .mass
+            .iter()
+            .zip(&minus.mass)
+            .map(|(a, b)| d(a.unwrap_or(0.0), b.unwrap_or(0.0)))
+            .collect();
+        Self {
+            stiffness: each(&plus.stiffness, &minus.stiffness),
+            eigen_curvature: each(eigen(plus), eigen(minus)),
+            couple,
+            mass,
+            length: each(&plus.length, &minus.length),
+            tip_force: [
+                d(plus.tip_force[0], minus.tip_force[0]),
+                d(plus.tip_force[1], minus.tip_force[1]),
+            ],
+            tip_moment: d(plus.tip_moment, minus.tip_moment),
+            gravity: [d(plus.gravity[0], minus.gravity[0]), d(plus.gravity[1], minus.gravity[1])],
         }
-        total
     }
 }

@@ -1,17 +1,17 @@
 //! How far the final state is from losing stability, which is how far its derivatives can be
 //! trusted: dθ/dp grows like 1 / λ_min(H) and is infinite at a bifurcation or a limit point.
 //!
-//! The measure is the lowest eigenvalue of the tangent stiffness divided by that of the bending
-//! stiffness alone (no loads): both scale alike with the mesh, so the ratio is a property of the
-//! state (1: the loads do not soften the beam; 0: critical). It comes from inverse iteration with
-//! the factor already computed.
+//! The measure is the stiffness of the softest mode v of the tangent stiffness H relative to its
+//! bending stiffness alone, `vᵀHv / vᵀKv` (K: no loads): a ratio of energies, so a property of the
+//! state rather than of the mesh (1: the loads do not soften the beam along v; above 1 they stiffen
+//! it; 0: critical). v comes from a few inverse iterations with the factor already computed.
 
 use serde::Serialize;
 
+use super::basis::ElementBasis;
 use super::state::State;
-use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::banded::Ldlt;
 use crate::model::beam::Beam;
-use crate::model::fem::LoadState;
 use crate::model::scene::{Input, Scene};
 use crate::model::solve::{EventKind, Solution};
 
@@ -19,13 +19,14 @@ use crate::model::solve::{EventKind, Solution};
 pub const NEARLY_SINGULAR_RATIO: f64 = 1e-2;
 /// An event within this fraction of the last stage's load from its end is "at the final load".
 pub const NEAR_EVENT_DISTANCE: f64 = 1e-2;
-/// Inverse iterations: the Rayleigh quotient converges as (λ1/λ2)^(2k).
-const INVERSE_ITERATIONS: usize = 8;
+/// Inverse iterations: the mode converges as (λ1/λ2)^k, its Rayleigh quotient as (λ1/λ2)^(2k).
+const INVERSE_ITERATIONS: usize = 5;
 
 /// Reported next to the sensitivities (documents.md, "Sensitivities").
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Conditioning {
-    /// λ_min of the tangent stiffness over λ_min of the bending stiffness alone, at the final state.
+    /// vᵀHv / vᵀKv for the softest mode v of the tangent stiffness H at the final state, K the
+    /// bending stiffness alone.
     pub stiffness_ratio: f64,
     /// Whether the final state is stable (the tangent stiffness positive definite).
     pub stable: bool,
@@ -55,21 +56,11 @@ pub(super) fn conditioning(
     solution: &Solution,
 ) -> Conditioning {
     let stable = state.factor.negative_pivots() == 0;
-    let loaded = lowest_eigenvalue(&state.hessian, &state.factor);
-    let mut bending = state.mesh.new_assembly();
-    let unloaded = LoadState {
-        eigen_curvature: vec![0.0; state.mesh.elements.len()],
-        field: Vec::new(),
-        tip_moment: 0.0,
-    };
-    state.mesh.assemble(state.theta, &state.stiffness, &unloaded, false, &mut bending);
-    let mut factor = Ldlt::empty();
-    let reference = if bending.hessian.factor_shifted_into(0.0, &mut factor) {
-        lowest_eigenvalue(&bending.hessian, &factor)
-    } else {
-        f64::NAN
-    };
-    let stiffness_ratio = loaded / reference;
+    let mode = softest_mode(&state.factor, state.hessian.size());
+    let mut hv = vec![0.0; mode.len()];
+    state.hessian.multiply(&mode, &mut hv);
+    let loaded: f64 = mode.iter().zip(&hv).map(|(a, b)| a * b).sum();
+    let stiffness_ratio = loaded / bending_energy(state, &mode);
     let last_stage = last_loading_stage(beam, scene);
     let last_event = solution.events.last().map(|event| LastEvent {
         kind: event.kind,
@@ -87,6 +78,24 @@ pub(super) fn conditioning(
     Conditioning { stiffness_ratio, stable, last_event, nearly_singular }
 }
 
+/// vᵀ K v of the bending stiffness alone, `∫ EI (v')² ds`, element by element (the clamp's value
+/// is zero in a mode of the free nodes).
+fn bending_energy(state: &State, mode: &[f64]) -> f64 {
+    let mesh = state.mesh;
+    let basis = ElementBasis::new(mesh.degree);
+    let p = mesh.degree;
+    let node = |n: usize| if n == 0 { 0.0 } else { mode[n - 1] };
+    let mut total = 0.0;
+    for (e, el) in mesh.elements.iter().enumerate() {
+        for (q, w) in basis.weights.iter().enumerate() {
+            let slope: f64 =
+                (0..=p).map(|k| basis.slopes[q][k] * node(e * p + k)).sum::<f64>() / el.length;
+            total += w * el.length * state.stiffness[e] * slope * slope;
+        }
+    }
+    total
+}
+
 /// The last stage that ramps a load which is on (non-zero and acting on some material).
 fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
     let on = |input: Input| match input {
@@ -99,10 +108,9 @@ fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
     scene.sequence.iter().rposition(|stage| stage.ramp.iter().any(|&i| on(i)))
 }
 
-/// The eigenvalue of `a` nearest zero (the lowest, when `a` is positive definite) by inverse
-/// iteration with its factor.
-fn lowest_eigenvalue(a: &SymmetricBanded, factor: &Ldlt) -> f64 {
-    let n = a.size();
+/// The unit eigenvector of the eigenvalue nearest zero (the lowest, for a positive definite
+/// matrix) by inverse iteration with the matrix's factor.
+fn softest_mode(factor: &Ldlt, n: usize) -> Vec<f64> {
     let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
     let normalise = |v: &mut [f64]| {
         let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -113,18 +121,17 @@ fn lowest_eigenvalue(a: &SymmetricBanded, factor: &Ldlt) -> f64 {
         factor.solve_in_place(&mut v);
     }
     normalise(&mut v);
-    let mut av = vec![0.0; n];
-    a.multiply(&v, &mut av);
-    v.iter().zip(&av).map(|(x, y)| x * y).sum()
+    v
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::banded::SymmetricBanded;
 
     #[test]
-    fn inverse_iteration_finds_the_lowest_eigenvalue() {
-        // Tridiagonal (2, −1): eigenvalues 2 − 2 cos(kπ/(n+1)).
+    fn inverse_iteration_finds_the_lowest_mode() {
+        // Tridiagonal (2, −1): eigenvalues 2 − 2 cos(kπ/(n+1)), the lowest mode sin(iπ/(n+1)).
         let n = 30;
         let mut a = SymmetricBanded::zeros(n, 1);
         for i in 0..n {
@@ -134,8 +141,11 @@ mod tests {
             }
         }
         let factor = a.factor().expect("positive definite");
+        let v = softest_mode(&factor, n);
+        let mut av = vec![0.0; n];
+        a.multiply(&v, &mut av);
+        let rayleigh: f64 = v.iter().zip(&av).map(|(x, y)| x * y).sum();
         let exact = 2.0 - 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
-        let got = lowest_eigenvalue(&a, &factor);
-        assert!((got - exact).abs() < 1e-6 * exact, "{got} vs {exact}");
+        assert!((rayleigh - exact).abs() < 1e-6 * exact, "{rayleigh} vs {exact}");
     }
 }

@@ -17,7 +17,8 @@ pub(super) struct SegmentGeometry {
 }
 
 impl SegmentGeometry {
-    pub fn new(mesh: &Mesh, theta: &[f64], lengths: &[f64]) -> Self {
+    /// From the chord of every element of `mesh` (`gradients::tip_gradients`).
+    pub fn new(mesh: &Mesh, element_chords: &[[f64; 2]], lengths: &[f64]) -> Self {
         let mut starts = Vec::with_capacity(lengths.len() + 1);
         let mut s = 0.0;
         for l in lengths {
@@ -25,9 +26,19 @@ impl SegmentGeometry {
             s += l;
         }
         starts.push(s);
-        let positions = mesh.positions_at(theta, &starts);
-        let chords = positions.windows(2).map(|w| [w[1][0] - w[0][0], w[1][1] - w[0][1]]).collect();
-        Self { starts, start_positions: positions, chords }
+        let mut chords = vec![[0.0; 2]; lengths.len()];
+        for (el, c) in mesh.elements.iter().zip(element_chords) {
+            chords[el.segment][0] += c[0];
+            chords[el.segment][1] += c[1];
+        }
+        let mut start_positions = Vec::with_capacity(lengths.len() + 1);
+        let mut r = [0.0, 0.0];
+        start_positions.push(r);
+        for c in &chords {
+            r = [r[0] + c[0], r[1] + c[1]];
+            start_positions.push(r);
+        }
+        Self { starts, start_positions, chords }
     }
 
     /// ∂r_tip/∂l_k at fixed angles: the chord per unit length of segment k.

@@ -1,89 +1,213 @@
-//! Gradients of the positions the outputs are made of with respect to the nodal angles: the
-//! right-hand sides of the adjoint solves. They differentiate exactly what `Mesh::positions_at`
-//! computes (the closed-form arc chord of linear elements, the 5-point Gauss chord otherwise).
+//! The positions the outputs are made of, and their gradients with respect to the nodal angles
+//! (the right-hand sides of the adjoint solves), in one quadrature pass each.
+//!
+//! A chord `∫_a^b (cos θ, sin θ) ds` inside an element is integrated as the solver does: in closed
+//! form for linear elements (a circular arc), by 5-point Gauss otherwise, and its derivative in the
+//! element's nodal angles is `∫_a^b (−sin θ, cos θ) N_k ds` by the same rule. The shape error's
+//! samples cut the elements into sub-intervals; a sample's position is the sum of the chords
+//! before it, so `∂/∂θ_k Σ_j d_j · r(s_j) = Σ_intervals W · ∂chord/∂θ_k` with W the sum of the
+//! weights d_j of the samples at or beyond the interval.
 
-use crate::model::fem::{gauss_legendre, lagrange, Mesh};
+use crate::model::fem::{gauss_legendre, Mesh};
 
-/// ∂/∂θ of Σ_j weights_j · r(s_j) over every node (clamp first), for ascending `samples`.
-pub(super) fn positions_gradient(
-    mesh: &Mesh,
-    theta: &[f64],
-    samples: &[f64],
-    weights: &[[f64; 2]],
-) -> Vec<f64> {
-    let elements = &mesh.elements;
-    let mut out = vec![0.0; theta.len()];
-    let chord = ChordGradient::new(mesh);
-    // Weight of the samples whose last (partial) element is e; every element before it is whole.
-    let mut partial_in = vec![[0.0; 2]; elements.len()];
-    let mut e = 0;
-    for (&target, w) in samples.iter().zip(weights) {
-        let target = target.clamp(0.0, mesh.length);
-        // The walk of `Mesh::positions_at`.
-        while e + 1 < elements.len() && elements[e].start + elements[e].length <= target {
-            e += 1;
+/// Lagrange basis of the mesh's degree at arbitrary ξ without divisions, and the 5-point Gauss
+/// rule of the chords.
+struct ChordRule {
+    degree: usize,
+    points: [f64; 5],
+    weights: [f64; 5],
+    inverse_denominators: [f64; 4],
+}
+
+impl ChordRule {
+    fn new(degree: usize) -> Self {
+        let (points, weights) = gauss_legendre(5);
+        let node = |k: usize| k as f64 / degree as f64;
+        let mut inverse_denominators = [0.0; 4];
+        for (k, inverse) in inverse_denominators.iter_mut().enumerate().take(degree + 1) {
+            *inverse =
+                1.0 / (0..=degree).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>();
         }
-        let el = elements[e];
-        partial_in[e][0] += w[0];
-        partial_in[e][1] += w[1];
-        chord.add(theta, e, el.start, target.min(el.start + el.length), *w, &mut out);
+        Self {
+            degree,
+            points: points.try_into().expect("5 points"),
+            weights: weights.try_into().expect("5 weights"),
+            inverse_denominators,
+        }
     }
-    let mut whole = [0.0; 2];
-    for e in (0..elements.len()).rev() {
-        if whole != [0.0, 0.0] {
-            let el = elements[e];
-            chord.add(theta, e, el.start, el.start + el.length, whole, &mut out);
+
+    /// N_k(ξ) for k = 0..=degree.
+    fn basis(&self, xi: f64, out: &mut [f64; 4]) {
+        match self.degree {
+            1 => self.basis_fixed::<2>(xi, out),
+            2 => self.basis_fixed::<3>(xi, out),
+            _ => self.basis_fixed::<4>(xi, out),
         }
-        whole[0] += partial_in[e][0];
-        whole[1] += partial_in[e][1];
+    }
+
+    /// [`basis`](Self::basis) for `NP` = degree + 1 nodes (fixed-size loops unroll).
+    #[inline]
+    fn basis_fixed<const NP: usize>(&self, xi: f64, out: &mut [f64; 4]) {
+        let p = (NP - 1) as f64;
+        let mut differences = [0.0; NP];
+        for (m, d) in differences.iter_mut().enumerate() {
+            *d = xi - m as f64 / p;
+        }
+        for k in 0..NP {
+            let mut product = self.inverse_denominators[k];
+            for (m, d) in differences.iter().enumerate() {
+                if m != k {
+                    product *= d;
+                }
+            }
+            out[k] = product;
+        }
+    }
+}
+
+/// The chord of [a, b] inside element `e` and, per node k of the element, the two components of
+/// its derivative in θ_k (`moments[k] = ∂chord/∂θ_k`).
+struct Piece {
+    first_node: usize,
+    chord: [f64; 2],
+    moments: [[f64; 2]; 4],
+}
+
+fn piece(mesh: &Mesh, rule: &ChordRule, theta: &[f64], e: usize, a: f64, b: f64) -> Piece {
+    let el = mesh.elements[e];
+    let p = mesh.degree;
+    let first_node = e * p;
+    let mut out = Piece { first_node, chord: [0.0; 2], moments: [[0.0; 2]; 4] };
+    if b <= a {
+        return out;
+    }
+    let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
+    if p == 1 {
+        let (xa, xb) = (xi(a), xi(b));
+        let ta = theta[first_node] * (1.0 - xa) + theta[first_node + 1] * xa;
+        let tb = theta[first_node] * (1.0 - xb) + theta[first_node + 1] * xb;
+        out.chord = crate::model::fem::arc_chord(ta, tb, b - a);
+        let (da, db) = arc_chord_partials(ta, tb, b - a);
+        for c in 0..2 {
+            out.moments[0][c] = da[c] * (1.0 - xa) + db[c] * (1.0 - xb);
+            out.moments[1][c] = da[c] * xa + db[c] * xb;
+        }
+        return out;
+    }
+    let mut values = [0.0; 4];
+    for (x, w) in rule.points.iter().zip(&rule.weights) {
+        rule.basis(xi(a + x * (b - a)), &mut values);
+        let angle: f64 = (0..=p).map(|k| values[k] * theta[first_node + k]).sum();
+        let (sin, cos) = angle.sin_cos();
+        let weight = w * (b - a);
+        out.chord[0] += weight * cos;
+        out.chord[1] += weight * sin;
+        for k in 0..=p {
+            out.moments[k][0] -= weight * sin * values[k];
+            out.moments[k][1] += weight * cos * values[k];
+        }
     }
     out
 }
 
-/// Adds `weight · ∂chord(e, a, b)/∂θ` to `out` (every node).
-struct ChordGradient<'m> {
-    mesh: &'m Mesh,
-    points: Vec<f64>,
-    weights: Vec<f64>,
+/// The tip and its gradients: r_tip, ∂x_tip/∂θ and ∂z_tip/∂θ over every node, and the chord of
+/// every element.
+pub(super) struct TipGradients {
+    pub tip: [f64; 2],
+    pub x: Vec<f64>,
+    pub z: Vec<f64>,
+    pub element_chords: Vec<[f64; 2]>,
 }
 
-impl<'m> ChordGradient<'m> {
-    fn new(mesh: &'m Mesh) -> Self {
-        let (points, weights) = gauss_legendre(5);
-        Self { mesh, points, weights }
+pub(super) fn tip_gradients(mesh: &Mesh, theta: &[f64]) -> TipGradients {
+    let rule = ChordRule::new(mesh.degree);
+    let mut out = TipGradients {
+        tip: [0.0; 2],
+        x: vec![0.0; theta.len()],
+        z: vec![0.0; theta.len()],
+        element_chords: Vec::with_capacity(mesh.elements.len()),
+    };
+    for (e, el) in mesh.elements.iter().enumerate() {
+        let piece = piece(mesh, &rule, theta, e, el.start, el.start + el.length);
+        out.tip[0] += piece.chord[0];
+        out.tip[1] += piece.chord[1];
+        out.element_chords.push(piece.chord);
+        for k in 0..=mesh.degree {
+            out.x[piece.first_node + k] += piece.moments[k][0];
+            out.z[piece.first_node + k] += piece.moments[k][1];
+        }
     }
+    out
+}
 
-    fn add(&self, theta: &[f64], e: usize, a: f64, b: f64, weight: [f64; 2], out: &mut [f64]) {
-        if b <= a {
-            return;
-        }
-        let el = self.mesh.elements[e];
-        let p = self.mesh.degree;
-        let first = e * p;
-        let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
-        if p == 1 {
-            let (xa, xb) = (xi(a), xi(b));
-            let ta = theta[first] * (1.0 - xa) + theta[first + 1] * xa;
-            let tb = theta[first] * (1.0 - xb) + theta[first + 1] * xb;
-            let (da, db) = arc_chord_partials(ta, tb, b - a);
-            let ga = weight[0] * da[0] + weight[1] * da[1];
-            let gb = weight[0] * db[0] + weight[1] * db[1];
-            out[first] += ga * (1.0 - xa) + gb * (1.0 - xb);
-            out[first + 1] += ga * xa + gb * xb;
-            return;
-        }
-        let mut values = [0.0; 4];
-        let mut slopes = [0.0; 4];
-        for (x, w) in self.points.iter().zip(&self.weights) {
-            let s = a + x * (b - a);
-            lagrange(p, xi(s), &mut values[..=p], &mut slopes[..=p]);
-            let angle: f64 = (0..=p).map(|k| values[k] * theta[first + k]).sum();
+/// Positions and tangents at ascending sample arc lengths, with what is needed to differentiate
+/// any weighted sum of the positions afterwards.
+pub(super) struct SampledPositions {
+    pub positions: Vec<[f64; 2]>,
+    pub tangents: Vec<[f64; 2]>,
+    /// The sub-intervals between element ends and samples, in order: the first sample at or
+    /// beyond each, and its chord derivatives.
+    pieces: Vec<(usize, Piece)>,
+}
+
+pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> SampledPositions {
+    let rule = ChordRule::new(mesh.degree);
+    let mut out = SampledPositions {
+        positions: Vec::with_capacity(samples.len()),
+        tangents: Vec::with_capacity(samples.len()),
+        pieces: Vec::with_capacity(samples.len() + mesh.elements.len()),
+    };
+    let mut origin = [0.0, 0.0];
+    let mut j = 0;
+    let mut values = [0.0; 4];
+    let p = mesh.degree;
+    for (e, el) in mesh.elements.iter().enumerate() {
+        let end = el.start + el.length;
+        let last = e + 1 == mesh.elements.len();
+        let mut a = el.start;
+        // Samples inside this element (every remaining one in the last element).
+        while j < samples.len() && (samples[j].clamp(0.0, mesh.length) <= end || last) {
+            let s = samples[j].clamp(0.0, mesh.length).max(a);
+            let cut = piece(mesh, &rule, theta, e, a, s);
+            origin[0] += cut.chord[0];
+            origin[1] += cut.chord[1];
+            out.pieces.push((j, cut));
+            out.positions.push(origin);
+            rule.basis(((s - el.start) / el.length).clamp(0.0, 1.0), &mut values);
+            let angle: f64 = (0..=p).map(|k| values[k] * theta[e * p + k]).sum();
             let (sin, cos) = angle.sin_cos();
-            let c = (b - a) * w * (-weight[0] * sin + weight[1] * cos);
-            for k in 0..=p {
-                out[first + k] += c * values[k];
+            out.tangents.push([cos, sin]);
+            a = s;
+            j += 1;
+        }
+        if j < samples.len() && a < end {
+            let rest = piece(mesh, &rule, theta, e, a, end);
+            origin[0] += rest.chord[0];
+            origin[1] += rest.chord[1];
+            out.pieces.push((j, rest));
+        }
+    }
+    out
+}
+
+impl SampledPositions {
+    /// ∂/∂θ over every node of Σ_j weights_j · r(s_j).
+    pub fn gradient(&self, weights: &[[f64; 2]], nodes: usize) -> Vec<f64> {
+        // W of the pieces ending at or before sample j: the weights of samples j, j + 1, ...
+        let mut beyond = vec![[0.0; 2]; weights.len() + 1];
+        for j in (0..weights.len()).rev() {
+            beyond[j] = [beyond[j + 1][0] + weights[j][0], beyond[j + 1][1] + weights[j][1]];
+        }
+        let mut out = vec![0.0; nodes];
+        for (j, piece) in &self.pieces {
+            let w = beyond[*j];
+            for (k, m) in piece.moments.iter().enumerate() {
+                if piece.first_node + k < nodes {
+                    out[piece.first_node + k] += w[0] * m[0] + w[1] * m[1];
+                }
             }
         }
+        out
     }
 }
 
@@ -110,39 +234,60 @@ fn arc_chord_partials(ta: f64, tb: f64, l: f64) -> ([f64; 2], [f64; 2]) {
 mod tests {
     use super::*;
 
-    /// Central differences of `Mesh::positions_at` in every nodal angle.
-    fn check(degree: usize) {
+    fn mesh_and_state(degree: usize) -> (Mesh, Vec<f64>) {
         let mesh = Mesh::new(degree, 7, &[0.01, 0.0, 0.02], &[1.0, 1.0, 2.0], 0.1);
-        let theta: Vec<f64> =
-            (0..mesh.node_count()).map(|k| 0.1 + 0.37 * (k as f64 * 1.3).sin()).collect();
-        let samples = [0.004, 0.0101, 0.017, 0.03];
-        let weights = [[0.3, -1.0], [1.0, 0.5], [-0.7, 0.2], [0.4, 0.9]];
-        let value = |t: &[f64]| -> f64 {
-            mesh.positions_at(t, &samples)
-                .iter()
-                .zip(&weights)
-                .map(|(r, w)| r[0] * w[0] + r[1] * w[1])
-                .sum()
-        };
-        let gradient = positions_gradient(&mesh, &theta, &samples, &weights);
+        let theta: Vec<f64> = (0..mesh.node_count())
+            .map(|k| 0.1 + 0.08 * k as f64 + 0.05 * (k as f64 * 1.3).sin())
+            .collect();
+        (mesh, theta)
+    }
+
+    /// Central differences of `value` in every nodal angle against `gradient`.
+    fn check_gradient(theta: &[f64], gradient: &[f64], value: &dyn Fn(&[f64]) -> f64) {
         for k in 0..theta.len() {
             let h = 1e-6;
-            let (mut plus, mut minus) = (theta.clone(), theta.clone());
+            let (mut plus, mut minus) = (theta.to_vec(), theta.to_vec());
             plus[k] += h;
             minus[k] -= h;
             let fd = (value(&plus) - value(&minus)) / (2.0 * h);
             assert!(
                 (fd - gradient[k]).abs() < 1e-7 * (1e-3 + fd.abs()),
-                "p{degree} node {k}: {fd} vs {}",
+                "node {k}: {fd} vs {}",
                 gradient[k]
             );
         }
     }
 
     #[test]
-    fn position_gradients_match_central_differences() {
+    fn positions_match_the_solvers_and_their_gradients_match_central_differences() {
         for degree in 1..=3 {
-            check(degree);
+            let (mesh, theta) = mesh_and_state(degree);
+            let samples = [0.004, 0.0101, 0.017, 0.03];
+            let weights = [[0.3, -1.0], [1.0, 0.5], [-0.7, 0.2], [0.4, 0.9]];
+            let sampled = sample_positions(&mesh, &theta, &samples);
+            let solver = mesh.positions_at(&theta, &samples);
+            // The same 5-point rule on the sub-intervals between samples rather than on
+            // [element start, sample]: equal to quadrature error (6e-12 m here, on 7 elements).
+            for (mine, theirs) in sampled.positions.iter().zip(&solver) {
+                let gap = (mine[0] - theirs[0]).abs().max((mine[1] - theirs[1]).abs());
+                assert!(gap < 1e-9 * 0.03, "degree {degree}: positions differ by {gap:e} m");
+            }
+            let value = |t: &[f64]| -> f64 {
+                mesh.positions_at(t, &samples)
+                    .iter()
+                    .zip(&weights)
+                    .map(|(r, w)| r[0] * w[0] + r[1] * w[1])
+                    .sum()
+            };
+            check_gradient(&theta, &sampled.gradient(&weights, theta.len()), &value);
+            let tip = tip_gradients(&mesh, &theta);
+            let at_tip = |t: &[f64], c: usize| mesh.positions_at(t, &[0.03])[0][c];
+            check_gradient(&theta, &tip.x, &|t| at_tip(t, 0));
+            check_gradient(&theta, &tip.z, &|t| at_tip(t, 1));
+            let angles = mesh.angles_at(&theta, &samples);
+            for (t, a) in sampled.tangents.iter().zip(angles) {
+                assert!((t[0] - a.cos()).abs() < 1e-14 && (t[1] - a.sin()).abs() < 1e-14);
+            }
         }
     }
 

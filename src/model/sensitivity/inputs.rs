@@ -16,6 +16,8 @@ pub(super) struct ModelInputs {
     pub eigen_preload: Vec<f64>,
     /// Body-frame magnetic moment per unit length and unit H (`Section::magnetic_moment`).
     pub moment: Vec<[f64; 2]>,
+    /// The magnetic couple field Q of each segment at full field strength.
+    pub couple: Vec<[f64; 2]>,
     pub mass: Vec<Option<f64>>,
     pub length: Vec<f64>,
     /// f_cost of each segment (zero without a cost objective).
@@ -44,6 +46,7 @@ impl ModelInputs {
             eigen_final: vec![0.0; n],
             eigen_preload: vec![0.0; n],
             moment: vec![[0.0; 2]; n],
+            couple: vec![[0.0; 2]; n],
             mass: vec![None; n],
             length: beam.segments.iter().map(|s| s.length).collect(),
             cost: vec![0.0; n],
@@ -71,6 +74,7 @@ impl ModelInputs {
         self.eigen_preload[s] =
             section.eigen_curvature(self.electric_levels[1] * self.electric_field);
         self.moment[s] = section.magnetic_moment;
+        self.couple[s] = magnetic_couple(self.field, section.magnetic_moment);
         self.mass[s] = section.mass_per_length;
         self.cost[s] = self.segment_cost(segment, self.length[s]);
     }
@@ -150,8 +154,17 @@ impl ModelInputs {
                     out.set_segment(s, segment);
                 }
             }
-            Parameter::MagneticFieldStrength => out.field.strength = value,
-            Parameter::MagneticFieldAngle => out.field.angle = value.to_radians(),
+            Parameter::MagneticFieldStrength | Parameter::MagneticFieldAngle => {
+                if matches!(parameter, Parameter::MagneticFieldStrength) {
+                    out.field.strength = value;
+                } else {
+                    out.field.angle = value.to_radians();
+                }
+                let (sin_h, cos_h) = out.field.angle.sin_cos();
+                for (q, m) in out.couple.iter_mut().zip(&out.moment) {
+                    *q = couple_of(out.field.strength, sin_h, cos_h, *m);
+                }
+            }
             Parameter::TipForce { component } => out.tip_force[*component] = value,
             Parameter::TipMoment => out.tip_moment = value,
             Parameter::Gravity { component } => out.gravity[*component] = value,
@@ -175,7 +188,9 @@ impl ModelInputs {
 /// The magnetic couple's field Q = H e^{iφ_H} conj(μ) of a segment (effects/magnetic.rs).
 pub(super) fn magnetic_couple(field: MagneticField, moment: [f64; 2]) -> [f64; 2] {
     let (sin_h, cos_h) = field.angle.sin_cos();
-    let [mx, mz] = moment;
-    let h = field.strength;
+    couple_of(field.strength, sin_h, cos_h, moment)
+}
+
+fn couple_of(h: f64, sin_h: f64, cos_h: f64, [mx, mz]: [f64; 2]) -> [f64; 2] {
     [h * (cos_h * mx + sin_h * mz), h * (sin_h * mx - cos_h * mz)]
 }

@@ -27,9 +27,9 @@ use serde::Serialize;
 pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVENT_DISTANCE};
 pub use parameter::{requests, CostField, Parameter, Request};
 
-use channels::{channels, Channels};
+use channels::{channels, Channels, StateDerivative};
 use explicit::{weighted_position_partials, SegmentGeometry};
-use gradients::positions_gradient;
+use gradients::{sample_positions, tip_gradients};
 use inputs::ModelInputs;
 use state::{levels_after, State};
 
@@ -74,12 +74,6 @@ pub struct Sensitivities {
     pub conditioning: Conditioning,
 }
 
-/// One output's adjoint at the final state (and, for f_work, at the preloaded state).
-struct Adjoint {
-    at_final: Channels,
-    at_preload: Option<Channels>,
-}
-
 /// The sensitivities asked for by `requests` (from [`requests`]) of the solved `simulation`.
 pub fn sensitivities(
     requests: &[Request],
@@ -112,62 +106,64 @@ pub fn sensitivities(
     let has_work = objectives.iter().any(|o| matches!(o, Objective::Work));
     let base = ModelInputs::new(beam, scene, cost_parameters, electric_levels);
 
-    // Adjoints of the tip at the final state.
-    let final_channels = |lambda: &[f64]| {
-        channels(mesh, theta, &final_state.stiffness, &final_state.loads, &lengths, lambda)
-    };
-    let tip_gradient = |weight: [f64; 2]| positions_gradient(mesh, theta, &[total], &[weight]);
-    let lambda_x = final_state.adjoint(&tip_gradient([1.0, 0.0]));
-    let lambda_z = final_state.adjoint(&tip_gradient([0.0, 1.0]));
+    // Adjoints of the tip at the final state: one back-substitution each.
+    let final_tip = tip_gradients(mesh, theta);
+    let tip = final_tip.tip;
+    let lambda_x = final_state.adjoint(&final_tip.x);
+    let lambda_z = final_state.adjoint(&final_tip.z);
     let mut angle_gradient = vec![0.0; theta.len()];
     angle_gradient[theta.len() - 1] = 1f64.to_degrees();
-    let tip_x = Adjoint { at_final: final_channels(&lambda_x), at_preload: None };
-    let tip_z = Adjoint { at_final: final_channels(&lambda_z), at_preload: None };
-    let tip_angle = Adjoint {
-        at_final: final_channels(&final_state.adjoint(&angle_gradient)),
-        at_preload: None,
-    };
-    let final_geometry = SegmentGeometry::new(mesh, theta, &lengths);
+    let lambda_angle = final_state.adjoint(&angle_gradient);
+    let final_geometry = SegmentGeometry::new(mesh, &final_tip.element_chords, &lengths);
     let final_tip_partials = final_geometry.tip_partials(&lengths);
-    let tip = mesh.positions_at(theta, &[total])[0];
-
     let shape = shape_objective.map(|(target, points)| {
         ShapeAdjoint::new(&final_state, &final_geometry, &lengths, target, points, total)
     });
-    let shape_adjoint = shape.as_ref().map(|s| Adjoint {
-        at_final: final_channels(&final_state.adjoint(&s.gradient)),
-        at_preload: None,
-    });
-
-    // f_work = F · (r_tip − r_tip,preloaded).
+    let lambda_shape = shape.as_ref().map(|s| final_state.adjoint(&s.gradient));
+    let mut lambdas: Vec<&[f64]> = vec![&lambda_x, &lambda_z, &lambda_angle];
+    if let Some(l) = &lambda_shape {
+        lambdas.push(l);
+    }
+    let mut at_final =
+        channels(mesh, theta, &final_state.stiffness, &final_state.loads, &lengths, &lambdas)
+            .into_iter();
+    let mut next = || at_final.next().expect("one set of channels per adjoint");
+    let (tip_x, tip_z, tip_angle) = (next(), next(), next());
+    let shape_channels = lambda_shape.as_ref().map(|_| next());
+    // f_work = F · (r_tip − r_tip,preloaded): at the final state its adjoint is F · (λ_x, λ_z).
     let force = scene.tip_force;
-    let (preload_tip, preload_tip_partials) = match &preload_state {
+    let work_final = Channels::combination(&tip_x, force[0], &tip_z, force[1]);
+
+    let (preload_tip, preload_tip_partials, work_preload) = match &preload_state {
         Some(state) => {
-            let geometry = SegmentGeometry::new(state.mesh, state.theta, &lengths);
-            (state.mesh.positions_at(state.theta, &[total])[0], geometry.tip_partials(&lengths))
+            let gradients = tip_gradients(state.mesh, state.theta);
+            let geometry = SegmentGeometry::new(state.mesh, &gradients.element_chords, &lengths);
+            let work_preload = has_work.then(|| {
+                // The preloaded tip enters with −F.
+                let gradient: Vec<f64> = gradients
+                    .x
+                    .iter()
+                    .zip(&gradients.z)
+                    .map(|(x, z)| -force[0] * x - force[1] * z)
+                    .collect();
+                let lambda = state.adjoint(&gradient);
+                let sets = channels(
+                    state.mesh,
+                    state.theta,
+                    &state.stiffness,
+                    &state.loads,
+                    &lengths,
+                    &[&lambda],
+                );
+                sets.into_iter().next().expect("one set")
+            });
+            (gradients.tip, geometry.tip_partials(&lengths), work_preload)
         }
         None => {
             let direction = [beam.clamp_angle.cos(), beam.clamp_angle.sin()];
-            ([total * direction[0], total * direction[1]], vec![direction; lengths.len()])
+            ([total * direction[0], total * direction[1]], vec![direction; lengths.len()], None)
         }
     };
-    let work_adjoint = has_work.then(|| {
-        let lambda: Vec<f64> =
-            lambda_x.iter().zip(&lambda_z).map(|(x, z)| force[0] * x + force[1] * z).collect();
-        let at_preload = preload_state.as_ref().map(|state| {
-            let gradient =
-                positions_gradient(state.mesh, state.theta, &[total], &[[-force[0], -force[1]]]);
-            channels(
-                state.mesh,
-                state.theta,
-                &state.stiffness,
-                &state.loads,
-                &lengths,
-                &state.adjoint(&gradient),
-            )
-        });
-        Adjoint { at_final: final_channels(&lambda), at_preload }
-    });
 
     let final_levels = final_state.channel_levels();
     let preload_levels = preload_state.as_ref().map(State::channel_levels);
@@ -179,26 +175,16 @@ pub fn sensitivities(
         check_admissible(request, &base, &plus, &minus, &final_state, closed_form)?;
         let step = request.step;
         let d = |a: f64, b: f64| (a - b) / (2.0 * step);
-        let dl: Vec<f64> = plus.length.iter().zip(&minus.length).map(|(a, b)| d(*a, *b)).collect();
+        let at_final = StateDerivative::new(&plus, &minus, step, |i| &i.eigen_final);
         let along = |partials: &[[f64; 2]]| {
-            dl.iter()
+            at_final
+                .length
+                .iter()
                 .zip(partials)
                 .fold([0.0, 0.0], |acc, (l, p)| [acc[0] + l * p[0], acc[1] + l * p[1]])
         };
-        // λᵀ ∂g/∂p at each state the output depends on.
-        let response = |adjoint: &Adjoint| {
-            let at_final =
-                adjoint
-                    .at_final
-                    .contract(final_levels, &base, &plus, &minus, step, |i| &i.eigen_final);
-            let at_preload = match (&adjoint.at_preload, preload_levels) {
-                (Some(c), Some(levels)) => {
-                    c.contract(levels, &base, &plus, &minus, step, |i| &i.eigen_preload)
-                }
-                _ => 0.0,
-            };
-            at_final + at_preload
-        };
+        // λᵀ ∂g/∂p at the final state.
+        let response = |c: &Channels| c.contract(final_levels, &base, &at_final);
         let tip_move = along(&final_tip_partials);
         let mut out = OutputDerivatives {
             tip_x: tip_move[0] - response(&tip_x),
@@ -206,24 +192,28 @@ pub fn sensitivities(
             tip_angle_deg: -response(&tip_angle),
             ..OutputDerivatives::default()
         };
-        if let (Some(shape), Some(adjoint)) = (&shape, &shape_adjoint) {
-            let explicit: f64 = dl.iter().zip(&shape.length_partials).map(|(l, p)| l * p).sum();
-            out.shape = Some(explicit - response(adjoint));
+        if let (Some(shape), Some(c)) = (&shape, &shape_channels) {
+            let explicit: f64 =
+                at_final.length.iter().zip(&shape.length_partials).map(|(l, p)| l * p).sum();
+            out.shape = Some(explicit - response(c));
         }
         if cost_parameters.is_some() {
             out.cost = Some(plus.cost.iter().zip(&minus.cost).map(|(a, b)| d(*a, *b)).sum());
         }
-        if let Some(adjoint) = &work_adjoint {
-            let dforce = [
-                d(plus.tip_force[0], minus.tip_force[0]),
-                d(plus.tip_force[1], minus.tip_force[1]),
-            ];
+        if has_work {
             let pre_move = along(&preload_tip_partials);
-            let explicit = dforce[0] * (tip[0] - preload_tip[0])
-                + dforce[1] * (tip[1] - preload_tip[1])
+            let explicit = at_final.tip_force[0] * (tip[0] - preload_tip[0])
+                + at_final.tip_force[1] * (tip[1] - preload_tip[1])
                 + force[0] * (tip_move[0] - pre_move[0])
                 + force[1] * (tip_move[1] - pre_move[1]);
-            out.work = Some(explicit - response(adjoint));
+            let at_preload = match (&work_preload, preload_levels) {
+                (Some(c), Some(levels)) => {
+                    let d = StateDerivative::new(&plus, &minus, step, |i| &i.eigen_preload);
+                    c.contract(levels, &base, &d)
+                }
+                _ => 0.0,
+            };
+            out.work = Some(explicit - response(&work_final) - at_preload);
         }
         derivatives.insert(request.pointer.clone(), out);
     }
@@ -241,12 +231,9 @@ fn check_admissible(
     closed_form: bool,
 ) -> Result<(), InputError> {
     let moves = |a: &[f64; 2], b: &[f64; 2]| a != b;
-    let couples = |inputs: &ModelInputs| -> Vec<[f64; 2]> {
-        inputs.moment.iter().map(|m| inputs::magnetic_couple(inputs.field, *m)).collect()
-    };
     let shape_dependent = moves(&plus.tip_force, &minus.tip_force)
         || moves(&plus.gravity, &minus.gravity)
-        || couples(plus) != couples(minus)
+        || plus.couple != minus.couple
         || (base.gravity != [0.0, 0.0] && plus.mass != minus.mass);
     if closed_form && shape_dependent {
         return Err(InputError::new(
@@ -310,7 +297,8 @@ impl ShapeAdjoint {
         let (mesh, theta) = (state.mesh, state.theta);
         // The samples of `objectives::shape_error`: s_i = i L / N.
         let samples: Vec<f64> = (1..=points).map(|i| i as f64 * total / points as f64).collect();
-        let positions = mesh.positions_at(theta, &samples);
+        let sampled = sample_positions(mesh, theta, &samples);
+        let positions = &sampled.positions;
         let wanted = target.points_at(total, &samples);
         let scale = 2.0 / (total * total);
         let weights: Vec<[f64; 2]> = positions
@@ -324,15 +312,8 @@ impl ShapeAdjoint {
             .map(|(r, t)| (r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2))
             .sum::<f64>()
             / (total * total);
-        let gradient = positions_gradient(mesh, theta, &samples, &weights);
-        let tangents: Vec<[f64; 2]> = mesh
-            .angles_at(theta, &samples)
-            .into_iter()
-            .map(|a| {
-                let (sin, cos) = a.sin_cos();
-                [cos, sin]
-            })
-            .collect();
+        let gradient = sampled.gradient(&weights, theta.len());
+        let tangents = &sampled.tangents;
         let mut length_partials = weighted_position_partials(
             geometry, lengths, &samples, &positions, &tangents, &weights,
         );

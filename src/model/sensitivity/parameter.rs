@@ -2,6 +2,8 @@
 //! how each one changes the model. A pointer that names anything else is an input error that
 //! names its entry of `output.sensitivities`.
 
+use std::borrow::Cow;
+
 use serde_json::Value;
 
 use crate::model::document::Simulation;
@@ -163,13 +165,30 @@ fn number_at(doc: &Value, pointer: &str) -> Result<f64, String> {
     if !pointer.starts_with('/') {
         return Err(format!("{pointer:?} is not a JSON pointer (it must start with '/')"));
     }
-    match doc.pointer(pointer) {
-        Some(Value::Number(n)) => {
-            n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number"))
-        }
-        Some(other) => Err(format!("{pointer} names {}, not a number", kind_of(other))),
-        None => Err(format!("{pointer} does not resolve in the document")),
+    let mut target = doc;
+    for token in tokens(pointer) {
+        let next = match target {
+            Value::Object(map) => map.get(token.as_ref()),
+            Value::Array(list) => token.parse::<usize>().ok().and_then(|i| list.get(i)),
+            _ => None,
+        };
+        target = next.ok_or_else(|| format!("{pointer} does not resolve in the document"))?;
     }
+    match target {
+        Value::Number(n) => n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number")),
+        other => Err(format!("{pointer} names {}, not a number", kind_of(other))),
+    }
+}
+
+/// The reference tokens of a pointer, RFC 6901 escapes decoded (allocating only for those).
+fn tokens(pointer: &str) -> impl Iterator<Item = Cow<'_, str>> {
+    pointer.split('/').skip(1).map(|t| {
+        if t.contains('~') {
+            Cow::Owned(t.replace("~1", "/").replace("~0", "~"))
+        } else {
+            Cow::Borrowed(t)
+        }
+    })
 }
 
 fn kind_of(value: &Value) -> &'static str {
@@ -189,9 +208,8 @@ fn is_angle(parameter: &Parameter) -> bool {
 
 /// The parameter a pointer names, from its tokens (RFC 6901 escapes decoded).
 fn classify(pointer: &str) -> Option<Parameter> {
-    let tokens: Vec<String> =
-        pointer.split('/').skip(1).map(|t| t.replace("~1", "/").replace("~0", "~")).collect();
-    let tokens: Vec<&str> = tokens.iter().map(String::as_str).collect();
+    let tokens: Vec<Cow<str>> = tokens(pointer).collect();
+    let tokens: Vec<&str> = tokens.iter().map(|t| t.as_ref()).collect();
     let index = |t: &str| t.parse::<usize>().ok();
     let component = |t: &str| index(t).filter(|&c| c < 2);
     Some(match tokens.as_slice() {
