@@ -272,8 +272,11 @@ mod tests {
                 let gap = (mine[0] - theirs[0]).abs().max((mine[1] - theirs[1]).abs());
                 assert!(gap < 1e-9 * 0.03, "degree {degree}: positions differ by {gap:e} m");
             }
+            // The gradient is exact for these positions (not for the solver's rule on other
+            // intervals, which differs by the quadrature error above).
             let value = |t: &[f64]| -> f64 {
-                mesh.positions_at(t, &samples)
+                sample_positions(&mesh, t, &samples)
+                    .positions
                     .iter()
                     .zip(&weights)
                     .map(|(r, w)| r[0] * w[0] + r[1] * w[1])
