@@ -301,3 +301,61 @@ fn a_column_close_to_buckling_is_flagged_nearly_singular() {
     assert!(!far_flag && far > 0.5, "at 0.2 of the critical load: {far}");
     assert!(near_flag && near < 1e-2 && near > 0.0, "at 0.998 of the critical load: {near}");
 }
+
+/// A short optimisation of the case study, its front verified and differentiated.
+#[test]
+fn optimize_verify_and_sensitivities_annotate_every_front_design() {
+    use beamopt::design::algorithm::Overrides;
+    use beamopt::design::run::{result_document, PreparedRun};
+    use beamopt::design::{sensitivities, verify};
+    use beamopt::optim::{dominates, optimize, Control};
+
+    let problem_doc = example("m-shape.json");
+    let overrides = Overrides { population: Some(12), generations: Some(3), seed: Some(5) };
+    let PreparedRun { problem, config } = PreparedRun::from_json(&problem_doc, &overrides).unwrap();
+    let run = optimize(&problem, &config, |_| Control::Continue).unwrap();
+    let mut document = result_document(&problem, run, 1.0);
+    let summary = verify::verify_front(&problem, &mut document);
+    assert_eq!(summary.designs, document.front.len());
+    assert_eq!(summary.failures, 0);
+    let kinds = document.objectives.clone();
+    let verified: Vec<Vec<f64>> = document
+        .front
+        .iter()
+        .map(|d| {
+            let v = d.verified.as_ref().expect("every design verified");
+            assert_eq!(v.preset, "accurate");
+            kinds.iter().map(|k| v.objectives[k].as_f64().unwrap()).collect()
+        })
+        .collect();
+    for (design, mine) in document.front.iter().zip(&verified) {
+        // The accurate values are close to the ranked (balanced) ones, but not the same numbers.
+        let ranked = design.objective_vector(&kinds);
+        let shape_change = (mine[0] - ranked[0]).abs() / ranked[0].abs();
+        assert!(shape_change < 1e-3, "{shape_change}");
+        let dominated = verified.iter().any(|other| dominates(other, mine));
+        assert_eq!(design.verified.as_ref().unwrap().dominated, dominated);
+    }
+    sensitivities::attach(&problem, &mut document);
+    let labels: Vec<String> = ["M2", "M4", "M6", "M8"]
+        .iter()
+        .map(|s| s.to_string())
+        .chain((0..8).map(|k| format!("lengths[{k}]")))
+        .collect();
+    let design = &document.front[0];
+    let s = design.sensitivities.as_ref().expect("sensitivities");
+    let mut keys: Vec<&String> = s.derivatives.keys().collect();
+    keys.sort();
+    let mut expected: Vec<&String> = labels.iter().collect();
+    expected.sort();
+    assert_eq!(keys, expected);
+    // The same numbers as the simulation document of that design asks for directly.
+    let x = problem.point_from_named(&Value::Object(design.variables.clone()), "front").unwrap();
+    let mut doc = problem.document(&x).unwrap();
+    doc["output"] = json!({"sensitivities": ["/beam/segments/3/layers/2/magnetization/remanence"]});
+    let direct = simulate(&doc);
+    assert_eq!(
+        s.derivatives["M4"],
+        direct["sensitivities"]["/beam/segments/3/layers/2/magnetization/remanence"]
+    );
+}
