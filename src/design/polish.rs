@@ -137,7 +137,7 @@ impl Walker {
             .collect();
         let largest =
             direction.iter().zip(walk.scales).map(|(d, s)| (d / s).abs()).fold(0.0, f64::max);
-        if !(largest > 0.0) {
+        if largest.is_nan() || largest <= 0.0 {
             self.done = true;
             return (Vec::new(), 0);
         }

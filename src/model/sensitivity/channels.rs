@@ -8,6 +8,9 @@
 //! so `∂Λ/∂EI = Σ w h (θ' − K) λ'`, `∂Λ/∂K = −EI Σ w h λ'`, `∂Λ/∂V_q = w_q h λ_q (sin θ, −cos θ)`,
 //! and, with the nodal values held while the element is stretched, `∂Λ_e/∂h = −Σ w (EI θ' λ' + v_n λ)`.
 
+// Index loops mirror the quadrature formulas (as in fem.rs).
+#![allow(clippy::needless_range_loop)]
+
 use super::basis::ElementBasis;
 use super::inputs::ModelInputs;
 use crate::model::fem::{LoadState, Mesh};

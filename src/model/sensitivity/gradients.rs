@@ -8,6 +8,9 @@
 //! before it, so `∂/∂θ_k Σ_j d_j · r(s_j) = Σ_intervals W · ∂chord/∂θ_k` with W the sum of the
 //! weights d_j of the samples at or beyond the interval.
 
+// Index loops mirror the quadrature formulas (as in fem.rs).
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::fem::{gauss_legendre, Mesh};
 
 /// Lagrange basis of the mesh's degree at arbitrary ξ without divisions, and the 5-point Gauss

@@ -314,9 +314,8 @@ impl ShapeAdjoint {
             / (total * total);
         let gradient = sampled.gradient(&weights, theta.len());
         let tangents = &sampled.tangents;
-        let mut length_partials = weighted_position_partials(
-            geometry, lengths, &samples, &positions, &tangents, &weights,
-        );
+        let mut length_partials =
+            weighted_position_partials(geometry, lengths, &samples, positions, tangents, &weights);
         // A panel target scales with L (r_t(s_i) = L ρ(i/N)); a polyline target is resampled at
         // i·(its length)/N, independent of L. And f has 1/L².
         let target_scales = !matches!(target, Target::Points(_));
