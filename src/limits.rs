@@ -33,6 +33,9 @@ pub struct Limits {
     pub evaluations: u64,
     /// Largest number of designs of a sweep (the product of the axes' value counts). 10⁶.
     pub sweep_designs: u64,
+    /// Largest number of pointers in `output.sensitivities`. 1,000 (each costs a pass over the
+    /// elements after the solve, outside the solver's time limit).
+    pub sensitivities: usize,
 }
 
 impl Default for Limits {
@@ -48,6 +51,7 @@ impl Default for Limits {
             population: 10_000,
             evaluations: 100_000_000,
             sweep_designs: 1_000_000,
+            sensitivities: 1_000,
         }
     }
 }

@@ -108,6 +108,9 @@ impl OutputDocument {
         let defaults = OutputSpec::default();
         let points = check_at_least_one("output.points", self.points.unwrap_or(defaults.points))?;
         check_at_most("output.points", points, limits.output_points)?;
+        if let Some(pointers) = &self.sensitivities {
+            check_at_most("output.sensitivities", pointers.len(), limits.sensitivities)?;
+        }
         Ok(OutputSpec { points, every_step: self.every_step.unwrap_or(defaults.every_step) })
     }
 }

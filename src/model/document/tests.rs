@@ -261,6 +261,12 @@ fn output_rules() {
     fails(&with("/output", json!({"points": 0})), "output.points", "must be ≥ 1 (got 0)");
     let sim = Simulation::from_json(&with("/output", json!({"every_step": true}))).expect("ok");
     assert_eq!(sim.output, OutputSpec { points: 100, every_step: true });
+    let pointers = vec![json!("/scene/tip_force/1"); 1001];
+    fails(
+        &with("/output", json!({"sensitivities": pointers})),
+        "output.sensitivities",
+        "at most 1000 (got 1001)",
+    );
 }
 
 #[test]
