@@ -4,6 +4,8 @@
 
 use serde_json::Value;
 
+use crate::model::checks::kind_of;
+
 /// Checks that `pointer` resolves to a number in `base`; the error says what was found instead.
 pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, String> {
     if !pointer.is_empty() && !pointer.starts_with('/') {
@@ -49,17 +51,6 @@ pub fn dotted_path(pointer: &str) -> String {
         }
     }
     out
-}
-
-fn kind_of(value: &Value) -> &'static str {
-    match value {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
 }
 
 #[cfg(test)]

@@ -89,6 +89,19 @@ pub(crate) fn fmt_number(value: f64) -> String {
     }
 }
 
+/// What a JSON value is, for messages: `/beam/width names a string, not a number`.
+pub(crate) fn kind_of(value: &serde_json::Value) -> &'static str {
+    use serde_json::Value;
+    match value {
+        Value::Null => "null",
+        Value::Bool(_) => "a boolean",
+        Value::Number(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Array(_) => "an array",
+        Value::Object(_) => "an object",
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

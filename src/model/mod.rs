@@ -8,7 +8,7 @@
 pub mod accuracy;
 pub mod banded;
 pub mod beam;
-mod checks;
+pub(crate) mod checks;
 pub mod config;
 mod continuation;
 pub mod document;

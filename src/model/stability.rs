@@ -33,17 +33,25 @@ pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
     if !factored {
         return (f64::NAN, vec![0.0; n]);
     }
-    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
-    for _ in 0..4 {
-        work.solve_in_place(&mut v);
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        v.iter_mut().for_each(|x| *x /= norm);
-    }
+    let mut v = inverse_iteration(&work, n, 4);
     let largest = v.iter().copied().fold(0.0f64, |m, x| if x.abs() > m.abs() { x } else { m });
     if largest < 0.0 {
         v.iter_mut().for_each(|x| *x = -*x);
     }
     (lambda, v)
+}
+
+/// The unit vector after `iterations` steps of inverse iteration with `factor` (of A − σI): it
+/// converges to the eigenvector of the eigenvalue of A nearest σ, as (|λ₁ − σ| / |λ₂ − σ|)^k.
+pub fn inverse_iteration(factor: &Ldlt, n: usize, iterations: usize) -> Vec<f64> {
+    // A start with a component along every mode (a constant vector can be orthogonal to one).
+    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
+    for _ in 0..iterations {
+        factor.solve_in_place(&mut v);
+        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        v.iter_mut().for_each(|x| *x /= norm);
+    }
+    v
 }
 
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.

@@ -14,6 +14,7 @@ use crate::model::banded::Ldlt;
 use crate::model::beam::Beam;
 use crate::model::scene::{Input, Scene};
 use crate::model::solve::{EventKind, Solution};
+use crate::model::stability;
 
 /// Below this stiffness ratio the derivatives describe a nearly singular state.
 pub const NEARLY_SINGULAR_RATIO: f64 = 1e-2;
@@ -111,17 +112,7 @@ fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
 /// The unit eigenvector of the eigenvalue nearest zero (the lowest, for a positive definite
 /// matrix) by inverse iteration with the matrix's factor.
 fn softest_mode(factor: &Ldlt, n: usize) -> Vec<f64> {
-    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
-    let normalise = |v: &mut [f64]| {
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
-        v.iter_mut().for_each(|x| *x /= norm);
-    };
-    for _ in 0..INVERSE_ITERATIONS {
-        normalise(&mut v);
-        factor.solve_in_place(&mut v);
-    }
-    normalise(&mut v);
-    v
+    stability::inverse_iteration(factor, n, INVERSE_ITERATIONS)
 }
 
 #[cfg(test)]

@@ -6,6 +6,7 @@ use std::borrow::Cow;
 
 use serde_json::Value;
 
+use crate::model::checks::kind_of;
 use crate::model::document::Simulation;
 use crate::model::error::InputError;
 use crate::model::objectives::Objective;
@@ -189,17 +190,6 @@ fn tokens(pointer: &str) -> impl Iterator<Item = Cow<'_, str>> {
             Cow::Borrowed(t)
         }
     })
-}
-
-fn kind_of(value: &Value) -> &'static str {
-    match value {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
 }
 
 fn is_angle(parameter: &Parameter) -> bool {
