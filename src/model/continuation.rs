@@ -17,7 +17,7 @@ use crate::model::effects::{self, Context, Effect};
 use crate::model::error::{SolveError, SolveErrorKind};
 use crate::model::fem::{Assembly, LoadState, Mesh};
 use crate::model::scene::{Input, Scene};
-use crate::model::solution::{Diagnostics, Event, EventKind, Solution, StepRecord};
+use crate::model::solution::{Diagnostics, Event, EventKind, FinalTangent, Solution, StepRecord};
 use crate::model::stability;
 
 mod newton;
@@ -514,6 +514,7 @@ impl<'c> Path<'c> {
             // Reported whether or not refinement is on.
             self.discretisation_error = self.moment_jumps(&theta).0;
         }
+        let mut final_tangent = None;
         let (max_residual, stable) = if closed_form {
             (0.0, true)
         } else {
@@ -521,9 +522,16 @@ impl<'c> Path<'c> {
             let residual = self.assembly.gradient.iter().fold(0.0f64, |m, g| m.max(g.abs()))
                 / self.moment_scale;
             let stable = if self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
-                self.factor.negative_pivots() == 0
+                let stable = self.factor.negative_pivots() == 0
                     || stability::lowest_eigenvalue(&self.assembly.hessian)
-                        > -1e-9 * self.stiffness_scale
+                        > -1e-9 * self.stiffness_scale;
+                final_tangent = Some(FinalTangent {
+                    stiffness: std::mem::take(&mut self.stiffness),
+                    loads: std::mem::take(&mut self.loads),
+                    hessian: self.assembly.hessian.clone(),
+                    factor: std::mem::replace(&mut self.factor, Ldlt::empty()),
+                });
+                stable
             } else {
                 false
             };
@@ -557,7 +565,8 @@ impl<'c> Path<'c> {
             self.steps,
             diagnostics,
             preload_tip.unwrap_or(undeformed),
-        ))
+        )
+        .with_final_tangent(final_tangent))
     }
 }
 

@@ -12,6 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::model::banded::SymmetricBanded;
+use crate::model::trig;
 
 /// Element layout over the beam. Zero-length segments get no element.
 #[derive(Debug, Clone)]
@@ -296,6 +297,21 @@ impl Mesh {
             slopes[q].copy_from_slice(&basis.slopes[q * NP..(q + 1) * NP]);
         }
         let weights: [f64; NQ] = basis.weights[..NQ].try_into().expect("NQ weights");
+        // The bending part is quadratic in θ with a matrix fixed per element, EI/h · B with
+        // B = ∫ N_k' N_l' dξ on the reference element; its gradient is EI/h · B θ − EI K · ∫ N_k'.
+        // Only the field part needs the angle at every Gauss point.
+        let mut bending = [[0.0; NP]; NP];
+        let mut slope_integrals = [0.0; NP];
+        let mut products = [[[0.0; NP]; NP]; NQ];
+        for q in 0..NQ {
+            for k in 0..NP {
+                slope_integrals[k] += weights[q] * slopes[q][k];
+                for l in 0..NP {
+                    bending[k][l] += weights[q] * slopes[q][k] * slopes[q][l];
+                    products[q][k][l] = values[q][k] * values[q][l];
+                }
+            }
+        }
         let elements = self.elements.len();
         assert!(
             stiffness.len() >= elements
@@ -322,34 +338,56 @@ impl Mesh {
             let th: [f64; NP] = theta[first..first + NP].try_into().expect("NP angles");
             let mut local_g = [0.0; NP];
             let mut local_h = [[0.0; NP]; NP];
-            for q in 0..NQ {
-                let nv = &values[q];
-                let ns = &slopes[q];
-                let w = weights[q] * h;
-                let mut angle = 0.0;
-                let mut slope = 0.0;
-                for k in 0..NP {
-                    angle += nv[k] * th[k];
-                    slope += ns[k] * th[k];
-                }
-                slope /= h;
-                let moment = ei * (slope - k_e);
-                let (vt, vn) = if has_field {
-                    let v = loads.field[e * NQ + q];
-                    let (sin, cos) = angle.sin_cos();
-                    (v[0] * cos + v[1] * sin, -v[0] * sin + v[1] * cos)
-                } else {
-                    (0.0, 0.0)
-                };
-                if with_energy {
-                    energy += w * (0.5 * moment * (slope - k_e) - vt);
-                }
-                let stiff = w * ei / (h * h);
-                for k in 0..NP {
-                    local_g[k] += w * (moment * ns[k] / h - vn * nv[k]);
-                    for l in 0..=k {
-                        local_h[k][l] += stiff * ns[k] * ns[l] + w * vt * nv[k] * nv[l];
+            if has_field {
+                let field: &[[f64; 2]; NQ] =
+                    loads.field[e * NQ..(e + 1) * NQ].try_into().expect("NQ field values");
+                for q in 0..NQ {
+                    let mut angle = 0.0;
+                    for k in 0..NP {
+                        angle += values[q][k] * th[k];
                     }
+                    let (sin, cos) = trig::sin_cos(angle);
+                    let v = field[q];
+                    let w = weights[q] * h;
+                    // V·t and V·n (n = ∂t/∂θ), weighted.
+                    let vt = w * (v[0] * cos + v[1] * sin);
+                    let vn = w * (-v[0] * sin + v[1] * cos);
+                    if with_energy {
+                        energy -= vt;
+                    }
+                    for k in 0..NP {
+                        local_g[k] -= vn * values[q][k];
+                        for l in 0..=k {
+                            local_h[k][l] += vt * products[q][k][l];
+                        }
+                    }
+                }
+            }
+            let c = ei / h;
+            // B's rows sum to zero, so B θ = B (θ − θ₀): relative to the element's first angle
+            // the products do not cancel (θ is unwrapped and can be many radians).
+            let mut relative = [0.0; NP];
+            for m in 1..NP {
+                relative[m] = th[m] - th[0];
+            }
+            for k in 0..NP {
+                let mut bent = 0.0;
+                for m in 1..NP {
+                    bent += bending[k][m] * relative[m];
+                }
+                local_g[k] += c * bent - ei * k_e * slope_integrals[k];
+                for l in 0..=k {
+                    local_h[k][l] += c * bending[k][l];
+                }
+            }
+            if with_energy {
+                for q in 0..NQ {
+                    let mut slope = 0.0;
+                    for k in 1..NP {
+                        slope += slopes[q][k] * relative[k];
+                    }
+                    let strain = slope / h - k_e;
+                    energy += weights[q] * h * 0.5 * ei * strain * strain;
                 }
             }
             // Free unknown i is node i + 1; the clamp (node 0) only enters the first element.
@@ -357,8 +395,10 @@ impl Mesh {
             for k in skip..NP {
                 let row = first + k - 1;
                 out.gradient[row] += local_g[k];
-                for l in skip..=k {
-                    band[row * width + (k - l)] += local_h[k][l];
+                // band[row][k − l] for l = k, k − 1, ..., skip: one bounds check per row.
+                let entries = &mut band[row * width..row * width + (k - skip + 1)];
+                for (offset, entry) in entries.iter_mut().enumerate() {
+                    *entry += local_h[k][k - offset];
                 }
             }
         }
@@ -432,7 +472,7 @@ impl Mesh {
         let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
         for (x, w) in xs.iter().zip(ws) {
             let s = a + x * (b - a);
-            let (sin, cos) = self.angle_in(theta, e, s).sin_cos();
+            let (sin, cos) = trig::sin_cos(self.angle_in(theta, e, s));
             sum[0] += w * cos;
             sum[1] += w * sin;
         }
@@ -510,7 +550,8 @@ pub fn arc_chord(ta: f64, tb: f64, l: f64) -> [f64; 2] {
     let mid = 0.5 * (ta + tb);
     let half = 0.5 * (tb - ta);
     let sinc = if half.abs() < 1e-4 { 1.0 - half * half / 6.0 } else { half.sin() / half };
-    [l * sinc * mid.cos(), l * sinc * mid.sin()]
+    let (sin, cos) = trig::sin_cos(mid);
+    [l * sinc * cos, l * sinc * sin]
 }
 
 #[cfg(test)]

@@ -25,6 +25,7 @@ pub mod solution;
 pub mod solve;
 pub mod stability;
 pub mod strict;
+pub mod trig;
 
 pub use crate::limits::Limits;
 pub use error::{Error, InputError, SolveError};

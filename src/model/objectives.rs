@@ -405,20 +405,25 @@ impl Target {
             }
             _ => {
                 let panels = self.panels().unwrap_or_default();
-                s.iter().map(|&si| panel_point(&panels, length, si.clamp(0.0, length))).collect()
+                // Each panel's direction once, not once per sample.
+                let directions: Vec<(f64, [f64; 2])> = panels
+                    .iter()
+                    .map(|p| (p.fraction * length, [p.angle.cos(), p.angle.sin()]))
+                    .collect();
+                s.iter().map(|&si| panel_point(&directions, si.clamp(0.0, length))).collect()
             }
         }
     }
 }
 
-fn panel_point(panels: &[Panel], length: f64, s: f64) -> [f64; 2] {
+/// The point at arc length `s` along panels given as (length, unit direction).
+fn panel_point(panels: &[(f64, [f64; 2])], s: f64) -> [f64; 2] {
     let mut position = [0.0, 0.0];
     let mut start = 0.0;
-    for panel in panels {
-        let panel_length = panel.fraction * length;
+    for &(panel_length, direction) in panels {
         let along = (s - start).clamp(0.0, panel_length);
-        position[0] += along * panel.angle.cos();
-        position[1] += along * panel.angle.sin();
+        position[0] += along * direction[0];
+        position[1] += along * direction[1];
         start += panel_length;
     }
     position

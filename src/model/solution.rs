@@ -4,7 +4,8 @@
 
 use serde::Serialize;
 
-use crate::model::fem::Mesh;
+use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::fem::{LoadState, Mesh};
 
 /// Tip position and angle of a configuration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -85,6 +86,21 @@ pub struct Solution {
     preload_tip: [f64; 2],
     /// Mesh and nodal angles when `preload_tip` was taken (for sensitivities of `f_work`).
     preload_state: Option<(Mesh, Vec<f64>)>,
+    /// r(L), integrated once: the result, `f_work` and the benchmarks all ask for it.
+    tip_position: [f64; 2],
+    /// The tangent stiffness the solver assembled and factorised at the final state, handed to
+    /// the sensitivities so that they need not assemble it again.
+    final_tangent: Option<FinalTangent>,
+}
+
+/// H = ∇²Π at the final state with what it was assembled from.
+#[derive(Debug, Clone)]
+pub(crate) struct FinalTangent {
+    /// EI per element.
+    pub stiffness: Vec<f64>,
+    pub loads: LoadState,
+    pub hessian: SymmetricBanded,
+    pub factor: Ldlt,
 }
 
 impl Solution {
@@ -96,7 +112,28 @@ impl Solution {
         diagnostics: Diagnostics,
         preload_tip: [f64; 2],
     ) -> Self {
-        Self { events, steps, diagnostics, mesh, theta, preload_tip, preload_state: None }
+        let tip_position = mesh.positions_at(&theta, &[mesh.length])[0];
+        Self {
+            events,
+            steps,
+            diagnostics,
+            mesh,
+            theta,
+            preload_tip,
+            preload_state: None,
+            tip_position,
+            final_tangent: None,
+        }
+    }
+
+    pub(crate) fn with_final_tangent(mut self, tangent: Option<FinalTangent>) -> Self {
+        self.final_tangent = tangent;
+        self
+    }
+
+    /// The solver's factorised tangent stiffness at the final state (not for closed forms).
+    pub(crate) fn final_tangent(&self) -> Option<&FinalTangent> {
+        self.final_tangent.as_ref()
     }
 
     pub(crate) fn with_preload_state(mut self, state: Option<(Mesh, Vec<f64>)>) -> Self {
@@ -120,7 +157,7 @@ impl Solution {
     }
 
     pub fn tip(&self) -> Tip {
-        let [x, z] = self.mesh.positions_at(&self.theta, &[self.mesh.length])[0];
+        let [x, z] = self.tip_position;
         Tip { x, z, angle_deg: self.theta[self.theta.len() - 1].to_degrees() }
     }
 

@@ -81,7 +81,7 @@ pub(super) fn channels(
                 angle += nv[k] * theta[first + k];
                 slope += ns[k] * theta[first + k];
             }
-            let (sin, cos) = angle.sin_cos();
+            let (sin, cos) = crate::model::trig::sin_cos(angle);
             let vn = if has_field {
                 let v = loads.field[e * per + q];
                 -v[0] * sin + v[1] * cos

@@ -101,7 +101,7 @@ fn piece(mesh: &Mesh, rule: &ChordRule, theta: &[f64], e: usize, a: f64, b: f64)
     for (x, w) in rule.points.iter().zip(&rule.weights) {
         rule.basis(xi(a + x * (b - a)), &mut values);
         let angle: f64 = (0..=p).map(|k| values[k] * theta[first_node + k]).sum();
-        let (sin, cos) = angle.sin_cos();
+        let (sin, cos) = crate::model::trig::sin_cos(angle);
         let weight = w * (b - a);
         out.chord[0] += weight * cos;
         out.chord[1] += weight * sin;
@@ -178,7 +178,7 @@ pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> S
             out.positions.push(origin);
             rule.basis(((s - el.start) / el.length).clamp(0.0, 1.0), &mut values);
             let angle: f64 = (0..=p).map(|k| values[k] * theta[e * p + k]).sum();
-            let (sin, cos) = angle.sin_cos();
+            let (sin, cos) = crate::model::trig::sin_cos(angle);
             out.tangents.push([cos, sin]);
             a = s;
             j += 1;
@@ -225,7 +225,7 @@ fn arc_chord_partials(ta: f64, tb: f64, l: f64) -> ([f64; 2], [f64; 2]) {
         let (s, c) = half.sin_cos();
         (s / half, (half * c - s) / (half * half))
     };
-    let (sin_m, cos_m) = mid.sin_cos();
+    let (sin_m, cos_m) = crate::model::trig::sin_cos(mid);
     let along_mid = [-l * sinc * sin_m, l * sinc * cos_m];
     let along_half = [l * sinc_slope * cos_m, l * sinc_slope * sin_m];
     let da = [0.5 * (along_mid[0] - along_half[0]), 0.5 * (along_mid[1] - along_half[1])];

@@ -84,11 +84,12 @@ pub fn sensitivities(
     let lengths: Vec<f64> = beam.segments.iter().map(|s| s.length).collect();
     let total = solution.length();
     let (mesh, theta) = solution.final_state();
-    let final_state = State::new(beam, scene, mesh, theta, levels_after(&scene.sequence))?;
+    let levels = levels_after(&scene.sequence);
+    let final_state = State::new(beam, scene, mesh, theta, levels, solution.final_tangent())?;
     let preload_stage = scene.sequence.iter().position(|s| s.ramp.contains(&Input::TipForce));
     let preload_state = match (solution.preload_state(), preload_stage) {
         (Some((mesh, theta)), Some(k)) => {
-            Some(State::new(beam, scene, mesh, theta, levels_after(&scene.sequence[..=k]))?)
+            Some(State::new(beam, scene, mesh, theta, levels_after(&scene.sequence[..=k]), None)?)
         }
         _ => None,
     };

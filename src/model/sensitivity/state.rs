@@ -8,6 +8,7 @@ use crate::model::effects::{self, level_index, Context};
 use crate::model::error::{SolveError, SolveErrorKind};
 use crate::model::fem::{LoadState, Mesh};
 use crate::model::scene::{Input, Scene, Stage};
+use crate::model::solution::FinalTangent;
 
 use super::channels::Levels;
 
@@ -23,13 +24,27 @@ pub(super) struct State<'a> {
 }
 
 impl<'a> State<'a> {
+    /// The state `theta` on `mesh` at `levels`, with its tangent stiffness: `tangent` when the
+    /// solver handed over the one it factorised there, assembled and factorised here otherwise.
     pub fn new(
         beam: &Beam,
         scene: &Scene,
         mesh: &'a Mesh,
         theta: &'a [f64],
         levels: [f64; 5],
+        tangent: Option<&FinalTangent>,
     ) -> Result<Self, SolveError> {
+        if let Some(t) = tangent {
+            return Ok(Self {
+                mesh,
+                theta,
+                levels,
+                stiffness: t.stiffness.clone(),
+                loads: t.loads.clone(),
+                hessian: t.hessian.clone(),
+                factor: t.factor.clone(),
+            });
+        }
         let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
         let quadrature_points = mesh.quadrature_points();
         let context = Context { mesh, sections: &sections, quadrature_points: &quadrature_points };
