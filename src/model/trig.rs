@@ -21,20 +21,20 @@ const PIO2_2: f64 = f64::from_bits(0x3DD0_B461_1A60_0000);
 const PIO2_3: f64 = f64::from_bits(0x3BA3_198A_2E03_7073);
 
 // sin r ≈ r + r³ (S1 + r² S2 + … + r¹⁰ S6) on |r| ≤ π/4 (fdlibm k_sin.c).
-const S1: f64 = -1.666_666_666_666_663_243_48e-1;
-const S2: f64 = 8.333_333_333_322_489_461_24e-3;
-const S3: f64 = -1.984_126_982_985_794_931_34e-4;
-const S4: f64 = 2.755_731_370_707_006_767_89e-6;
-const S5: f64 = -2.505_076_025_340_686_341_95e-8;
-const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+const S1: f64 = -0.166_666_666_666_666_32;
+const S2: f64 = 0.008_333_333_333_322_49;
+const S3: f64 = -0.000_198_412_698_298_579_5;
+const S4: f64 = 2.755_731_370_707_006_8e-6;
+const S5: f64 = -2.505_076_025_340_686_3e-8;
+const S6: f64 = 1.589_690_995_211_55e-10;
 
 // cos r ≈ 1 − r²/2 + r⁴ (C1 + r² C2 + … + r¹⁰ C6) on |r| ≤ π/4 (fdlibm k_cos.c).
-const C1: f64 = 4.166_666_666_666_660_190_37e-2;
-const C2: f64 = -1.388_888_888_887_410_957_49e-3;
-const C3: f64 = 2.480_158_728_947_672_941_78e-5;
-const C4: f64 = -2.755_731_435_139_066_330_35e-7;
-const C5: f64 = 2.087_572_321_298_174_827_90e-9;
-const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+const C1: f64 = 0.041_666_666_666_666_6;
+const C2: f64 = -0.001_388_888_888_887_411;
+const C3: f64 = 2.480_158_728_947_673e-5;
+const C4: f64 = -2.755_731_435_139_066_3e-7;
+const C5: f64 = 2.087_572_321_298_175e-9;
+const C6: f64 = -1.135_964_755_778_819_5e-11;
 
 /// 1.5 · 2⁵²: adding it rounds a double of magnitude below 2⁵¹ to the nearest integer, which then
 /// sits in the low bits of the sum's mantissa.
@@ -91,6 +91,34 @@ mod tests {
         assert!(worst_error(boundaries) < 4.5e-16);
         let large = (0..=100_000).map(|k| -REDUCED_RANGE + k as f64 * 1.999_99);
         assert!(worst_error(large) < 4.5e-16);
+    }
+
+    #[test]
+    fn the_coefficients_are_fdlibms_to_the_bit() {
+        let sin = [S1, S2, S3, S4, S5, S6].map(f64::to_bits);
+        let cos = [C1, C2, C3, C4, C5, C6].map(f64::to_bits);
+        assert_eq!(
+            sin,
+            [
+                0xBFC5_5555_5555_5549,
+                0x3F81_1111_1110_F8A6,
+                0xBF2A_01A0_19C1_61D5,
+                0x3EC7_1DE3_57B1_FE7D,
+                0xBE5A_E5E6_8A2B_9CEB,
+                0x3DE5_D93A_5ACF_D57C
+            ]
+        );
+        assert_eq!(
+            cos,
+            [
+                0x3FA5_5555_5555_554C,
+                0xBF56_C16C_16C1_5177,
+                0x3EFA_01A0_19CB_1590,
+                0xBE92_7E4F_809C_52AD,
+                0x3E21_EE9E_BDB4_B1C4,
+                0xBDA8_FAE9_BE88_38D4
+            ]
+        );
     }
 
     #[test]
