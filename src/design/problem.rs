@@ -3,6 +3,8 @@
 //! Validated once into a [`DesignProblem`], which is an [`optim::Problem`] whose evaluations are
 //! model simulations.
 
+use std::sync::Arc;
+
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
@@ -12,12 +14,13 @@ use super::error::Error;
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
 use super::simulation::{
-    simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator,
-    Validator,
+    simulate_prepared, simulate_with_model, validate_with_model, SimulatedDesign,
+    SimulationFailure, Simulator, Validator,
 };
 use super::variables::{deserialize, VariableSet};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
+use crate::model::document::PreparedSimulation;
 use crate::optim::{self, Evaluation, Variable};
 
 #[derive(Deserialize)]
@@ -45,6 +48,10 @@ pub struct DesignProblem {
     /// `algorithm.initial` as flat points.
     pub initial: Vec<Vec<f64>>,
     simulator: Simulator,
+    /// The base with the objectives, parsed once for the model (`None` with another simulator,
+    /// or when a variable names a number the typed path does not write): evaluations then skip
+    /// the JSON document.
+    prepared: Option<Arc<PreparedSimulation>>,
     fingerprint: String,
     /// Base documents with the objectives set, reused between evaluations.
     documents: DocumentPool,
@@ -71,7 +78,13 @@ impl DesignProblem {
     /// at its bounds (each bound with the others at mid-range, each simplex member at its largest
     /// share), so a bound the model refuses surfaces now rather than in every evaluation.
     pub fn from_json_with(document: &Value, limits: &Limits) -> Result<Self, Error> {
-        Self::build(document, simulate_with_model, Some(validate_with_model), limits)
+        let mut problem =
+            Self::build(document, simulate_with_model, Some(validate_with_model), limits)?;
+        let mut base = problem.base.clone();
+        base["objectives"] = problem.objectives.specs.clone();
+        let pointers: Vec<String> = problem.variables.pointers.iter().flatten().cloned().collect();
+        problem.prepared = PreparedSimulation::new(&base, &pointers).map(Arc::new);
+        Ok(problem)
     }
 
     /// Parses a document given as text.
@@ -132,6 +145,7 @@ impl DesignProblem {
             algorithm,
             initial,
             simulator,
+            prepared: None,
             fingerprint,
             documents: DocumentPool::default(),
         };
@@ -206,6 +220,10 @@ impl DesignProblem {
         x: &[f64],
         cancel: &CancelToken,
     ) -> Result<SimulatedDesign, SimulationFailure> {
+        if let Some(prepared) = &self.prepared {
+            self.variables.check(x).map_err(SimulationFailure::Solve)?;
+            return simulate_prepared(prepared, x, cancel);
+        }
         // As `document(x)`, on a pooled copy of the base: every pointer is overwritten each time.
         self.documents.with(
             || self.base.clone(),
@@ -466,5 +484,23 @@ mod tests {
                 || err.contains("unknown field `objective`"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn the_model_evaluates_the_typed_document_exactly_as_the_json_one() {
+        let text = include_str!("../../examples/m-shape.json");
+        let doc: Value = serde_json::from_str(text).unwrap();
+        let typed = DesignProblem::from_json(&doc).unwrap();
+        assert!(typed.prepared.is_some(), "the M-shape's variables are all typed");
+        let json_path = DesignProblem::with_simulator(&doc, simulate_with_model).unwrap();
+        assert!(json_path.prepared.is_none());
+        let centre = typed.variables.centre();
+        let mut corner = centre.clone();
+        corner[0] = 0.6;
+        for x in [centre, corner] {
+            assert_eq!(typed.simulate(&x), json_path.simulate(&x));
+        }
+        let wrong_width = typed.simulate(&[0.1]).unwrap_err();
+        assert_eq!(wrong_width, json_path.simulate(&[0.1]).unwrap_err());
     }
 }

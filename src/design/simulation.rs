@@ -10,6 +10,7 @@ use serde_json::Value;
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model;
+use crate::model::document::PreparedSimulation;
 use crate::model::objectives::ObjectiveKind;
 
 /// Names of the objective kinds, as they appear in documents and results.
@@ -82,18 +83,37 @@ pub fn simulate_with_model(
     document: &Value,
     cancel: &CancelToken,
 ) -> Result<SimulatedDesign, SimulationFailure> {
-    let result = model::simulate_json_cancellable(document, &Limits::default(), cancel).map_err(
-        |error| match error {
-            model::Error::Input(input) => input_failure(input),
-            model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
-        },
-    )?;
+    model::simulate_json_cancellable(document, &Limits::default(), cancel)
+        .map(design_of)
+        .map_err(failure_of)
+}
+
+/// Simulates a document prepared once for the problem (`model::document::PreparedSimulation`)
+/// with the numbers `values` written at its pointers: the same as [`simulate_with_model`] on the
+/// JSON document with those numbers, without the JSON round trip.
+pub fn simulate_prepared(
+    prepared: &PreparedSimulation,
+    values: &[f64],
+    cancel: &CancelToken,
+) -> Result<SimulatedDesign, SimulationFailure> {
+    prepared.simulate(values, &Limits::default(), cancel).map(design_of).map_err(failure_of)
+}
+
+fn failure_of(error: model::Error) -> SimulationFailure {
+    match error {
+        model::Error::Input(input) => input_failure(input),
+        model::Error::Solve(solve) => SimulationFailure::Solve(solve.to_string()),
+    }
+}
+
+/// What the design layer keeps of a model result.
+fn design_of(result: model::SimulationResult) -> SimulatedDesign {
     let objectives = ObjectiveKind::ALL
         .into_iter()
         .filter_map(|kind| result.objectives.get(kind).map(|v| (kind.name().to_string(), Some(v))))
         .collect();
     let tip = Tip { x: result.tip.x, z: result.tip.z, angle_deg: result.tip.angle_deg };
-    Ok(SimulatedDesign { tip, shape: result.shape, objectives })
+    SimulatedDesign { tip, shape: result.shape, objectives }
 }
 
 impl SimulatedDesign {

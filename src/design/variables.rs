@@ -86,6 +86,16 @@ impl VariableSet {
 
     /// Writes the point `x` into `document`.
     pub fn apply(&self, x: &[f64], document: &mut Value) -> Result<(), String> {
+        self.check(x)?;
+        for (pointer, value) in self.pointers.iter().flatten().zip(x) {
+            write_number(document, pointer, *value)?;
+        }
+        Ok(())
+    }
+
+    /// What [`apply`](Self::apply) refuses, without a document: a point of the wrong width or
+    /// with a number JSON cannot hold.
+    pub fn check(&self, x: &[f64]) -> Result<(), String> {
         if x.len() != self.width() {
             return Err(format!(
                 "a point has {} numbers, the variables need {}",
@@ -94,7 +104,9 @@ impl VariableSet {
             ));
         }
         for (pointer, value) in self.pointers.iter().flatten().zip(x) {
-            write_number(document, pointer, *value)?;
+            if !value.is_finite() {
+                return Err(format!("{pointer}: cannot write the non-finite value {value}"));
+            }
         }
         Ok(())
     }

@@ -1,5 +1,9 @@
 //! Value checks shared by the document's sections and the objectives, and the formatting of
-//! numbers in their messages.
+//! numbers in their messages. A check takes the field's name as anything `Display`, so that a
+//! caller can pass `format_args!(…)` and pay for the formatting only when the check fails
+//! (validation runs once per evaluation of an optimisation).
+
+use std::fmt::Display;
 
 use crate::limits::Limits;
 use crate::model::error::InputError;
@@ -16,56 +20,62 @@ pub(crate) fn parse_error(path: &str, message: String) -> InputError {
     InputError::new(path, message)
 }
 
-pub(crate) fn check_finite(path: &str, value: f64) -> Result<f64, InputError> {
+pub(crate) fn check_finite(path: impl Display + Copy, value: f64) -> Result<f64, InputError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(InputError::new(path, format!("must be a finite number (got {value})")))
+        Err(InputError::new(path.to_string(), format!("must be a finite number (got {value})")))
     }
 }
 
-pub(crate) fn check_positive(path: &str, value: f64) -> Result<f64, InputError> {
+pub(crate) fn check_positive(path: impl Display + Copy, value: f64) -> Result<f64, InputError> {
     check_finite(path, value)?;
     if value > 0.0 {
         Ok(value)
     } else {
-        Err(InputError::new(path, format!("must be > 0 (got {})", fmt_number(value))))
+        Err(InputError::new(path.to_string(), format!("must be > 0 (got {})", fmt_number(value))))
     }
 }
 
-pub(crate) fn check_non_negative(path: &str, value: f64) -> Result<f64, InputError> {
+pub(crate) fn check_non_negative(path: impl Display + Copy, value: f64) -> Result<f64, InputError> {
     check_finite(path, value)?;
     if value >= 0.0 {
         Ok(value)
     } else {
-        Err(InputError::new(path, format!("must be ≥ 0 (got {})", fmt_number(value))))
+        Err(InputError::new(path.to_string(), format!("must be ≥ 0 (got {})", fmt_number(value))))
     }
 }
 
-pub(crate) fn check_at_least_one(path: &str, value: usize) -> Result<usize, InputError> {
+pub(crate) fn check_at_least_one(
+    path: impl Display + Copy,
+    value: usize,
+) -> Result<usize, InputError> {
     if value >= 1 {
         Ok(value)
     } else {
-        Err(InputError::new(path, format!("must be ≥ 1 (got {value})")))
+        Err(InputError::new(path.to_string(), format!("must be ≥ 1 (got {value})")))
     }
 }
 
 /// A count or size over its limit: `at most 10000 (got 20000)`, flagged as a limit.
-pub(crate) fn check_at_most<T: PartialOrd + std::fmt::Display>(
-    path: &str,
+pub(crate) fn check_at_most<T: PartialOrd + Display>(
+    path: impl Display + Copy,
     value: T,
     limit: T,
 ) -> Result<T, InputError> {
     if value <= limit {
         Ok(value)
     } else {
-        Err(InputError::limit(path, Limits::message(limit, value)))
+        Err(InputError::limit(path.to_string(), Limits::message(limit, value)))
     }
 }
 
-pub(crate) fn check_pair(path: &str, value: [f64; 2]) -> Result<[f64; 2], InputError> {
-    check_finite(&format!("{path}[0]"), value[0])?;
-    check_finite(&format!("{path}[1]"), value[1])?;
+pub(crate) fn check_pair(
+    path: impl Display + Copy,
+    value: [f64; 2],
+) -> Result<[f64; 2], InputError> {
+    check_finite(format_args!("{path}[0]"), value[0])?;
+    check_finite(format_args!("{path}[1]"), value[1])?;
     Ok(value)
 }
 

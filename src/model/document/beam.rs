@@ -95,13 +95,15 @@ impl BeamDocument {
         let clamp_angle_deg = check_finite("beam.clamp_angle_deg", self.clamp_angle_deg)?;
         let mut laws: HashMap<&str, Option<Electrostriction>> = HashMap::new();
         for (name, material) in &self.materials {
-            let path = format!("beam.materials.{name}");
-            check_positive(&format!("{path}.youngs_modulus"), material.youngs_modulus)?;
+            check_positive(
+                format_args!("beam.materials.{name}.youngs_modulus"),
+                material.youngs_modulus,
+            )?;
             if let Some(density) = material.density {
-                check_positive(&format!("{path}.density"), density)?;
+                check_positive(format_args!("beam.materials.{name}.density"), density)?;
             }
             let law = match &material.electrostriction {
-                Some(e) => Some(e.validate(&format!("{path}.electrostriction"))?),
+                Some(e) => Some(e.validate(&format!("beam.materials.{name}.electrostriction"))?),
                 None => None,
             };
             laws.insert(name.as_str(), law);
@@ -111,8 +113,8 @@ impl BeamDocument {
         }
         let mut segments = Vec::with_capacity(self.segments.len());
         for (i, segment) in self.segments.iter().enumerate() {
-            let path = format!("beam.segments[{i}]");
-            let length = check_non_negative(&format!("{path}.length"), segment.length)?;
+            let path = format_args!("beam.segments[{i}]");
+            let length = check_non_negative(format_args!("{path}.length"), segment.length)?;
             if segment.layers.is_empty() {
                 return Err(InputError::new(
                     format!("{path}.layers"),
@@ -120,13 +122,13 @@ impl BeamDocument {
                 ));
             }
             check_at_most(
-                &format!("{path}.layers"),
+                format_args!("{path}.layers"),
                 segment.layers.len(),
                 limits.layers_per_segment,
             )?;
             let mut layers = Vec::with_capacity(segment.layers.len());
             for (j, layer) in segment.layers.iter().enumerate() {
-                let path = format!("{path}.layers[{j}]");
+                let path = format_args!("beam.segments[{i}].layers[{j}]");
                 let (Some(material), Some(law)) =
                     (self.materials.get(&layer.material), laws.get(layer.material.as_str()))
                 else {
@@ -138,15 +140,15 @@ impl BeamDocument {
                         format!("unknown material `{}` (known: {known})", layer.material),
                     ));
                 };
-                let thickness = check_positive(&format!("{path}.thickness"), layer.thickness)?;
+                let thickness = check_positive(format_args!("{path}.thickness"), layer.thickness)?;
                 let magnetization = match &layer.magnetization {
                     Some(m) => Some(Magnetization {
                         remanence: check_non_negative(
-                            &format!("{path}.magnetization.remanence"),
+                            format_args!("{path}.magnetization.remanence"),
                             m.remanence,
                         )?,
                         angle: check_finite(
-                            &format!("{path}.magnetization.angle_deg"),
+                            format_args!("{path}.magnetization.angle_deg"),
                             m.angle_deg,
                         )?
                         .to_radians(),

@@ -25,6 +25,7 @@ use crate::model::strict::Strict;
 
 mod beam;
 mod objectives;
+mod prepared;
 mod scene;
 mod solver;
 #[cfg(test)]
@@ -34,6 +35,7 @@ pub use beam::{
     BeamDocument, ElectrostrictionDocument, LawName, LayerDocument, MagnetizationDocument,
     MaterialDocument, SegmentDocument,
 };
+pub use prepared::PreparedSimulation;
 pub use scene::{MagneticFieldDocument, SceneDocument, StageDocument};
 pub use solver::{OutputDocument, SolverDocument};
 

@@ -25,6 +25,7 @@ use std::collections::BTreeMap;
 use serde::Serialize;
 
 pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVENT_DISTANCE};
+pub(crate) use parameter::classify as parameter_of_pointer;
 pub use parameter::{requests, CostField, Parameter, Request};
 
 use channels::{channels, Channels, StateDerivative};

@@ -197,7 +197,7 @@ fn is_angle(parameter: &Parameter) -> bool {
 }
 
 /// The parameter a pointer names, from its tokens (RFC 6901 escapes decoded).
-fn classify(pointer: &str) -> Option<Parameter> {
+pub(crate) fn classify(pointer: &str) -> Option<Parameter> {
     let tokens: Vec<Cow<str>> = tokens(pointer).collect();
     let tokens: Vec<&str> = tokens.iter().map(|t| t.as_ref()).collect();
     let index = |t: &str| t.parse::<usize>().ok();
