@@ -6,7 +6,7 @@
 
 use serde_json::Value;
 
-use super::{from_value, Simulation, SimulationDocument};
+use super::{from_value, MagnetizationDocument, SegmentDocument, Simulation, SimulationDocument};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::error::Error;
@@ -74,18 +74,12 @@ fn write(document: &mut SimulationDocument, parameter: &Parameter, value: f64) -
             .get_mut(*segment)
             .and_then(|s| s.layers.get_mut(*layer))
             .map(|l| &mut l.thickness),
-        Parameter::Remanence { segment, layer } => beam
-            .segments
-            .get_mut(*segment)
-            .and_then(|s| s.layers.get_mut(*layer))
-            .and_then(|l| l.magnetization.as_mut())
-            .map(|m| &mut m.remanence),
-        Parameter::MagnetizationAngle { segment, layer } => beam
-            .segments
-            .get_mut(*segment)
-            .and_then(|s| s.layers.get_mut(*layer))
-            .and_then(|l| l.magnetization.as_mut())
-            .map(|m| &mut m.angle_deg),
+        Parameter::Remanence { segment, layer } => {
+            magnetization(&mut beam.segments, *segment, *layer).map(|m| &mut m.remanence)
+        }
+        Parameter::MagnetizationAngle { segment, layer } => {
+            magnetization(&mut beam.segments, *segment, *layer).map(|m| &mut m.angle_deg)
+        }
         Parameter::YoungsModulus { material } => {
             beam.materials.get_mut(material).map(|m| &mut m.youngs_modulus)
         }
@@ -116,6 +110,18 @@ fn write(document: &mut SimulationDocument, parameter: &Parameter, value: f64) -
         }
         None => false,
     }
+}
+
+/// The magnetisation of layer `layer` of segment `segment`, if there is one.
+fn magnetization(
+    segments: &mut [SegmentDocument],
+    segment: usize,
+    layer: usize,
+) -> Option<&mut MagnetizationDocument> {
+    segments
+        .get_mut(segment)
+        .and_then(|s| s.layers.get_mut(layer))
+        .and_then(|l| l.magnetization.as_mut())
 }
 
 #[cfg(test)]
