@@ -25,14 +25,23 @@ pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, String> {
 
 /// Writes `value` at `pointer`, which was checked by [`resolve_number`] on the same base.
 pub fn write_number(document: &mut Value, pointer: &str, value: f64) -> Result<(), String> {
-    let number = serde_json::Number::from_f64(value)
-        .ok_or_else(|| format!("{pointer}: cannot write the non-finite value {value}"))?;
+    check_writable(pointer, value)?;
+    let number = serde_json::Number::from_f64(value).expect("a finite number");
     match document.pointer_mut(pointer) {
         Some(slot) => {
             *slot = Value::Number(number);
             Ok(())
         }
         None => Err(format!("{pointer} does not resolve in the document")),
+    }
+}
+
+/// Refuses a number JSON cannot hold (what [`write_number`] would refuse at `pointer`).
+pub fn check_writable(pointer: &str, value: f64) -> Result<(), String> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(format!("{pointer}: cannot write the non-finite value {value}"))
     }
 }
 

@@ -6,7 +6,7 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::pointer::{resolve_number, write_number};
+use super::pointer::{check_writable, resolve_number, write_number};
 use crate::model::strict::Strict;
 use crate::optim::Variable;
 
@@ -104,9 +104,7 @@ impl VariableSet {
             ));
         }
         for (pointer, value) in self.pointers.iter().flatten().zip(x) {
-            if !value.is_finite() {
-                return Err(format!("{pointer}: cannot write the non-finite value {value}"));
-            }
+            check_writable(pointer, *value)?;
         }
         Ok(())
     }

@@ -10,7 +10,7 @@
 
 use std::time::Instant;
 
-use crate::model::banded::Ldlt;
+use crate::model::banded::{Ldlt, SymmetricBanded};
 use crate::model::beam::{Beam, Section};
 use crate::model::config::SolverConfig;
 use crate::model::effects::{self, Context, Effect};
@@ -528,7 +528,11 @@ impl<'c> Path<'c> {
                 final_tangent = Some(FinalTangent {
                     stiffness: std::mem::take(&mut self.stiffness),
                     loads: std::mem::take(&mut self.loads),
-                    hessian: self.assembly.hessian.clone(),
+                    // `finish` is the last use of the path's buffers: moved, not copied.
+                    hessian: std::mem::replace(
+                        &mut self.assembly.hessian,
+                        SymmetricBanded::zeros(0, 0),
+                    ),
                     factor: std::mem::replace(&mut self.factor, Ldlt::empty()),
                 });
                 stable

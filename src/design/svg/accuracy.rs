@@ -2,6 +2,7 @@
 //! evaluation. Colour = method, marker = tolerance, a line per method through the best tolerance
 //! at each resolution, a black ring on the Pareto-optimal rows.
 
+use super::scatter::Scale;
 use super::writer::Svg;
 use crate::model::accuracy::{Row, SubjectStudy};
 use crate::model::config::Method;
@@ -35,21 +36,21 @@ pub fn render(studies: &[SubjectStudy]) -> String {
         let right = (k + 1) as f64 * PANEL_WIDTH - MARGIN_RIGHT;
         let (top, bottom) = (MARGIN_TOP, PANEL_HEIGHT - MARGIN_BOTTOM);
         let points: Vec<(f64, f64)> = study.rows.iter().filter_map(Row::point).collect();
-        let (x_lo, x_hi) = decades(points.iter().map(|p| p.1));
-        let (y_lo, y_hi) = decades(points.iter().map(|p| p.0.max(ERROR_FLOOR)));
-        let x_of = |t: f64| left + (t.log10() - x_lo) / (x_hi - x_lo) * (right - left);
-        let y_of =
-            |e: f64| bottom - (e.max(ERROR_FLOOR).log10() - y_lo) / (y_hi - y_lo) * (bottom - top);
+        let x_axis = Scale::decades(points.iter().map(|p| p.1), left, right);
+        let y_axis = Scale::decades(points.iter().map(|p| p.0.max(ERROR_FLOOR)), bottom, top);
+        let x_of = |t: f64| x_axis.map(t);
+        let y_of = |e: f64| y_axis.map(e.max(ERROR_FLOOR));
         let at = |(error, time): (f64, f64)| [x_of(time), y_of(error)];
         svg.text([0.5 * (left + right), 22.0], &study.name, 13.0, "middle", 0.0);
         svg.rect([left, top], [right - left, bottom - top], "none", "black");
-        for d in x_lo as i32..=x_hi as i32 {
+        for d in x_axis.exponents() {
             let x = x_of(10f64.powi(d));
             svg.line([x, top], [x, bottom], GRID, 1.0);
             svg.text([x, bottom + 16.0], &format!("1e{d}"), 12.0, "middle", 0.0);
         }
-        let y_step = ((y_hi - y_lo) / 8.0).ceil().max(1.0) as usize;
-        for d in (y_lo as i32..=y_hi as i32).step_by(y_step) {
+        let decades = y_axis.exponents();
+        let y_step = ((decades.end() - decades.start()) as f64 / 8.0).ceil().max(1.0) as usize;
+        for d in decades.step_by(y_step) {
             let y = y_of(10f64.powi(d));
             svg.line([left, y], [right, y], GRID, 1.0);
             svg.text([left - 6.0, y + 4.0], &format!("1e{d}"), 12.0, "end", 0.0);
@@ -109,22 +110,6 @@ fn colour(method: Method) -> &'static str {
         Method::FemP1 => "#1f77b4",
         Method::FemP2 => "#d95f02",
         Method::FemP3 => "#1b9e77",
-    }
-}
-
-/// A decade range [lo, hi] (log10) covering `values`.
-fn decades(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = values
-        .filter(|v| v.is_finite() && *v > 0.0)
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
-    if !lo.is_finite() {
-        return (0.0, 1.0);
-    }
-    let (lo, hi) = (lo.log10().floor(), hi.log10().ceil());
-    if hi > lo {
-        (lo, hi)
-    } else {
-        (lo, lo + 1.0)
     }
 }
 

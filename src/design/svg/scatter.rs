@@ -90,8 +90,8 @@ fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
     }
 }
 
-/// A linear or logarithmic map from data to screen.
-struct Scale {
+/// A linear or logarithmic map from data to screen; a logarithmic one spans whole decades.
+pub(super) struct Scale {
     lo: f64,
     hi: f64,
     log: bool,
@@ -118,7 +118,25 @@ impl Scale {
         Self { lo, hi, log, from, to }
     }
 
-    fn map(&self, value: f64) -> f64 {
+    /// A logarithmic scale over the whole decades that hold the positive finite `values` (one
+    /// decade when they span less, [1, 10] when there are none).
+    pub(super) fn decades(values: impl Iterator<Item = f64>, from: f64, to: f64) -> Self {
+        let (lo, hi) = values
+            .filter(|v| v.is_finite() && *v > 0.0)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        if !lo.is_finite() {
+            return Self { lo: 0.0, hi: 1.0, log: true, from, to };
+        }
+        let (lo, hi) = (lo.log10().floor(), hi.log10().ceil());
+        Self { lo, hi: if hi > lo { hi } else { lo + 1.0 }, log: true, from, to }
+    }
+
+    /// The exponents of the decades a logarithmic scale spans.
+    pub(super) fn exponents(&self) -> std::ops::RangeInclusive<i32> {
+        self.lo as i32..=self.hi as i32
+    }
+
+    pub(super) fn map(&self, value: f64) -> f64 {
         let v = if self.log { value.log10() } else { value };
         self.from + (v - self.lo) / (self.hi - self.lo) * (self.to - self.from)
     }
@@ -126,9 +144,7 @@ impl Scale {
     /// Tick values with their labels.
     fn ticks(&self) -> Vec<(f64, String)> {
         if self.log {
-            return (self.lo as i32..=self.hi as i32)
-                .map(|e| (10f64.powi(e), format!("1e{e}")))
-                .collect();
+            return self.exponents().map(|e| (10f64.powi(e), format!("1e{e}"))).collect();
         }
         let step = nice_step((self.hi - self.lo) / 5.0);
         let mut ticks = Vec::new();
@@ -171,6 +187,15 @@ fn format_tick(value: f64, step: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn decade_scales_span_whole_decades() {
+        let wide = Scale::decades([3e-7, f64::NAN, 0.0, 2e-3].into_iter(), 0.0, 100.0);
+        assert_eq!(wide.exponents(), -7..=-2);
+        assert!((wide.map(1e-7) - 0.0).abs() < 1e-12 && (wide.map(1e-2) - 100.0).abs() < 1e-12);
+        assert_eq!(Scale::decades([5.0].into_iter(), 0.0, 1.0).exponents(), 0..=1);
+        assert_eq!(Scale::decades(std::iter::empty(), 0.0, 1.0).exponents(), 0..=1);
+    }
 
     #[test]
     fn scales_choose_log_for_wide_positive_ranges() {
