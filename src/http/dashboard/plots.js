@@ -179,7 +179,8 @@ export function plotSweep(el, result, axisName, { log = true, onClick } = {}) {
     showlegend: true,
     legend: { orientation: 'h', y: -0.2 },
     xaxis: axis(axisLabel(xKind)),
-    yaxis: axis(axisLabel(yKind), { type: log ? 'log' : 'linear' }),
+    // Decades only on the log axis: the 2…9 labels overlap on a chart this short.
+    yaxis: axis(axisLabel(yKind), log ? { type: 'log', dtick: 1 } : { type: 'linear' }),
     margin: { l: 10, r: 10, t: 10, b: 10 },
   }));
   if (onClick) bindClick(el, onClick);
