@@ -28,6 +28,8 @@ mod refinement;
 const MAX_INCREMENTS: usize = 20_000;
 /// Amplitude of the perturbation along the critical mode (rad, largest nodal value).
 const MODE_PERTURBATION: f64 = 0.05;
+/// Newton iterations up to which a subdivided increment counts as easy and may grow fourfold.
+const EASY_ITERATIONS: usize = 3;
 
 /// Solves the path of `scene` on `beam` (validated input).
 pub fn follow(beam: &Beam, scene: &Scene, config: &SolverConfig) -> Result<Solution, SolveError> {
@@ -128,6 +130,9 @@ struct Path<'c> {
     step: Vec<f64>,
     /// Largest observed |δ_{k+1}| / |δ_k|² of Newton in this stage on this mesh (0: none yet).
     contraction: f64,
+    /// Size of the first update of the last Newton solve (rad): how far the linearised answer
+    /// lies, which sizes the next increment after a failure.
+    first_update: f64,
 }
 
 /// Outcome of a Newton solve that converged.
@@ -161,6 +166,7 @@ impl<'c> Path<'c> {
             steps: Vec::new(),
             step: Vec::new(),
             contraction: 0.0,
+            first_update: 0.0,
         };
         path.install_mesh();
         path
@@ -334,6 +340,7 @@ impl<'c> Path<'c> {
                 Some(converged)
                     if converged.negative_pivots == 0 || self.is_marginally_stable(&trial) =>
                 {
+                    let step_angle = max_difference(&trial, theta);
                     let last = std::mem::replace(theta, trial.clone());
                     previous = Some((last, step));
                     fraction = target;
@@ -344,7 +351,8 @@ impl<'c> Path<'c> {
                     if increment >= nominal {
                         halvings = 0;
                     }
-                    increment = (increment * 2.0).min(nominal);
+                    increment =
+                        (increment * self.growth(converged.iterations, step_angle)).min(nominal);
                 }
                 Some(_) if halvings < self.config.max_halvings => {
                     // Converged onto an unstable branch: halve to locate the critical load.
@@ -362,9 +370,10 @@ impl<'c> Path<'c> {
                     increment = nominal;
                 }
                 None if halvings < self.config.max_halvings => {
-                    halvings += 1;
-                    self.subdivisions += 1;
-                    increment *= 0.5;
+                    let cuts = self.cuts_after_failure(self.config.max_halvings - halvings);
+                    halvings += cuts;
+                    self.subdivisions += cuts;
+                    increment *= 0.5f64.powi(cuts as i32);
                 }
                 None => {
                     // Limit point: no equilibrium near the last state at this load.
@@ -408,6 +417,30 @@ impl<'c> Path<'c> {
             }
         }
         Ok(())
+    }
+
+    /// Halvings of an increment whose Newton failed, at most `allowed`: one, or as many as bring
+    /// the linearised answer (the first update) back within `max_step_angle` when it lay beyond:
+    /// halving one at a time would solve every level in between only to fail again.
+    fn cuts_after_failure(&self, allowed: usize) -> usize {
+        let overshoot = self.first_update / self.config.max_step_angle;
+        let cuts = if overshoot > 2.0 && overshoot.is_finite() {
+            overshoot.log2().ceil() as usize
+        } else {
+            1
+        };
+        cuts.clamp(1, allowed.max(1))
+    }
+
+    /// Factor for the increment after one that converged in `iterations` with its largest
+    /// angle change `step_angle`: four when Newton found it easy (few iterations, a quarter of
+    /// `max_step_angle` or less), else two.
+    fn growth(&self, iterations: usize, step_angle: f64) -> f64 {
+        if iterations <= EASY_ITERATIONS && step_angle <= 0.25 * self.config.max_step_angle {
+            4.0
+        } else {
+            2.0
+        }
     }
 
     /// `theta` is an unstable equilibrium found within the smallest increment past the stable

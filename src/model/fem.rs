@@ -270,6 +270,40 @@ impl Mesh {
     ) {
         // The kernel is compiled per degree: fixed-size loops unroll and lose their bounds
         // checks (assembly is about half of an evaluation).
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            unsafe { self.assemble_avx2(theta, stiffness, loads, with_energy, out) };
+            return;
+        }
+        self.assemble_by_degree(theta, stiffness, loads, with_energy, out);
+    }
+
+    /// [`assemble`](Self::assemble) compiled for AVX2: the Gauss points of an element run four
+    /// to a register. The same IEEE operations in the same order (no fused multiply-add), so the
+    /// same bits as the baseline build.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn assemble_avx2(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        with_energy: bool,
+        out: &mut Assembly,
+    ) {
+        self.assemble_by_degree(theta, stiffness, loads, with_energy, out);
+    }
+
+    #[inline(always)]
+    fn assemble_by_degree(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        with_energy: bool,
+        out: &mut Assembly,
+    ) {
         match (self.degree, self.points_per_element()) {
             (1, 2) => self.assemble_fixed::<2, 2>(theta, stiffness, loads, with_energy, out),
             (2, 3) => self.assemble_fixed::<3, 3>(theta, stiffness, loads, with_energy, out),
@@ -280,6 +314,7 @@ impl Mesh {
 
     /// [`assemble`](Self::assemble) for `NP` = degree + 1 nodes and `NQ` Gauss points per
     /// element.
+    #[inline(always)]
     fn assemble_fixed<const NP: usize, const NQ: usize>(
         &self,
         theta: &[f64],
@@ -341,12 +376,15 @@ impl Mesh {
             if has_field {
                 let field: &[[f64; 2]; NQ] =
                     loads.field[e * NQ..(e + 1) * NQ].try_into().expect("NQ field values");
+                let mut angles = [0.0; NQ];
                 for q in 0..NQ {
-                    let mut angle = 0.0;
                     for k in 0..NP {
-                        angle += values[q][k] * th[k];
+                        angles[q] += values[q][k] * th[k];
                     }
-                    let (sin, cos) = trig::sin_cos(angle);
+                }
+                let (sines, cosines) = trig::sin_cos_lanes(angles);
+                for q in 0..NQ {
+                    let (sin, cos) = (sines[q], cosines[q]);
                     let v = field[q];
                     let w = weights[q] * h;
                     // V·t and V·n (n = ∂t/∂θ), weighted.
@@ -420,6 +458,7 @@ impl Mesh {
     }
 
     /// Angle at arc length `s` interpolated in element `e`.
+    #[inline]
     fn angle_in(&self, theta: &[f64], e: usize, s: f64) -> f64 {
         let el = self.elements[e];
         let p = self.degree;
@@ -459,6 +498,7 @@ impl Mesh {
 
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
     /// a circular arc), 5-point Gauss otherwise.
+    #[inline(always)]
     fn chord(&self, theta: &[f64], e: usize, a: f64, b: f64) -> [f64; 2] {
         if b <= a {
             return [0.0, 0.0];
@@ -470,9 +510,9 @@ impl Mesh {
         }
         let mut sum = [0.0, 0.0];
         let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
-        for (x, w) in xs.iter().zip(ws) {
-            let s = a + x * (b - a);
-            let (sin, cos) = trig::sin_cos(self.angle_in(theta, e, s));
+        let angles = xs.map(|x| self.angle_in(theta, e, a + x * (b - a)));
+        let (sines, cosines) = trig::sin_cos_lanes(angles);
+        for ((w, sin), cos) in ws.iter().zip(sines).zip(cosines) {
             sum[0] += w * cos;
             sum[1] += w * sin;
         }
@@ -481,6 +521,24 @@ impl Mesh {
 
     /// Positions r(s) at ascending arc lengths `s` (clamped into [0, L]).
     pub fn positions_at(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (checked just above).
+            return unsafe { self.positions_at_avx2(theta, s) };
+        }
+        self.positions_at_portable(theta, s)
+    }
+
+    /// [`positions_at`](Self::positions_at) compiled for AVX2, as
+    /// [`assemble_avx2`](Self::assemble_avx2): the same bits.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn positions_at_avx2(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
+        self.positions_at_portable(theta, s)
+    }
+
+    #[inline(always)]
+    fn positions_at_portable(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(s.len());
         let mut e = 0;
         let mut origin = [0.0, 0.0];

@@ -65,6 +65,40 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     (f64::from_bits(sin ^ sin_sign), f64::from_bits(cos ^ cos_sign))
 }
 
+/// [`sin_cos`] of every lane: the same operations lane by lane, written so that the compiler
+/// can run the lanes in SIMD registers (the assembly's Gauss points of one element). Bit for bit
+/// the scalar results. Always inlined, so that it takes the target features of its caller
+/// (the AVX2 build of the assembly).
+#[inline(always)]
+pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    if x.iter().any(|v| !(v.abs() < REDUCED_RANGE)) {
+        let mut out = ([0.0; N], [0.0; N]);
+        for (i, &v) in x.iter().enumerate() {
+            (out.0[i], out.1[i]) = sin_cos(v);
+        }
+        return out;
+    }
+    let mut sin = [0.0; N];
+    let mut cos = [0.0; N];
+    for i in 0..N {
+        let shifted = x[i] * FRAC_2_PI + ROUNDING;
+        let n = shifted - ROUNDING;
+        let quadrant = shifted.to_bits();
+        let r = ((x[i] - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
+        let z = r * r;
+        let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+        let cos_r =
+            (1.0 - 0.5 * z) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
+        let swap = 0u64.wrapping_sub(quadrant & 1);
+        let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
+        let s = (sin_bits & !swap) | (cos_bits & swap);
+        let c = (cos_bits & !swap) | (sin_bits & swap);
+        sin[i] = f64::from_bits(s ^ ((quadrant & 2) << 62));
+        cos[i] = f64::from_bits(c ^ ((quadrant.wrapping_add(1) & 2) << 62));
+    }
+    (sin, cos)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

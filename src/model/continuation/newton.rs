@@ -55,6 +55,9 @@ impl Path<'_> {
             }
             self.factor.solve_in_place(step);
             let size = step.iter().fold(0.0f64, |m, s| m.max(s.abs()));
+            if iteration == 1 {
+                self.first_update = size;
+            }
             if !size.is_finite() {
                 return None;
             }
