@@ -183,3 +183,24 @@ fn a_curl_beyond_double_precision_is_a_typed_error_not_noise() {
     assert_eq!(error.stage, 0);
     assert!(error.reason.contains("double precision"), "{error}");
 }
+
+/// The ramp's preload asks for one increment, but its linearised answer lies about 140 times
+/// beyond `max_step_angle`: the failed increment is cut at once by the eight halvings that bring
+/// it within reach (not one at a time, solving every level in between only to fail again).
+#[test]
+fn a_preload_far_beyond_one_increment_is_cut_in_one_rejection() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/ramp-design.json");
+    let mut doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    doc["output"]["every_step"] = serde_json::json!(true);
+    let result = beamopt::model::simulate::simulate_json(&doc).unwrap();
+    let result = serde_json::to_value(&result).unwrap();
+    let steps = result["steps"].as_array().unwrap();
+    let first = &steps[0];
+    assert_eq!(first["stage"], 0);
+    assert_eq!(first["fraction"].as_f64().unwrap(), 1.0 / 256.0, "{first}");
+    assert!(result["diagnostics"]["subdivisions"].as_u64().unwrap() >= 8);
+    // The preload still ends at its full load.
+    let last_of_stage = steps.iter().rfind(|s| s["stage"] == 0).unwrap();
+    assert_eq!(last_of_stage["fraction"].as_f64().unwrap(), 1.0);
+}

@@ -654,6 +654,49 @@ mod tests {
         assert!((nodes.last().unwrap() - 1.0).abs() < 1e-15);
     }
 
+    /// The AVX2 build of the assembly and of the positions must give the baseline's bits: the
+    /// fronts an optimisation produces must not depend on the CPU it ran on.
+    #[test]
+    #[cfg(target_arch = "x86_64")]
+    fn the_avx2_build_gives_the_baseline_bits() {
+        assert!(
+            std::arch::is_x86_feature_detected!("avx2"),
+            "this test compares the AVX2 build with the baseline: run it on a CPU with AVX2"
+        );
+        for degree in 1..=3 {
+            let mesh = Mesh::new(degree, 12, &[0.01, 0.002, 0.018], &[1.0, 2.0, 1.0], 0.3);
+            let n = mesh.node_count();
+            // Angles of a beam curled through several turns, so every quadrant is visited.
+            let theta: Vec<f64> =
+                (0..n).map(|i| 0.3 + 0.37 * i as f64 + (i as f64).sin()).collect();
+            let points = mesh.elements.len() * mesh.points_per_element();
+            let loads = LoadState {
+                eigen_curvature: (0..mesh.elements.len()).map(|e| 3.0 - e as f64 * 0.4).collect(),
+                field: (0..points).map(|q| [1e-3 * (q as f64).cos(), -2e-3]).collect(),
+                tip_moment: 1e-4,
+            };
+            let stiffness: Vec<f64> =
+                (0..mesh.elements.len()).map(|e| 1e-5 * (1.0 + e as f64)).collect();
+            let (mut dispatched, mut baseline) = (mesh.new_assembly(), mesh.new_assembly());
+            mesh.assemble(&theta, &stiffness, &loads, true, &mut dispatched);
+            mesh.assemble_by_degree(&theta, &stiffness, &loads, true, &mut baseline);
+            assert_eq!(dispatched.energy.to_bits(), baseline.energy.to_bits(), "P{degree}");
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&dispatched.gradient), bits(&baseline.gradient), "P{degree}");
+            let (h, g) =
+                (dispatched.hessian.band_mut().to_vec(), baseline.hessian.band_mut().to_vec());
+            assert_eq!(bits(&h), bits(&g), "P{degree}");
+            let samples: Vec<f64> = (0..=50).map(|k| k as f64 * 0.03 / 50.0).collect();
+            let flat =
+                |p: Vec<[f64; 2]>| p.into_iter().flatten().map(f64::to_bits).collect::<Vec<_>>();
+            assert_eq!(
+                flat(mesh.positions_at(&theta, &samples)),
+                flat(mesh.positions_at_portable(&theta, &samples)),
+                "P{degree}"
+            );
+        }
+    }
+
     #[test]
     fn arc_chord_matches_a_quarter_circle() {
         let c = arc_chord(0.0, std::f64::consts::FRAC_PI_2, std::f64::consts::FRAC_PI_2);

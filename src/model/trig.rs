@@ -67,11 +67,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 
 /// [`sin_cos`] of every lane: the same operations lane by lane, written so that the compiler
 /// can run the lanes in SIMD registers (the assembly's Gauss points of one element). Bit for bit
-/// the scalar results. Always inlined, so that it takes the target features of its caller
-/// (the AVX2 build of the assembly).
-#[inline(always)]
+/// the scalar results.
+#[inline]
 pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
-    if x.iter().any(|v| !(v.abs() < REDUCED_RANGE)) {
+    if x.iter().any(|v| v.abs() >= REDUCED_RANGE || v.is_nan()) {
         let mut out = ([0.0; N], [0.0; N]);
         for (i, &v) in x.iter().enumerate() {
             (out.0[i], out.1[i]) = sin_cos(v);
@@ -125,6 +124,30 @@ mod tests {
         assert!(worst_error(boundaries) < 4.5e-16);
         let large = (0..=100_000).map(|k| -REDUCED_RANGE + k as f64 * 1.999_99);
         assert!(worst_error(large) < 4.5e-16);
+    }
+
+    #[test]
+    fn lanes_give_the_scalar_bits_including_the_libm_fallback() {
+        let angles: Vec<f64> = (-3_000..3_000).map(|k| k as f64 * 0.781 + 1e-3).collect();
+        for chunk in angles.chunks_exact(4) {
+            let x: [f64; 4] = chunk.try_into().unwrap();
+            let (sines, cosines) = sin_cos_lanes(x);
+            for i in 0..4 {
+                let (s, c) = sin_cos(x[i]);
+                assert_eq!((sines[i].to_bits(), cosines[i].to_bits()), (s.to_bits(), c.to_bits()));
+            }
+        }
+        // One lane out of the reduced range, or not finite, sends the others through libm's
+        // path too: still the scalar bits lane by lane.
+        for odd in [2e5, f64::NAN, f64::INFINITY, -REDUCED_RANGE] {
+            let x = [0.3, odd, -1.2, 7.0, 1e-300];
+            let (sines, cosines) = sin_cos_lanes(x);
+            for i in 0..5 {
+                let (s, c) = sin_cos(x[i]);
+                assert_eq!(sines[i].to_bits(), s.to_bits(), "sin({}) beside {odd}", x[i]);
+                assert_eq!(cosines[i].to_bits(), c.to_bits(), "cos({}) beside {odd}", x[i]);
+            }
+        }
     }
 
     #[test]
