@@ -13,13 +13,16 @@ magnetic field in 15 steps, then the electric field in 15 steps). The script
    (`beamopt bench solver --json`, the "case study (full)" row, balanced preset, one thread, the
    full path), one after the other, and prints a markdown table.
 
-Set-up (SciPy in its own virtual environment) and run, from the repository root:
+Set-up (SciPy in its own virtual environment) and run, from the repository root (about 10 s):
 
     python3 -m venv /tmp/scipy-venv && /tmp/scipy-venv/bin/pip install numpy scipy
-    /tmp/scipy-venv/bin/python scripts/compare_scipy.py --beamopt target/release/beamopt
+    /tmp/scipy-venv/bin/python scripts/compare_scipy.py --beamopt /tmp/beamopt-new
 
 `python3 scripts/compare_scipy.py ...` also works: when numpy/scipy are missing it re-runs itself
-with /tmp/scipy-venv/bin/python if that exists (override with `--venv`).
+with /tmp/scipy-venv/bin/python if that exists (another venv: `--venv DIR` or $SCIPY_VENV).
+`--beamopt` defaults to target/release/beamopt; `--tols`, `--nodes`, `--runs` and `--check-tol`
+change the SciPy settings (defaults: tol 1e-3 and 1e-4, 9 initial nodes per segment, 7 runs,
+cross-check at tol 1e-7).
 
 The BVP (docs/model.md, "Equilibrium"). On each segment, of constant section,
 
@@ -57,10 +60,11 @@ try:
     import numpy as np
     from scipy.integrate import solve_bvp
 except ImportError:  # re-run inside the venv
-    venv_python = Path(os.environ.get("SCIPY_VENV", DEFAULT_VENV)) / "bin" / "python"
-    if "--venv" in sys.argv:
-        venv_python = Path(sys.argv[sys.argv.index("--venv") + 1]) / "bin" / "python"
-    if venv_python.exists() and Path(sys.executable).resolve() != venv_python.resolve():
+    venv = Path(os.environ.get("SCIPY_VENV", DEFAULT_VENV))
+    if "--venv" in sys.argv[:-1]:
+        venv = Path(sys.argv[sys.argv.index("--venv") + 1])
+    venv_python = venv / "bin" / "python"
+    if venv_python.exists() and Path(sys.prefix).resolve() != venv.resolve():
         os.execv(str(venv_python), [str(venv_python), str(Path(__file__).resolve()), *sys.argv[1:]])
     sys.exit(
         "numpy and scipy are needed: python3 -m venv /tmp/scipy-venv && "
@@ -248,9 +252,11 @@ def straight(model, tau):
 
 def path_levels(model, steps_per_stage):
     """Input levels after every increment of the sequence; `steps_per_stage` overrides each stage's
-    number of steps (None: the document's)."""
-    levels = {name: 0.0 for name in
-              ("tip_force", "tip_moment", "gravity", "magnetic_field", "electric_field")}
+    number of steps (None: the document's; "direct": one solve at the final loads)."""
+    names = ("tip_force", "tip_moment", "gravity", "magnetic_field", "electric_field")
+    if steps_per_stage == "direct":  # every load at once, from the straight beam
+        return [{name: 1.0 for name in names}]
+    levels = {name: 0.0 for name in names}
     out = []
     for stage, default in zip(model.sequence, steps_per_stage or [None] * len(model.sequence)):
         steps = default if default is not None else stage["steps"]
@@ -295,33 +301,116 @@ def beamopt_simulate(binary, doc, preset):
     return json.loads(out)
 
 
+def beamopt_bench(binary):
+    out = subprocess.run([binary, "bench", "solver", "--json"], capture_output=True, text=True,
+                         check=True).stdout
+    return next(r for r in json.loads(out) if r["scene"] == "case study (full)")
+
+
+def describe(steps, model):
+    if steps == "direct":
+        return "no continuation (all loads at once)"
+    counts = steps or [st["steps"] for st in model.sequence]
+    return "path " + "+".join(map(str, counts)) + " increments"
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--beamopt", default=str(ROOT / "target" / "release" / "beamopt"))
     parser.add_argument("--venv", default=str(DEFAULT_VENV), help="virtual environment with scipy")
-    parser.add_argument("--tol", type=float, default=1e-6, help="solve_bvp tol")
-    parser.add_argument("--nodes", type=int, default=17, help="initial mesh nodes per segment")
-    parser.add_argument("--runs", type=int, default=5)
+    parser.add_argument("--tols", default="1e-3,1e-4", help="solve_bvp tol of the timed rows")
+    parser.add_argument("--nodes", type=int, default=9,
+                        help="initial uniform τ-mesh nodes (shared by every segment)")
+    parser.add_argument("--runs", type=int, default=7, help="timed SciPy runs per row (>= 5)")
+    parser.add_argument("--check-tol", type=float, default=1e-7,
+                        help="solve_bvp tol of the physics cross-check")
     args = parser.parse_args()
+    tols = [float(t) for t in args.tols.split(",")]
 
     doc = json.loads(CASE.read_text())
     model = Model(doc)
+    L = model.length
     ref = beamopt_simulate(args.beamopt, doc, "accurate")
-    rx, rz = ref["tip"]["x"], ref["tip"]["z"]
-    print(ref["tip"])
-    import itertools
-    for nodes, tol in itertools.product([3, 5, 9], [1e-2, 1e-3, 1e-4]):
-        t0 = time.perf_counter()
-        x, z, a, st = solve_scipy(model, tol, nodes, None)
-        dt = time.perf_counter() - t0
-        err = math.hypot(x - rx, z - rz) / model.length
-        print(nodes, tol, f"{err:.2e}", math.degrees(a), st, f"{dt*1e3:.1f} ms")
-    for steps in [[1,1,15],[1,15,1],[1,2,2],[1,3,3],[1,5,5],[1,8,8], [1,3,1],[1,5,1]]:
-        t0 = time.perf_counter()
-        x, z, a, st = solve_scipy(model, 1e-3, 9, steps)
-        dt = time.perf_counter() - t0
-        err = math.hypot(x - rx, z - rz) / model.length
-        print(steps, f"{err:.2e}", math.degrees(a), st, f"{dt*1e3:.1f} ms")
+    rx, rz, ra = ref["tip"]["x"], ref["tip"]["z"], math.radians(ref["tip"]["angle_deg"])
+    bal = beamopt_simulate(args.beamopt, doc, "balanced")
+    bal_err = math.hypot(bal["tip"]["x"] - rx, bal["tip"]["z"] - rz) / L
+
+    def error(x, z):
+        return math.hypot(x - rx, z - rz) / L
+
+    print(f"case study: {CASE.relative_to(ROOT)}, {model.n} segments, L = {L:g} m; "
+          f"scipy {__import__('scipy').__version__}, numpy {np.__version__}")
+    print(f"beamopt accurate tip: x = {rx:.12g} m, z = {rz:.12g} m, "
+          f"angle = {ref['tip']['angle_deg']:.10g}° (stable: {ref['diagnostics']['stable']})")
+
+    # Physics cross-check: a tight solve along the document's path.
+    x, z, a, st = solve_scipy(model, args.check_tol, args.nodes)
+    print(f"physics cross-check, solve_bvp tol {args.check_tol:g} along the document's path "
+          f"({st['nodes']} nodes): |tip − beamopt accurate| = {error(x, z):.2e} L, "
+          f"angle difference {math.degrees(a - ra):.2e}°")
+
+    # Does SciPy need continuation?  One solve at the final loads, and each stage in one step.
+    print()
+    print("| continuation (solve_bvp tol %g) | solves | tip angle | tip error / L | on beamopt's branch |"
+          % tols[-1])
+    print("|---|---:|---:|---:|---|")
+    for steps in ["direct", [1] * len(model.sequence), None]:
+        x, z, a, st = solve_scipy(model, tols[-1], args.nodes, steps)
+        err = error(x, z)
+        print(f"| {describe(steps, model)} | {st['solves']} | {math.degrees(a):.4f}° | {err:.2e} | "
+              f"{'yes' if err < 1e-4 else 'no'} |")
+
+    # The timed settings: the document's path, and the fewest equal increments per ramped stage
+    # (k, searched upwards from 1) whose final tip meets the bound.
+    settings = []
+    for tol in tols:
+        settings.append((tol, None))
+        for k in range(1, 16):
+            steps = [k if {"magnetic_field", "electric_field"} & set(stage["ramp"])
+                     else stage["steps"] for stage in model.sequence]
+            x, z, _, _ = solve_scipy(model, tol, args.nodes, steps)
+            if error(x, z) <= TIP_BOUND:
+                settings.append((tol, steps))
+                break
+
+    # Timing: SciPy, then beamopt, one after the other.
+    rows = []
+    for tol, steps in settings:
+        times = []
+        for _ in range(max(args.runs, 5)):
+            t0 = time.perf_counter()
+            x, z, a, st = solve_scipy(model, tol, args.nodes, steps)
+            times.append(time.perf_counter() - t0)
+        rows.append((f"scipy solve_bvp", f"tol {tol:g}, {args.nodes} initial nodes/segment "
+                     f"(final {st['nodes']}), {describe(steps, model)}, {st['solves']} solves",
+                     error(x, z), statistics.median(times), len(times), st["failures"]))
+    bench = beamopt_bench(args.beamopt)
+    if abs(bench["tip_error_over_length"] - bal_err) > 1e-9:
+        print(f"warning: the bench's case study differs from {CASE.name} "
+              f"({bench['tip_error_over_length']:.2e} vs {bal_err:.2e} L)")
+    bo_time = bench["median_us"] * 1e-6
+    rows.append(("beamopt", f"balanced preset ({bench['method']}, {bench['newton_iterations']} Newton "
+                 f"iterations, {bench['increments']} increments), bench solver", bal_err, bo_time,
+                 bench["runs"], 0))
+
+    print()
+    print(f"| method | setting | tip error / L | median time | ratio to beamopt |")
+    print("|---|---|---:|---:|---:|")
+    for method, setting, err, t, runs, fails in rows:
+        flag = "" if err <= TIP_BOUND else " (above 1e-6!)"
+        fail = f", {fails} solves unconverged" if fails else ""
+        ms = f"{t * 1e3:.1f} ms" if t >= 1e-3 else f"{t * 1e6:.0f} µs"
+        print(f"| {method} | {setting}{fail} | {err:.1e}{flag} | {ms} ({runs} runs) | "
+              f"{t / bo_time:.0f}× |")
+    print()
+    print("tip error against beamopt's accurate preset. The shortened paths (equal increments k per "
+          "field stage, k searched upwards from 1 until the tip met 1e-6 L) are known to reach the "
+          "right state only by checking against beamopt's; the document's path is the fair match.")
+    print(f"beamopt's time is its `bench solver` median of the solve alone (same design); "
+          f"its own bench reports "
+          f"{bench['tip_error_over_length']:.1e} L against its P3/512 reference; "
+          f"load average {os.getloadavg()[0]:.2f}")
+
 
 if __name__ == "__main__":
     main()
