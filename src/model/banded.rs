@@ -233,45 +233,48 @@ impl Ldlt {
     }
 
     /// [`solve_in_place`](Self::solve_in_place) for half-bandwidth `W − 1` (same operation order).
+    /// The first and last `b` rows have fewer neighbours; every other row works on a window of
+    /// fixed size, which unrolls without bounds checks.
     fn solve_fixed<const W: usize>(&self, x: &mut [f64]) {
         let (n, b) = (self.n, W - 1);
         let lower = &self.lower[..n * W];
         let x = &mut x[..n];
-        for i in 0..n {
-            let first = i.saturating_sub(b);
-            let row: &[f64; W] = lower[i * W..(i + 1) * W].try_into().expect("row");
+        let edge = b.min(n);
+        for i in 0..edge {
             let mut sum = x[i];
-            if i >= b {
-                // Constant trip count: unrolled.
-                let before = &x[first..i];
-                for t in 0..b {
-                    sum -= row[b - t] * before[t];
-                }
-            } else {
-                for k in first..i {
-                    sum -= row[i - k] * x[k];
-                }
+            for k in 0..i {
+                sum -= lower[i * W + (i - k)] * x[k];
             }
             x[i] = sum;
+        }
+        for (i, row) in lower.chunks_exact(W).enumerate().skip(edge) {
+            let window: &mut [f64; W] = (&mut x[i - b..=i]).try_into().expect("window");
+            let mut sum = window[b];
+            for t in 0..b {
+                sum -= row[b - t] * window[t];
+            }
+            window[b] = sum;
         }
         for (xi, d) in x.iter_mut().zip(&self.diagonal) {
             *xi /= d;
         }
-        for i in (0..n).rev() {
-            let last = (i + b).min(n - 1);
+        let steady = n.saturating_sub(b);
+        for i in (steady..n).rev() {
             let mut sum = x[i];
-            if last == i + b {
-                let after = &x[i + 1..=last];
-                let below = &lower[(i + 1) * W..(i + 1 + b) * W];
-                for t in 0..b {
-                    sum -= below[t * W + t + 1] * after[t];
-                }
-            } else {
-                for k in i + 1..=last {
-                    sum -= lower[k * W + (k - i)] * x[k];
-                }
+            for k in i + 1..n {
+                sum -= lower[k * W + (k - i)] * x[k];
             }
             x[i] = sum;
+        }
+        for i in (0..steady).rev() {
+            // Rows i + 1 ..= i + b of L hold column i at offsets 1 ..= b.
+            let below: &[f64] = &lower[(i + 1) * W..(i + 1 + b) * W];
+            let window: &mut [f64; W] = (&mut x[i..=i + b]).try_into().expect("window");
+            let mut sum = window[0];
+            for t in 0..b {
+                sum -= below[t * W + t + 1] * window[t + 1];
+            }
+            window[0] = sum;
         }
     }
 

@@ -271,12 +271,12 @@ impl Mesh {
         // The kernel is compiled per degree: fixed-size loops unroll and lose their bounds
         // checks (assembly is about half of an evaluation).
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            unsafe { self.assemble_avx2(theta, stiffness, loads, with_energy, out) };
+        if let Some(avx2) = trig::Avx2::detect() {
+            // SAFETY: the CPU has AVX2 (detected just above).
+            unsafe { self.assemble_avx2(avx2, theta, stiffness, loads, with_energy, out) };
             return;
         }
-        self.assemble_by_degree(theta, stiffness, loads, with_energy, out);
+        self.assemble_by_degree(trig::Baseline, theta, stiffness, loads, with_energy, out);
     }
 
     /// [`assemble`](Self::assemble) compiled for AVX2: the Gauss points of an element run four
@@ -286,18 +286,20 @@ impl Mesh {
     #[target_feature(enable = "avx2")]
     fn assemble_avx2(
         &self,
+        avx2: trig::Avx2,
         theta: &[f64],
         stiffness: &[f64],
         loads: &LoadState,
         with_energy: bool,
         out: &mut Assembly,
     ) {
-        self.assemble_by_degree(theta, stiffness, loads, with_energy, out);
+        self.assemble_by_degree(avx2, theta, stiffness, loads, with_energy, out);
     }
 
     #[inline(always)]
     fn assemble_by_degree(
         &self,
+        lanes: impl trig::Lanes,
         theta: &[f64],
         stiffness: &[f64],
         loads: &LoadState,
@@ -305,9 +307,9 @@ impl Mesh {
         out: &mut Assembly,
     ) {
         match (self.degree, self.points_per_element()) {
-            (1, 2) => self.assemble_fixed::<2, 2>(theta, stiffness, loads, with_energy, out),
-            (2, 3) => self.assemble_fixed::<3, 3>(theta, stiffness, loads, with_energy, out),
-            (3, 4) => self.assemble_fixed::<4, 4>(theta, stiffness, loads, with_energy, out),
+            (1, 2) => self.assemble_fixed::<2, 2>(lanes, theta, stiffness, loads, with_energy, out),
+            (2, 3) => self.assemble_fixed::<3, 3>(lanes, theta, stiffness, loads, with_energy, out),
+            (3, 4) => self.assemble_fixed::<4, 4>(lanes, theta, stiffness, loads, with_energy, out),
             _ => unreachable!("degree 1–3 with degree + 1 Gauss points"),
         }
     }
@@ -317,6 +319,7 @@ impl Mesh {
     #[inline(always)]
     fn assemble_fixed<const NP: usize, const NQ: usize>(
         &self,
+        lanes: impl trig::Lanes,
         theta: &[f64],
         stiffness: &[f64],
         loads: &LoadState,
@@ -382,7 +385,7 @@ impl Mesh {
                         angles[q] += values[q][k] * th[k];
                     }
                 }
-                let (sines, cosines) = trig::sin_cos_lanes(angles);
+                let (sines, cosines) = lanes.sin_cos(angles);
                 for q in 0..NQ {
                     let (sin, cos) = (sines[q], cosines[q]);
                     let v = field[q];
@@ -499,7 +502,7 @@ impl Mesh {
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
     /// a circular arc), 5-point Gauss otherwise.
     #[inline(always)]
-    fn chord(&self, theta: &[f64], e: usize, a: f64, b: f64) -> [f64; 2] {
+    fn chord(&self, lanes: impl trig::Lanes, theta: &[f64], e: usize, a: f64, b: f64) -> [f64; 2] {
         if b <= a {
             return [0.0, 0.0];
         }
@@ -511,7 +514,7 @@ impl Mesh {
         let mut sum = [0.0, 0.0];
         let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
         let angles = xs.map(|x| self.angle_in(theta, e, a + x * (b - a)));
-        let (sines, cosines) = trig::sin_cos_lanes(angles);
+        let (sines, cosines) = lanes.sin_cos(angles);
         for ((w, sin), cos) in ws.iter().zip(sines).zip(cosines) {
             sum[0] += w * cos;
             sum[1] += w * sin;
@@ -522,23 +525,28 @@ impl Mesh {
     /// Positions r(s) at ascending arc lengths `s` (clamped into [0, L]).
     pub fn positions_at(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has AVX2 (checked just above).
-            return unsafe { self.positions_at_avx2(theta, s) };
+        if let Some(avx2) = trig::Avx2::detect() {
+            // SAFETY: the CPU has AVX2 (detected just above).
+            return unsafe { self.positions_at_avx2(avx2, theta, s) };
         }
-        self.positions_at_portable(theta, s)
+        self.positions_at_portable(trig::Baseline, theta, s)
     }
 
     /// [`positions_at`](Self::positions_at) compiled for AVX2, as
     /// [`assemble_avx2`](Self::assemble_avx2): the same bits.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn positions_at_avx2(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
-        self.positions_at_portable(theta, s)
+    fn positions_at_avx2(&self, avx2: trig::Avx2, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
+        self.positions_at_portable(avx2, theta, s)
     }
 
     #[inline(always)]
-    fn positions_at_portable(&self, theta: &[f64], s: &[f64]) -> Vec<[f64; 2]> {
+    fn positions_at_portable(
+        &self,
+        lanes: impl trig::Lanes,
+        theta: &[f64],
+        s: &[f64],
+    ) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(s.len());
         let mut e = 0;
         let mut origin = [0.0, 0.0];
@@ -548,12 +556,12 @@ impl Mesh {
                 && self.elements[e].start + self.elements[e].length <= target
             {
                 let el = self.elements[e];
-                let c = self.chord(theta, e, el.start, el.start + el.length);
+                let c = self.chord(lanes, theta, e, el.start, el.start + el.length);
                 origin = [origin[0] + c[0], origin[1] + c[1]];
                 e += 1;
             }
             let el = self.elements[e];
-            let c = self.chord(theta, e, el.start, target.min(el.start + el.length));
+            let c = self.chord(lanes, theta, e, el.start, target.min(el.start + el.length));
             out.push([origin[0] + c[0], origin[1] + c[1]]);
         }
         out
@@ -679,7 +687,14 @@ mod tests {
                 (0..mesh.elements.len()).map(|e| 1e-5 * (1.0 + e as f64)).collect();
             let (mut dispatched, mut baseline) = (mesh.new_assembly(), mesh.new_assembly());
             mesh.assemble(&theta, &stiffness, &loads, true, &mut dispatched);
-            mesh.assemble_by_degree(&theta, &stiffness, &loads, true, &mut baseline);
+            mesh.assemble_by_degree(
+                trig::Baseline,
+                &theta,
+                &stiffness,
+                &loads,
+                true,
+                &mut baseline,
+            );
             assert_eq!(dispatched.energy.to_bits(), baseline.energy.to_bits(), "P{degree}");
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&dispatched.gradient), bits(&baseline.gradient), "P{degree}");
@@ -691,7 +706,7 @@ mod tests {
                 |p: Vec<[f64; 2]>| p.into_iter().flatten().map(f64::to_bits).collect::<Vec<_>>();
             assert_eq!(
                 flat(mesh.positions_at(&theta, &samples)),
-                flat(mesh.positions_at_portable(&theta, &samples)),
+                flat(mesh.positions_at_portable(trig::Baseline, &theta, &samples)),
                 "P{degree}"
             );
         }

@@ -70,6 +70,59 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 /// the scalar results.
 #[inline]
 pub fn sin_cos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    lanes_body(x)
+}
+
+/// How the lanes are compiled: a value of this type is passed down the hot loops, so that the
+/// AVX2 build of a loop calls the AVX2 build of [`sin_cos_lanes`] (which the compiler does not
+/// inline well: kept as its own function, four lanes to a register).
+pub trait Lanes: Copy {
+    fn sin_cos<const N: usize>(self, x: [f64; N]) -> ([f64; N], [f64; N]);
+}
+
+/// The baseline x86-64 (or any other) CPU.
+#[derive(Clone, Copy)]
+pub struct Baseline;
+
+impl Lanes for Baseline {
+    #[inline]
+    fn sin_cos<const N: usize>(self, x: [f64; N]) -> ([f64; N], [f64; N]) {
+        sin_cos_lanes(x)
+    }
+}
+
+/// A CPU with AVX2: only [`Avx2::detect`] makes one.
+#[cfg(target_arch = "x86_64")]
+#[derive(Clone, Copy)]
+pub struct Avx2 {
+    _detected: (),
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Avx2 {
+    pub fn detect() -> Option<Self> {
+        std::arch::is_x86_feature_detected!("avx2").then_some(Self { _detected: () })
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Lanes for Avx2 {
+    #[inline]
+    fn sin_cos<const N: usize>(self, x: [f64; N]) -> ([f64; N], [f64; N]) {
+        // SAFETY: an `Avx2` exists only where `detect` found AVX2.
+        unsafe { sin_cos_lanes_avx2(x) }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn sin_cos_lanes_avx2<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
+    lanes_body(x)
+}
+
+#[inline(always)]
+fn lanes_body<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     if x.iter().any(|v| v.abs() >= REDUCED_RANGE || v.is_nan()) {
         let mut out = ([0.0; N], [0.0; N]);
         for (i, &v) in x.iter().enumerate() {
