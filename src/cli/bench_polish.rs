@@ -93,8 +93,8 @@ pub fn run(args: Args) -> Result<(), String> {
             best_shape(&polished_front)
         );
     }
-    ratios.sort_by(f64::total_cmp);
-    let median = ratios[ratios.len() / 2];
+    // Sorts `ratios` too (the range below reads its ends).
+    let median = beamopt::model::accuracy::median(&mut ratios);
     let wins = ratios.iter().filter(|&&r| r >= 1.0).count();
     outln!(
         "\nsensitivity overhead {:.3} evaluations per simulation; HV(half + polish) / HV(full): \

@@ -385,7 +385,9 @@ pub fn measure(
     row
 }
 
-fn median(values: &mut [f64]) -> f64 {
+/// The median of `values` (sorted in place): the mean of the two middle values for an even
+/// count, NaN for none.
+pub fn median(values: &mut [f64]) -> f64 {
     values.sort_by(f64::total_cmp);
     let n = values.len();
     if n == 0 {
@@ -464,6 +466,13 @@ pub fn fastest_within(rows: &[Row], tip_bound: f64) -> Option<&Row> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_median_of_an_even_count_is_the_mean_of_the_middle_two() {
+        assert_eq!(median(&mut [4.0, 1.0, 3.0, 2.0]), 2.5);
+        assert_eq!(median(&mut [3.0, 1.0, 2.0]), 2.0);
+        assert!(median(&mut []).is_nan());
+    }
 
     fn tiny_plan() -> Plan {
         Plan {
