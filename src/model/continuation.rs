@@ -1,13 +1,14 @@
 //! Following the equilibrium path: load stages, increments, stability and events.
 //!
 //! Each increment starts from an extrapolation of the accepted states (secant, or quadratic where
-//! the path is smooth; see [`Predictor`]). An increment is halved
-//! when Newton fails, when any nodal angle would move by more than `max_step_angle` (a jump to a
-//! far branch), or when the converged state is unstable: halving locates the critical load. After
-//! `max_halvings` the solver leaves the unstable branch along the critical mode, or (no nearby
-//! equilibrium: a limit point) minimises the energy at that load, and reports a bifurcation or a
-//! snap. The correctors are in [`newton`]; mesh refinement at the end of each stage in
-//! [`refinement`].
+//! the path is smooth; see [`Predictor`]). An increment is halved when Newton fails, when any
+//! nodal angle would move by more than `max_step_angle` (a jump to a far branch), or when the
+//! converged state is unstable: halving locates the critical load. A failed increment whose
+//! linearised answer lay far beyond reach is cut by several halvings at once, and a subdivided one
+//! grows back faster after easy increments. After `max_halvings` the solver leaves the unstable
+//! branch along the critical mode, or (no nearby equilibrium: a limit point) minimises the energy
+//! at that load, and reports a bifurcation or a snap. The correctors are in [`newton`]; mesh
+//! refinement at the end of each stage in [`refinement`].
 
 use std::time::Instant;
 
