@@ -16,7 +16,8 @@ magnetic field in 15 steps, then the electric field in 15 steps). The script
 Set-up (SciPy in its own virtual environment) and run, from the repository root (about 10 s):
 
     python3 -m venv /tmp/scipy-venv && /tmp/scipy-venv/bin/pip install numpy scipy
-    /tmp/scipy-venv/bin/python scripts/compare_scipy.py --beamopt /tmp/beamopt-new
+    cargo build --release
+    /tmp/scipy-venv/bin/python scripts/compare_scipy.py --beamopt target/release/beamopt
 
 `python3 scripts/compare_scipy.py ...` also works: when numpy/scipy are missing it re-runs itself
 with /tmp/scipy-venv/bin/python if that exists (another venv: `--venv DIR` or $SCIPY_VENV).
