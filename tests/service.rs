@@ -207,16 +207,32 @@ async fn every_error_class_is_problem_json_with_its_status() {
     .await;
     assert_eq!(status, 404);
     assert_eq!(p["instance"], "/v1/jobs/4a7f0e1c-2c1d-4f43-9a0e-58f0d7f5f2a1");
-    let (status, _) =
+    // Malformed parameters are named in `errors[]`, as the fields of a document are.
+    let (status, p) =
         problem_of(c.get(server.url("/v1/jobs/not-a-uuid")).send().await.unwrap()).await;
     assert_eq!(status, 400);
+    assert_eq!(p["errors"][0]["field"], "id", "{p}");
+    let (status, p) = problem_of(
+        c.get(server.url("/v1/jobs/4a7f0e1c-2c1d-4f43-9a0e-58f0d7f5f2a1/designs/first"))
+            .send()
+            .await
+            .unwrap(),
+    )
+    .await;
+    assert_eq!(status, 400);
+    assert_eq!(p["errors"][0]["field"], "k", "{p}");
     let (status, _) = problem_of(c.get(server.url("/v1/nothing-here")).send().await.unwrap()).await;
     assert_eq!(status, 404);
     let (status, _) = problem_of(c.put(&jobs).send().await.unwrap()).await;
     assert_eq!(status, 405);
-    let (status, _) =
+    let (status, p) =
         problem_of(c.get(server.url("/v1/jobs?limit=1000")).send().await.unwrap()).await;
     assert_eq!(status, 400);
+    assert_eq!(p["errors"][0]["field"], "limit", "{p}");
+    let (status, p) =
+        problem_of(c.get(server.url("/v1/jobs?limit=ten")).send().await.unwrap()).await;
+    assert_eq!(status, 400);
+    assert_eq!(p["errors"][0]["field"], "limit", "{p}");
 
     // Invalid documents: 422 naming the field, as the CLI does.
     let mut bad = small_problem("m-shape.json", 16, 4);

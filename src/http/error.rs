@@ -33,7 +33,8 @@ pub struct Problem {
     pub detail: String,
     /// The request path the problem is about.
     pub instance: String,
-    /// For invalid documents: the fields and what is wrong with each.
+    /// For invalid documents and malformed parameters: the fields (or parameters) and what is
+    /// wrong with each.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub errors: Vec<FieldError>,
     /// For failed simulations: how the solver failed (`time_limit`, `no_convergence`, …).
@@ -43,8 +44,10 @@ pub struct Problem {
 
 #[derive(Debug)]
 pub enum ApiError {
-    /// 400: the body is not JSON, or a path or query parameter is malformed.
+    /// 400: the body is not JSON, or the request is malformed in a way no one field explains.
     BadRequest(String),
+    /// 400: a path, query or header parameter is malformed (named in `errors[]`).
+    BadParameter(FieldError),
     /// 401: no valid bearer token.
     Unauthorized,
     NotFound(String),
@@ -72,9 +75,17 @@ impl ApiError {
         Self::Invalid(vec![FieldError { field: field.into(), message: message.into() }])
     }
 
+    pub fn bad_parameter(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Self::BadParameter(FieldError { field: field.into(), message: message.into() })
+    }
+
     fn parts(self) -> (StatusCode, &'static str, String, Vec<FieldError>, Option<String>) {
         match self {
             Self::BadRequest(d) => (StatusCode::BAD_REQUEST, "bad-request", d, vec![], None),
+            Self::BadParameter(error) => {
+                let detail = format!("{}: {}", error.field, error.message);
+                (StatusCode::BAD_REQUEST, "bad-request", detail, vec![error], None)
+            }
             Self::Unauthorized => (
                 StatusCode::UNAUTHORIZED,
                 "unauthorized",

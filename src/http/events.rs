@@ -6,7 +6,7 @@
 use std::convert::Infallible;
 use std::time::Duration;
 
-use axum::extract::{Path, State};
+use axum::extract::State;
 use axum::http::HeaderMap;
 use axum::response::sse::{Event, KeepAlive, Sse};
 use axum::response::{IntoResponse, Response};
@@ -20,6 +20,7 @@ use uuid::Uuid;
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
 use super::jobs::find_job;
+use super::params::JobId;
 use super::AppState;
 use crate::jobs::Layout;
 use crate::store::{Job, JobKind};
@@ -47,14 +48,14 @@ const POLL: Duration = Duration::from_secs(1);
 async fn job_events(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
     headers: HeaderMap,
 ) -> Result<Response, ApiError> {
     let job = find_job(&state, &tenant, id).await?;
     let after = match headers.get("last-event-id") {
         None => 0,
         Some(v) => v.to_str().ok().and_then(|s| s.trim().parse::<u64>().ok()).ok_or_else(|| {
-            ApiError::BadRequest("Last-Event-ID: must be a generation number".into())
+            ApiError::bad_parameter("Last-Event-ID", "must be a generation number")
         })?,
     };
     let layout = match job.kind {

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::header;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -17,6 +17,7 @@ use uuid::Uuid;
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
 use super::jobs::find_job;
+use super::params::{DesignIndex, JobId, QueryParams};
 use super::AppState;
 use crate::design::figures;
 use crate::jobs::designs::JobDesigns;
@@ -114,16 +115,17 @@ async fn stored_front(
 async fn get_front(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
-    Query(query): Query<FrontQuery>,
+    JobId(id): JobId,
+    QueryParams(query): QueryParams<FrontQuery>,
 ) -> Result<Json<Front>, ApiError> {
     let with_shape = match query.include.as_deref() {
         None | Some("") => false,
         Some("shape") => true,
         Some(other) => {
-            return Err(ApiError::BadRequest(format!(
-                "include: only `shape` is known (got {other:?})"
-            )))
+            return Err(ApiError::bad_parameter(
+                "include",
+                format!("only `shape` is known (got {other:?})"),
+            ))
         }
     };
     let front = stored_front(&state, &tenant, id, query.generation).await?;
@@ -172,8 +174,8 @@ fn svg(body: String) -> Response {
 async fn get_front_svg(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
-    Query(query): Query<GenerationQuery>,
+    JobId(id): JobId,
+    QueryParams(query): QueryParams<GenerationQuery>,
 ) -> Result<Response, ApiError> {
     let front = stored_front(&state, &tenant, id, query.generation).await?;
     let kinds = front.layout.objectives.clone();
@@ -225,8 +227,8 @@ async fn design_document(
 async fn get_design(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path((id, k)): Path<(Uuid, usize)>,
-    Query(query): Query<GenerationQuery>,
+    DesignIndex(id, k): DesignIndex,
+    QueryParams(query): QueryParams<GenerationQuery>,
 ) -> Result<Json<Value>, ApiError> {
     let (front, k, mut document) =
         design_document(&state, &tenant, id, k, query.generation).await?;
@@ -266,8 +268,8 @@ async fn get_design(
 async fn get_design_document(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path((id, k)): Path<(Uuid, usize)>,
-    Query(query): Query<GenerationQuery>,
+    DesignIndex(id, k): DesignIndex,
+    QueryParams(query): QueryParams<GenerationQuery>,
 ) -> Result<Json<Value>, ApiError> {
     let (_, _, document) = design_document(&state, &tenant, id, k, query.generation).await?;
     Ok(Json(document))
@@ -288,8 +290,8 @@ async fn get_design_document(
 async fn get_design_svg(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path((id, k)): Path<(Uuid, usize)>,
-    Query(query): Query<GenerationQuery>,
+    DesignIndex(id, k): DesignIndex,
+    QueryParams(query): QueryParams<GenerationQuery>,
 ) -> Result<Response, ApiError> {
     let (front, k, document) = design_document(&state, &tenant, id, k, query.generation).await?;
     let row = front.record.front.rows[k].clone();

@@ -1,7 +1,7 @@
 //! `/v1/jobs`: submit, list, read, cancel and delete jobs; their documents, hypervolume
 //! history and final results.
 
-use axum::extract::{Path, Query, State};
+use axum::extract::State;
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -16,6 +16,7 @@ use uuid::Uuid;
 use super::auth::Tenant;
 use super::body::JsonDocument;
 use super::error::{ApiError, Problem};
+use super::params::{JobId, QueryParams};
 use super::AppState;
 use crate::jobs::submit;
 use crate::store::{Change, Created, GenerationSummary, Job, JobQuery, JobStatus};
@@ -66,7 +67,7 @@ fn created(job: Job, status: StatusCode) -> Response {
 async fn submit_job(
     State(state): State<AppState>,
     tenant: Tenant,
-    Query(query): Query<SubmitQuery>,
+    QueryParams(query): QueryParams<SubmitQuery>,
     headers: HeaderMap,
     JsonDocument(document): JsonDocument,
 ) -> Result<Response, ApiError> {
@@ -135,17 +136,17 @@ pub(super) struct JobList {
 async fn list_jobs(
     State(state): State<AppState>,
     tenant: Tenant,
-    Query(query): Query<ListQuery>,
+    QueryParams(query): QueryParams<ListQuery>,
 ) -> Result<Json<JobList>, ApiError> {
     let limit = query.limit.unwrap_or(20);
     if !(1..=100).contains(&limit) {
-        return Err(ApiError::BadRequest(format!("limit: must be 1 to 100 (got {limit})")));
+        return Err(ApiError::bad_parameter("limit", format!("must be 1 to 100 (got {limit})")));
     }
     let before = match &query.cursor {
         None => None,
         Some(c) => Some(
             c.parse::<i64>()
-                .map_err(|_| ApiError::BadRequest("cursor: not a cursor of this service".into()))?,
+                .map_err(|_| ApiError::bad_parameter("cursor", "not a cursor of this service"))?,
         ),
     };
     let job_query = JobQuery { status: query.status, limit: limit as usize, before };
@@ -166,7 +167,7 @@ async fn list_jobs(
 async fn get_job(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<Json<Job>, ApiError> {
     Ok(Json(find_job(&state, &tenant, id).await?))
 }
@@ -185,7 +186,7 @@ async fn get_job(
 async fn delete_job(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<StatusCode, ApiError> {
     match state.store.delete_job(&tenant.0, id).await? {
         Change::Done(_) => {
@@ -214,7 +215,7 @@ async fn delete_job(
 async fn cancel_job(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<Response, ApiError> {
     match state.store.request_cancel(&tenant.0, id).await? {
         Change::Done(job) => Ok((StatusCode::ACCEPTED, Json(job)).into_response()),
@@ -243,7 +244,7 @@ async fn cancel_job(
 async fn get_document(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
     let document = state.store.document(&tenant.0, id).await?;
     document.map(Json).ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
@@ -262,7 +263,7 @@ async fn get_document(
 async fn get_generations(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<Json<Vec<GenerationSummary>>, ApiError> {
     find_job(&state, &tenant, id).await?;
     Ok(Json(state.store.generations(id).await?))
@@ -283,7 +284,7 @@ async fn get_generations(
 async fn get_result(
     State(state): State<AppState>,
     tenant: Tenant,
-    Path(id): Path<Uuid>,
+    JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
     let job = find_job(&state, &tenant, id).await?;
     if !job.status.is_finished() {

@@ -25,6 +25,7 @@ mod events;
 mod fronts;
 mod health;
 mod jobs;
+mod params;
 mod simulations;
 
 pub use auth::Tokens;

@@ -1,7 +1,7 @@
 //! `POST /v1/simulations` (one design, now, time-limited) and `POST /v1/studies/accuracy` (what
 //! accuracy costs in time for a design, as a job).
 
-use axum::extract::{Query, State};
+use axum::extract::State;
 use axum::http::{header, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -14,6 +14,7 @@ use utoipa_axum::routes;
 use super::auth::Tenant;
 use super::body::JsonDocument;
 use super::error::{ApiError, Problem};
+use super::params::QueryParams;
 use super::AppState;
 use crate::jobs::on_rayon;
 use crate::jobs::submit::{self, Refusal};
@@ -104,7 +105,7 @@ pub(super) struct StudyQuery {
 async fn accuracy_study(
     State(state): State<AppState>,
     tenant: Tenant,
-    Query(query): Query<StudyQuery>,
+    QueryParams(query): QueryParams<StudyQuery>,
     JsonDocument(document): JsonDocument,
 ) -> Result<Response, ApiError> {
     let submission = submit::accuracy_document(&document, query.quick.unwrap_or(false)).await?;
