@@ -46,6 +46,13 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() >= REDUCED_RANGE || !x.is_finite() {
         return x.sin_cos();
     }
+    reduced(x)
+}
+
+/// `(sin x, cos x)` for finite |x| < [`REDUCED_RANGE`]: the common path of [`sin_cos`] and of
+/// every lane of [`sin_cos_lanes`].
+#[inline(always)]
+fn reduced(x: f64) -> (f64, f64) {
     let shifted = x * FRAC_2_PI + ROUNDING;
     let n = shifted - ROUNDING;
     // n mod 4 sits in the low bits of the mantissa (two's complement: right for negative n too).
@@ -55,7 +62,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
     let cos_r = (1.0 - 0.5 * z) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
     // sin(r + nπ/2) and cos(r + nπ/2): swapped for odd n, signs by quadrant. Selected with bit
-    // masks rather than branches, which the quadrant of a sweep of angles would mispredict.
+    // masks rather than branches, which the quadrant of a sweep of angles would mispredict (and
+    // which vectorise across lanes).
     let swap = 0u64.wrapping_sub(quadrant & 1);
     let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
     let sin = (sin_bits & !swap) | (cos_bits & swap);
@@ -133,20 +141,7 @@ fn lanes_body<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut sin = [0.0; N];
     let mut cos = [0.0; N];
     for i in 0..N {
-        let shifted = x[i] * FRAC_2_PI + ROUNDING;
-        let n = shifted - ROUNDING;
-        let quadrant = shifted.to_bits();
-        let r = ((x[i] - n * PIO2_1) - n * PIO2_2) - n * PIO2_3;
-        let z = r * r;
-        let sin_r = r + r * z * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-        let cos_r =
-            (1.0 - 0.5 * z) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6)))));
-        let swap = 0u64.wrapping_sub(quadrant & 1);
-        let (sin_bits, cos_bits) = (sin_r.to_bits(), cos_r.to_bits());
-        let s = (sin_bits & !swap) | (cos_bits & swap);
-        let c = (cos_bits & !swap) | (sin_bits & swap);
-        sin[i] = f64::from_bits(s ^ ((quadrant & 2) << 62));
-        cos[i] = f64::from_bits(c ^ ((quadrant.wrapping_add(1) & 2) << 62));
+        (sin[i], cos[i]) = reduced(x[i]);
     }
     (sin, cos)
 }
