@@ -12,7 +12,7 @@
 #![allow(clippy::needless_range_loop)]
 
 use super::basis::ElementBasis;
-use super::inputs::ModelInputs;
+use super::inputs::{At, InputDerivative, ModelInputs};
 use crate::model::fem::{LoadState, Mesh};
 
 /// Responses of Λ per segment (indexed like `Beam::segments`).
@@ -173,85 +173,43 @@ impl Channels {
         }
     }
 
-    /// λᵀ ∂g/∂p from the derivatives `d` of the model inputs at a state with `levels`; `base` at
-    /// p (for the gravity terms, products of two inputs).
-    pub fn contract(&self, levels: Levels, base: &ModelInputs, d: &StateDerivative) -> f64 {
+    /// λᵀ ∂g/∂p from the derivative `d` of the model inputs, at a state with `levels` whose
+    /// eigen-curvatures are those `at`; `base` at p (for the gravity terms, products of two
+    /// inputs). Only the segments the parameter touches enter.
+    pub fn contract(&self, levels: Levels, base: &ModelInputs, d: &InputDerivative, at: At) -> f64 {
         let mut total = self.tip_moment * levels.tip_moment * d.tip_moment;
-        for s in 0..self.bending.len() {
-            let field = [
-                levels.magnetic_field * d.couple[s][0] + levels.tip_force * d.tip_force[0],
-                levels.magnetic_field * d.couple[s][1] + levels.tip_force * d.tip_force[1],
-            ];
-            total += self.bending[s] * d.stiffness[s]
-                + self.eigen_curvature[s] * d.eigen_curvature[s]
-                + self.field[s][0] * field[0]
-                + self.field[s][1] * field[1]
-                + self.length[s] * d.length[s];
+        let g = base.gravity;
+        if d.tip_force != [0.0, 0.0] && levels.tip_force != 0.0 {
+            // The tip force acts as a field added uniformly over every segment.
+            let field: [f64; 2] =
+                self.field.iter().fold([0.0, 0.0], |acc, f| [acc[0] + f[0], acc[1] + f[1]]);
+            total += levels.tip_force * (field[0] * d.tip_force[0] + field[1] * d.tip_force[1]);
+        }
+        if d.gravity != [0.0, 0.0] && levels.gravity != 0.0 {
+            // V_q = g · m_q: the outboard mass times a changed g.
+            for (o, segment) in self.outboard.iter().zip(&base.segments) {
+                let mass = segment.mass.unwrap_or(0.0);
+                total += levels.gravity * mass * (o[0] * d.gravity[0] + o[1] * d.gravity[1]);
+            }
+        }
+        for &(s, ref sd) in &d.segments {
+            let couple =
+                [levels.magnetic_field * sd.couple[0], levels.magnetic_field * sd.couple[1]];
+            total += self.bending[s] * sd.stiffness
+                + self.eigen_curvature[s] * sd.eigen_curvature(at)
+                + self.field[s][0] * couple[0]
+                + self.field[s][1] * couple[1]
+                + self.length[s] * sd.length;
             if levels.gravity != 0.0 {
-                // V_q = g · m_q: the outboard mass responds to ρA and to stretched segments.
-                let mass = base.mass[s].unwrap_or(0.0);
+                // The outboard mass responds to ρA and to stretched segments.
+                let segment = &base.segments[s];
+                let mass = segment.mass.unwrap_or(0.0);
                 let stretch =
-                    if base.length[s] > 0.0 { mass * d.length[s] / base.length[s] } else { 0.0 };
-                let g = base.gravity;
+                    if segment.length > 0.0 { mass * sd.length / segment.length } else { 0.0 };
                 let o = self.outboard[s];
-                total += levels.gravity
-                    * (o[0] * (d.gravity[0] * mass + g[0] * (d.mass[s] + stretch))
-                        + o[1] * (d.gravity[1] * mass + g[1] * (d.mass[s] + stretch)));
+                total += levels.gravity * (o[0] * g[0] + o[1] * g[1]) * (sd.mass + stretch);
             }
         }
         total
-    }
-}
-
-/// Derivatives of the model inputs in one parameter, as a state sees them (its electric level
-/// picks the eigen-curvature; the magnetic couple field Q at full strength).
-pub(super) struct StateDerivative {
-    pub stiffness: Vec<f64>,
-    pub eigen_curvature: Vec<f64>,
-    pub couple: Vec<[f64; 2]>,
-    pub mass: Vec<f64>,
-    pub length: Vec<f64>,
-    pub tip_force: [f64; 2],
-    pub tip_moment: f64,
-    pub gravity: [f64; 2],
-}
-
-impl StateDerivative {
-    /// Central differences of the inputs at p ± step; `eigen` picks the state's eigen-curvatures.
-    pub fn new(
-        plus: &ModelInputs,
-        minus: &ModelInputs,
-        step: f64,
-        eigen: fn(&ModelInputs) -> &[f64],
-    ) -> Self {
-        let d = |a: f64, b: f64| (a - b) / (2.0 * step);
-        let each = |a: &[f64], b: &[f64]| -> Vec<f64> {
-            a.iter().zip(b).map(|(a, b)| d(*a, *b)).collect()
-        };
-        let couple = plus
-            .couple
-            .iter()
-            .zip(&minus.couple)
-            .map(|(qp, qm)| [d(qp[0], qm[0]), d(qp[1], qm[1])])
-            .collect();
-        let mass = plus
-            .mass
-            .iter()
-            .zip(&minus.mass)
-            .map(|(a, b)| d(a.unwrap_or(0.0), b.unwrap_or(0.0)))
-            .collect();
-        Self {
-            stiffness: each(&plus.stiffness, &minus.stiffness),
-            eigen_curvature: each(eigen(plus), eigen(minus)),
-            couple,
-            mass,
-            length: each(&plus.length, &minus.length),
-            tip_force: [
-                d(plus.tip_force[0], minus.tip_force[0]),
-                d(plus.tip_force[1], minus.tip_force[1]),
-            ],
-            tip_moment: d(plus.tip_moment, minus.tip_moment),
-            gravity: [d(plus.gravity[0], minus.gravity[0]), d(plus.gravity[1], minus.gravity[1])],
-        }
     }
 }

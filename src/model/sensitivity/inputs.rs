@@ -1,36 +1,111 @@
 //! The quantities through which a document's numbers reach the discrete problem and the cost:
 //! per segment its section (EI, eigen-curvature, magnetic moment, mass per length), length and
 //! cost, and the scene's loads. A parameter's derivative is the central difference of these
-//! (cheap: a perturbed parameter recomputes only the sections it touches), never of a solve.
+//! (cheap: only the segments a parameter touches are recomputed, and only they enter the
+//! contraction), never of a solve.
 
 use super::parameter::{CostField, Parameter};
 use crate::model::beam::{Beam, Segment};
 use crate::model::objectives::CostParameters;
 use crate::model::scene::{MagneticField, Scene};
 
+/// The model inputs at the document's values.
 #[derive(Debug, Clone)]
 pub(super) struct ModelInputs {
-    pub stiffness: Vec<f64>,
+    pub segments: Vec<SegmentInputs>,
+    pub gravity: [f64; 2],
+    settings: Settings,
+}
+
+/// What one segment contributes to the discrete problem and the cost.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct SegmentInputs {
+    pub stiffness: f64,
     /// K_s at the final state's electric field and at the preloaded state's.
-    pub eigen_final: Vec<f64>,
-    pub eigen_preload: Vec<f64>,
+    pub eigen_final: f64,
+    pub eigen_preload: f64,
     /// Body-frame magnetic moment per unit length and unit H (`Section::magnetic_moment`).
-    pub moment: Vec<[f64; 2]>,
-    /// The magnetic couple field Q of each segment at full field strength.
-    pub couple: Vec<[f64; 2]>,
-    pub mass: Vec<Option<f64>>,
-    pub length: Vec<f64>,
-    /// f_cost of each segment (zero without a cost objective).
-    pub cost: Vec<f64>,
-    pub width: f64,
-    pub field: MagneticField,
-    pub electric_field: f64,
+    pub moment: [f64; 2],
+    /// The magnetic couple field Q at full field strength.
+    pub couple: [f64; 2],
+    /// ρA; `None` when some layer has no density.
+    pub mass: Option<f64>,
+    pub length: f64,
+    /// f_cost of the segment (zero without a cost objective).
+    pub cost: f64,
+}
+
+/// The numbers shared by every segment's inputs.
+#[derive(Debug, Clone, Copy)]
+struct Settings {
+    width: f64,
+    field: MagneticField,
+    electric_field: f64,
+    /// Levels of the electric field at the final and the preloaded state.
+    electric_levels: [f64; 2],
+    cost_parameters: Option<CostParameters>,
+}
+
+/// The derivative of the model inputs in one parameter: the segments it touches, with the
+/// derivatives of their quantities, and the derivatives of the scene's loads.
+#[derive(Debug, Clone, Default)]
+pub(super) struct InputDerivative {
+    pub segments: Vec<(usize, SegmentDerivative)>,
     pub tip_force: [f64; 2],
     pub tip_moment: f64,
     pub gravity: [f64; 2],
-    pub cost_parameters: Option<CostParameters>,
-    /// Levels of the electric field at the final and the preloaded state.
-    electric_levels: [f64; 2],
+    /// Whether the parameter is the magnetic field (strength or angle) or the electric field:
+    /// those move only if some stage ramps them.
+    pub magnetic_field_moves: bool,
+    pub electric_field_moves: bool,
+}
+
+/// Derivatives of one segment's [`SegmentInputs`] (a missing density counts as zero mass).
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct SegmentDerivative {
+    pub stiffness: f64,
+    pub eigen_final: f64,
+    pub eigen_preload: f64,
+    pub couple: [f64; 2],
+    pub mass: f64,
+    pub length: f64,
+    pub cost: f64,
+}
+
+/// Which state's eigen-curvature a contraction uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum At {
+    Final,
+    Preload,
+}
+
+impl SegmentDerivative {
+    pub fn eigen_curvature(&self, at: At) -> f64 {
+        match at {
+            At::Final => self.eigen_final,
+            At::Preload => self.eigen_preload,
+        }
+    }
+}
+
+impl InputDerivative {
+    /// d f_cost / dp.
+    pub fn cost(&self) -> f64 {
+        self.segments.iter().map(|(_, d)| d.cost).sum()
+    }
+
+    /// Σ over the touched segments of `d.length · per_segment[s]`: the move of a point whose
+    /// partial derivatives in the segment lengths are `per_segment`.
+    pub fn along_lengths(&self, per_segment: &[[f64; 2]]) -> [f64; 2] {
+        self.segments.iter().fold([0.0, 0.0], |acc, (s, d)| {
+            [acc[0] + d.length * per_segment[*s][0], acc[1] + d.length * per_segment[*s][1]]
+        })
+    }
+
+    /// Σ over the touched segments of `d.length · per_segment[s]`, for a scalar.
+    pub fn length_dot(&self, per_segment: &[f64]) -> f64 {
+        self.segments.iter().map(|(s, d)| d.length * per_segment[*s]).sum()
+    }
 }
 
 impl ModelInputs {
@@ -40,43 +115,170 @@ impl ModelInputs {
         cost_parameters: Option<CostParameters>,
         electric_levels: [f64; 2],
     ) -> Self {
-        let n = beam.segments.len();
-        let mut inputs = Self {
-            stiffness: vec![0.0; n],
-            eigen_final: vec![0.0; n],
-            eigen_preload: vec![0.0; n],
-            moment: vec![[0.0; 2]; n],
-            couple: vec![[0.0; 2]; n],
-            mass: vec![None; n],
-            length: beam.segments.iter().map(|s| s.length).collect(),
-            cost: vec![0.0; n],
+        let settings = Settings {
             width: beam.width,
             field: scene.magnetic_field,
             electric_field: scene.electric_field,
-            tip_force: scene.tip_force,
-            tip_moment: scene.tip_moment,
-            gravity: scene.gravity,
-            cost_parameters,
             electric_levels,
+            cost_parameters,
         };
-        for (s, segment) in beam.segments.iter().enumerate() {
-            inputs.set_segment(s, segment);
-        }
-        inputs
+        let segments = beam.segments.iter().map(|s| settings.segment(s, s.length)).collect();
+        Self { segments, gravity: scene.gravity, settings }
     }
 
-    /// Recomputes segment `s` from `segment` (its length taken from `self.length`).
-    fn set_segment(&mut self, s: usize, segment: &Segment) {
+    /// The central-difference derivative of the inputs in `parameter` at `value` (document
+    /// units), with `step`.
+    pub fn derivative(
+        &self,
+        beam: &Beam,
+        parameter: &Parameter,
+        value: f64,
+        step: f64,
+    ) -> InputDerivative {
+        let central = |a: f64, b: f64| (a - b) / (2.0 * step);
+        let unit = central(value + step, value - step);
+        let mut out = InputDerivative {
+            magnetic_field_moves: matches!(
+                parameter,
+                Parameter::MagneticFieldStrength | Parameter::MagneticFieldAngle
+            ),
+            electric_field_moves: matches!(parameter, Parameter::ElectricField),
+            ..InputDerivative::default()
+        };
+        match parameter {
+            Parameter::TipForce { component } => out.tip_force[*component] = unit,
+            Parameter::TipMoment => out.tip_moment = unit,
+            Parameter::Gravity { component } => out.gravity[*component] = unit,
+            _ => {
+                for s in self.touched_segments(beam, parameter) {
+                    let plus = self.perturbed(beam, s, parameter, value + step);
+                    let minus = self.perturbed(beam, s, parameter, value - step);
+                    let mass = |i: &SegmentInputs| i.mass.unwrap_or(0.0);
+                    let derivative = SegmentDerivative {
+                        stiffness: central(plus.stiffness, minus.stiffness),
+                        eigen_final: central(plus.eigen_final, minus.eigen_final),
+                        eigen_preload: central(plus.eigen_preload, minus.eigen_preload),
+                        couple: [
+                            central(plus.couple[0], minus.couple[0]),
+                            central(plus.couple[1], minus.couple[1]),
+                        ],
+                        mass: central(mass(&plus), mass(&minus)),
+                        length: central(plus.length, minus.length),
+                        cost: central(plus.cost, minus.cost),
+                    };
+                    out.segments.push((s, derivative));
+                }
+            }
+        }
+        out
+    }
+
+    /// The segments whose inputs `parameter` can change.
+    fn touched_segments(&self, beam: &Beam, parameter: &Parameter) -> Vec<usize> {
+        match parameter {
+            Parameter::SegmentLength { segment }
+            | Parameter::LayerThickness { segment, .. }
+            | Parameter::Remanence { segment, .. }
+            | Parameter::MagnetizationAngle { segment, .. } => vec![*segment],
+            Parameter::YoungsModulus { material } | Parameter::Density { material } => {
+                (0..beam.segments.len())
+                    .filter(|&s| beam.segments[s].layers.iter().any(|l| &l.material == material))
+                    .collect()
+            }
+            Parameter::Width
+            | Parameter::ElectricField
+            | Parameter::MagneticFieldStrength
+            | Parameter::MagneticFieldAngle
+            | Parameter::CostConstant { .. } => (0..beam.segments.len()).collect(),
+            Parameter::TipForce { .. } | Parameter::TipMoment | Parameter::Gravity { .. } => {
+                Vec::new()
+            }
+        }
+    }
+
+    /// Segment `s`'s inputs with `parameter` set to `value`.
+    fn perturbed(&self, beam: &Beam, s: usize, parameter: &Parameter, value: f64) -> SegmentInputs {
+        let base = self.segments[s];
+        let mut settings = self.settings;
+        let mut segment = beam.segments[s].clone();
+        match parameter {
+            // The section does not depend on these: only the length, the couple or the cost do.
+            Parameter::SegmentLength { .. } => {
+                return SegmentInputs {
+                    length: value,
+                    cost: settings.segment_cost(&segment, value),
+                    ..base
+                };
+            }
+            Parameter::MagneticFieldStrength | Parameter::MagneticFieldAngle => {
+                if matches!(parameter, Parameter::MagneticFieldStrength) {
+                    settings.field.strength = value;
+                } else {
+                    settings.field.angle = value.to_radians();
+                }
+                return SegmentInputs {
+                    couple: magnetic_couple(settings.field, base.moment),
+                    ..base
+                };
+            }
+            Parameter::CostConstant { field } => {
+                if let Some(c) = settings.cost_parameters.as_mut() {
+                    match field {
+                        CostField::PricePerKg => c.price_per_kg = value,
+                        CostField::ParticleDensity => c.particle_density = value,
+                        CostField::RemanenceFull => c.remanence_full = value,
+                    }
+                }
+                return SegmentInputs {
+                    cost: settings.segment_cost(&segment, base.length),
+                    ..base
+                };
+            }
+            Parameter::LayerThickness { layer, .. } => segment.layers[*layer].thickness = value,
+            Parameter::Remanence { layer, .. } => {
+                if let Some(m) = segment.layers[*layer].magnetization.as_mut() {
+                    m.remanence = value;
+                }
+            }
+            Parameter::MagnetizationAngle { layer, .. } => {
+                if let Some(m) = segment.layers[*layer].magnetization.as_mut() {
+                    m.angle = value.to_radians();
+                }
+            }
+            Parameter::YoungsModulus { material } | Parameter::Density { material } => {
+                let modulus = matches!(parameter, Parameter::YoungsModulus { .. });
+                for l in segment.layers.iter_mut().filter(|l| &l.material == material) {
+                    if modulus {
+                        l.youngs_modulus = value;
+                    } else {
+                        l.density = Some(value);
+                    }
+                }
+            }
+            Parameter::Width => settings.width = value,
+            Parameter::ElectricField => settings.electric_field = value,
+            Parameter::TipForce { .. } | Parameter::TipMoment | Parameter::Gravity { .. } => {
+                return base
+            }
+        }
+        settings.segment(&segment, base.length)
+    }
+}
+
+impl Settings {
+    /// The inputs of `segment` with length `length`.
+    fn segment(&self, segment: &Segment, length: f64) -> SegmentInputs {
         let section = segment.section(self.width);
-        self.stiffness[s] = section.bending_stiffness;
-        self.eigen_final[s] =
-            section.eigen_curvature(self.electric_levels[0] * self.electric_field);
-        self.eigen_preload[s] =
-            section.eigen_curvature(self.electric_levels[1] * self.electric_field);
-        self.moment[s] = section.magnetic_moment;
-        self.couple[s] = magnetic_couple(self.field, section.magnetic_moment);
-        self.mass[s] = section.mass_per_length;
-        self.cost[s] = self.segment_cost(segment, self.length[s]);
+        SegmentInputs {
+            stiffness: section.bending_stiffness,
+            eigen_final: section.eigen_curvature(self.electric_levels[0] * self.electric_field),
+            eigen_preload: section.eigen_curvature(self.electric_levels[1] * self.electric_field),
+            moment: section.magnetic_moment,
+            couple: magnetic_couple(self.field, section.magnetic_moment),
+            mass: section.mass_per_length,
+            length,
+            cost: self.segment_cost(segment, length),
+        }
     }
 
     /// f_cost of one segment of length `length` (`objectives::cost`, segment by segment).
@@ -97,100 +299,11 @@ impl ModelInputs {
             })
             .sum()
     }
-
-    /// These inputs with `parameter` set to `value` (document units) in `beam` and `scene`.
-    pub fn with(&self, beam: &Beam, parameter: &Parameter, value: f64) -> Self {
-        let mut out = self.clone();
-        let resegment = |out: &mut Self, s: usize, change: &dyn Fn(&mut Segment)| {
-            let mut segment = beam.segments[s].clone();
-            change(&mut segment);
-            out.set_segment(s, &segment);
-        };
-        match parameter {
-            Parameter::SegmentLength { segment } => {
-                out.length[*segment] = value;
-                out.cost[*segment] = out.segment_cost(&beam.segments[*segment], value);
-            }
-            Parameter::LayerThickness { segment, layer } => {
-                resegment(&mut out, *segment, &|s| s.layers[*layer].thickness = value)
-            }
-            Parameter::Remanence { segment, layer } => resegment(&mut out, *segment, &|s| {
-                if let Some(m) = s.layers[*layer].magnetization.as_mut() {
-                    m.remanence = value;
-                }
-            }),
-            Parameter::MagnetizationAngle { segment, layer } => {
-                resegment(&mut out, *segment, &|s| {
-                    if let Some(m) = s.layers[*layer].magnetization.as_mut() {
-                        m.angle = value.to_radians();
-                    }
-                })
-            }
-            Parameter::YoungsModulus { material } | Parameter::Density { material } => {
-                let modulus = matches!(parameter, Parameter::YoungsModulus { .. });
-                for (s, segment) in beam.segments.iter().enumerate() {
-                    if segment.layers.iter().any(|l| &l.material == material) {
-                        resegment(&mut out, s, &|seg| {
-                            for l in seg.layers.iter_mut().filter(|l| &l.material == material) {
-                                if modulus {
-                                    l.youngs_modulus = value;
-                                } else {
-                                    l.density = Some(value);
-                                }
-                            }
-                        });
-                    }
-                }
-            }
-            Parameter::Width => {
-                out.width = value;
-                for (s, segment) in beam.segments.iter().enumerate() {
-                    out.set_segment(s, segment);
-                }
-            }
-            Parameter::ElectricField => {
-                out.electric_field = value;
-                for (s, segment) in beam.segments.iter().enumerate() {
-                    out.set_segment(s, segment);
-                }
-            }
-            Parameter::MagneticFieldStrength | Parameter::MagneticFieldAngle => {
-                if matches!(parameter, Parameter::MagneticFieldStrength) {
-                    out.field.strength = value;
-                } else {
-                    out.field.angle = value.to_radians();
-                }
-                let (sin_h, cos_h) = out.field.angle.sin_cos();
-                for (q, m) in out.couple.iter_mut().zip(&out.moment) {
-                    *q = couple_of(out.field.strength, sin_h, cos_h, *m);
-                }
-            }
-            Parameter::TipForce { component } => out.tip_force[*component] = value,
-            Parameter::TipMoment => out.tip_moment = value,
-            Parameter::Gravity { component } => out.gravity[*component] = value,
-            Parameter::CostConstant { field } => {
-                if let Some(c) = out.cost_parameters.as_mut() {
-                    match field {
-                        CostField::PricePerKg => c.price_per_kg = value,
-                        CostField::ParticleDensity => c.particle_density = value,
-                        CostField::RemanenceFull => c.remanence_full = value,
-                    }
-                }
-                for (s, segment) in beam.segments.iter().enumerate() {
-                    out.cost[s] = out.segment_cost(segment, out.length[s]);
-                }
-            }
-        }
-        out
-    }
 }
 
 /// The magnetic couple's field Q = H e^{iφ_H} conj(μ) of a segment (effects/magnetic.rs).
-pub(super) fn magnetic_couple(field: MagneticField, moment: [f64; 2]) -> [f64; 2] {
+pub(super) fn magnetic_couple(field: MagneticField, [mx, mz]: [f64; 2]) -> [f64; 2] {
     let (sin_h, cos_h) = field.angle.sin_cos();
-    couple_of(field.strength, sin_h, cos_h, moment)
-}
-
-fn couple_of(h: f64, sin_h: f64, cos_h: f64, [mx, mz]: [f64; 2]) -> [f64; 2] {
+    let h = field.strength;
     [h * (cos_h * mx + sin_h * mz), h * (sin_h * mx - cos_h * mz)]
 }

@@ -28,10 +28,10 @@ pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVEN
 pub(crate) use parameter::classify as parameter_of_pointer;
 pub use parameter::{requests, CostField, Parameter, Request};
 
-use channels::{channels, Channels, StateDerivative};
+use channels::{channels, Channels};
 use explicit::{weighted_position_partials, SegmentGeometry};
 use gradients::{sample_positions, tip_gradients};
-use inputs::ModelInputs;
+use inputs::{At, InputDerivative, ModelInputs};
 use state::{levels_after, State};
 
 use crate::model::document::Simulation;
@@ -172,22 +172,11 @@ pub fn sensitivities(
     let closed_form = solution.diagnostics.closed_form;
     let mut derivatives = BTreeMap::new();
     for request in requests {
-        let plus = base.with(beam, &request.parameter, request.value + request.step);
-        let minus = base.with(beam, &request.parameter, request.value - request.step);
-        check_admissible(request, &base, &plus, &minus, &final_state, closed_form)?;
-        let step = request.step;
-        let d = |a: f64, b: f64| (a - b) / (2.0 * step);
-        let at_final = StateDerivative::new(&plus, &minus, step, |i| &i.eigen_final);
-        let along = |partials: &[[f64; 2]]| {
-            at_final
-                .length
-                .iter()
-                .zip(partials)
-                .fold([0.0, 0.0], |acc, (l, p)| [acc[0] + l * p[0], acc[1] + l * p[1]])
-        };
+        let d = base.derivative(beam, &request.parameter, request.value, request.step);
+        check_admissible(request, &base, &d, &final_state, closed_form)?;
         // λᵀ ∂g/∂p at the final state.
-        let response = |c: &Channels| c.contract(final_levels, &base, &at_final);
-        let tip_move = along(&final_tip_partials);
+        let response = |c: &Channels| c.contract(final_levels, &base, &d, At::Final);
+        let tip_move = d.along_lengths(&final_tip_partials);
         let mut out = OutputDerivatives {
             tip_x: tip_move[0] - response(&tip_x),
             tip_z: tip_move[1] - response(&tip_z),
@@ -195,24 +184,20 @@ pub fn sensitivities(
             ..OutputDerivatives::default()
         };
         if let (Some(shape), Some(c)) = (&shape, &shape_channels) {
-            let explicit: f64 =
-                at_final.length.iter().zip(&shape.length_partials).map(|(l, p)| l * p).sum();
+            let explicit = d.length_dot(&shape.length_partials);
             out.shape = Some(explicit - response(c));
         }
         if cost_parameters.is_some() {
-            out.cost = Some(plus.cost.iter().zip(&minus.cost).map(|(a, b)| d(*a, *b)).sum());
+            out.cost = Some(d.cost());
         }
         if has_work {
-            let pre_move = along(&preload_tip_partials);
-            let explicit = at_final.tip_force[0] * (tip[0] - preload_tip[0])
-                + at_final.tip_force[1] * (tip[1] - preload_tip[1])
+            let pre_move = d.along_lengths(&preload_tip_partials);
+            let explicit = d.tip_force[0] * (tip[0] - preload_tip[0])
+                + d.tip_force[1] * (tip[1] - preload_tip[1])
                 + force[0] * (tip_move[0] - pre_move[0])
                 + force[1] * (tip_move[1] - pre_move[1]);
             let at_preload = match (&work_preload, preload_levels) {
-                (Some(c), Some(levels)) => {
-                    let d = StateDerivative::new(&plus, &minus, step, |i| &i.eigen_preload);
-                    c.contract(levels, &base, &d)
-                }
+                (Some(c), Some(levels)) => c.contract(levels, &base, &d, At::Preload),
                 _ => 0.0,
             };
             out.work = Some(explicit - response(&work_final) - at_preload);
@@ -227,16 +212,15 @@ pub fn sensitivities(
 fn check_admissible(
     request: &Request,
     base: &ModelInputs,
-    plus: &ModelInputs,
-    minus: &ModelInputs,
+    d: &InputDerivative,
     state: &State,
     closed_form: bool,
 ) -> Result<(), InputError> {
-    let moves = |a: &[f64; 2], b: &[f64; 2]| a != b;
-    let shape_dependent = moves(&plus.tip_force, &minus.tip_force)
-        || moves(&plus.gravity, &minus.gravity)
-        || plus.couple != minus.couple
-        || (base.gravity != [0.0, 0.0] && plus.mass != minus.mass);
+    let moves = |v: &[f64; 2]| *v != [0.0, 0.0];
+    let shape_dependent = moves(&d.tip_force)
+        || moves(&d.gravity)
+        || d.segments.iter().any(|(_, s)| moves(&s.couple))
+        || (moves(&base.gravity) && d.segments.iter().any(|(_, s)| s.mass != 0.0));
     if closed_form && shape_dependent {
         return Err(InputError::new(
             &request.field,
@@ -250,11 +234,11 @@ fn check_admissible(
     }
     let unramped = |input: Input, changes: bool| changes && state.levels[level_index(input)] == 0.0;
     let not_ramped = [
-        (Input::TipForce, moves(&plus.tip_force, &minus.tip_force)),
-        (Input::TipMoment, plus.tip_moment != minus.tip_moment),
-        (Input::Gravity, moves(&plus.gravity, &minus.gravity)),
-        (Input::MagneticField, plus.field != minus.field),
-        (Input::ElectricField, plus.electric_field != minus.electric_field),
+        (Input::TipForce, moves(&d.tip_force)),
+        (Input::TipMoment, d.tip_moment != 0.0),
+        (Input::Gravity, moves(&d.gravity)),
+        (Input::MagneticField, d.magnetic_field_moves),
+        (Input::ElectricField, d.electric_field_moves),
     ]
     .into_iter()
     .find(|&(input, changes)| unramped(input, changes));
@@ -269,8 +253,8 @@ fn check_admissible(
         ));
     }
     let gravity_on = state.levels[level_index(Input::Gravity)] != 0.0
-        && (base.gravity != [0.0, 0.0] || moves(&plus.gravity, &minus.gravity));
-    if gravity_on && base.mass.iter().zip(&base.length).any(|(m, &l)| m.is_none() && l > 0.0) {
+        && (moves(&base.gravity) || moves(&d.gravity));
+    if gravity_on && base.segments.iter().any(|s| s.mass.is_none() && s.length > 0.0) {
         return Err(InputError::new(
             &request.field,
             format!("{}: gravity needs the density of every layer", request.pointer),
