@@ -1,29 +1,31 @@
 //! The element basis at the assembly's Gauss points (the same rule as `Mesh::assemble`: degree + 1
-//! points on [0, 1]).
+//! points on [0, 1]), for `NP` = degree + 1 nodes, in fixed-size arrays so that the loops over
+//! nodes and points unroll.
 
 use crate::model::fem::{gauss_legendre, lagrange};
 
-pub(super) struct ElementBasis {
-    pub points: Vec<f64>,
-    pub weights: Vec<f64>,
+pub(super) struct ElementBasis<const NP: usize> {
+    pub points: [f64; NP],
+    pub weights: [f64; NP],
     /// values[q][k] = N_k(ξ_q)
-    pub values: Vec<Vec<f64>>,
+    pub values: [[f64; NP]; NP],
     /// slopes[q][k] = dN_k/dξ (ξ_q)
-    pub slopes: Vec<Vec<f64>>,
+    pub slopes: [[f64; NP]; NP],
 }
 
-impl ElementBasis {
-    pub fn new(degree: usize) -> Self {
-        let (points, weights) = gauss_legendre(degree + 1);
-        let mut values = Vec::with_capacity(points.len());
-        let mut slopes = Vec::with_capacity(points.len());
-        for &xi in &points {
-            let mut v = vec![0.0; degree + 1];
-            let mut d = vec![0.0; degree + 1];
-            lagrange(degree, xi, &mut v, &mut d);
-            values.push(v);
-            slopes.push(d);
+impl<const NP: usize> ElementBasis<NP> {
+    pub fn new() -> Self {
+        let (points, weights) = gauss_legendre(NP);
+        let mut values = [[0.0; NP]; NP];
+        let mut slopes = [[0.0; NP]; NP];
+        for (q, &xi) in points.iter().enumerate() {
+            lagrange(NP - 1, xi, &mut values[q], &mut slopes[q]);
         }
-        Self { points, weights, values, slopes }
+        Self {
+            points: points.try_into().expect("NP points"),
+            weights: weights.try_into().expect("NP weights"),
+            values,
+            slopes,
+        }
     }
 }

@@ -41,6 +41,22 @@ pub(super) fn channels(
     segment_lengths: &[f64],
     lambdas: &[&[f64]],
 ) -> Vec<Channels> {
+    match mesh.degree {
+        1 => channels_fixed::<2>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
+        2 => channels_fixed::<3>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
+        _ => channels_fixed::<4>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
+    }
+}
+
+/// [`channels`] for `NP` = degree + 1 nodes and as many Gauss points per element.
+fn channels_fixed<const NP: usize>(
+    mesh: &Mesh,
+    theta: &[f64],
+    stiffness: &[f64],
+    loads: &LoadState,
+    segment_lengths: &[f64],
+    lambdas: &[&[f64]],
+) -> Vec<Channels> {
     let segments = segment_lengths.len();
     let mut out: Vec<Channels> = lambdas
         .iter()
@@ -59,66 +75,67 @@ pub(super) fn channels(
         end += l;
         segment_end.push(end);
     }
-    let basis = ElementBasis::new(mesh.degree);
-    let p = mesh.degree;
-    let per = basis.points.len();
+    let basis = ElementBasis::<NP>::new();
+    let p = NP - 1;
     let has_field = !loads.field.is_empty();
     // Σ_q c_q (end of its segment − s_q): the part of the outboard sum inside the segment.
     let mut inner = vec![vec![[0.0; 2]; segments]; lambdas.len()];
-    // Per Gauss point of an element: θ', sin θ, cos θ, v_n and the segment length beyond it.
-    let mut at_points = [[0.0f64; 5]; 4];
     for (e, el) in mesh.elements.iter().enumerate() {
         let s = el.segment;
         let h = el.length;
         let ei = stiffness[e];
         let k_e = loads.eigen_curvature[e];
         let first = e * p;
-        for q in 0..per {
+        let nodal_theta: [f64; NP] = theta[first..first + NP].try_into().expect("NP nodes");
+        // Per Gauss point: θ', sin θ, cos θ, v_n and the segment length beyond it.
+        let mut slope = [0.0; NP];
+        let mut sin = [0.0; NP];
+        let mut cos = [0.0; NP];
+        let mut vn = [0.0; NP];
+        let mut beyond = [0.0; NP];
+        for q in 0..NP {
             let (nv, ns) = (&basis.values[q], &basis.slopes[q]);
             let mut angle = 0.0;
-            let mut slope = 0.0;
-            for k in 0..=p {
-                angle += nv[k] * theta[first + k];
-                slope += ns[k] * theta[first + k];
+            let mut rate = 0.0;
+            for k in 0..NP {
+                angle += nv[k] * nodal_theta[k];
+                rate += ns[k] * nodal_theta[k];
             }
-            let (sin, cos) = crate::model::trig::sin_cos(angle);
-            let vn = if has_field {
-                let v = loads.field[e * per + q];
-                -v[0] * sin + v[1] * cos
-            } else {
-                0.0
-            };
-            let beyond = segment_end[s] - (el.start + basis.points[q] * h);
-            at_points[q] = [slope / h, sin, cos, vn, beyond];
+            (sin[q], cos[q]) = crate::model::trig::sin_cos(angle);
+            slope[q] = rate / h;
+            if has_field {
+                let v = loads.field[e * NP + q];
+                vn[q] = -v[0] * sin[q] + v[1] * cos[q];
+            }
+            beyond[q] = segment_end[s] - (el.start + basis.points[q] * h);
         }
         for (i, lambda) in lambdas.iter().enumerate() {
             // λ on the element's nodes, zero at the clamp (not an unknown).
-            let mut nodal = [0.0; 4];
-            for (k, value) in nodal.iter_mut().enumerate().take(p + 1) {
+            let mut nodal = [0.0; NP];
+            for (k, value) in nodal.iter_mut().enumerate() {
                 let node = first + k;
                 *value = if node == 0 { 0.0 } else { lambda[node - 1] };
             }
             let (mut bending, mut eigen, mut length) = (0.0, 0.0, 0.0);
             let (mut field, mut within) = ([0.0; 2], [0.0; 2]);
-            for q in 0..per {
+            for q in 0..NP {
                 let (nv, ns) = (&basis.values[q], &basis.slopes[q]);
-                let [slope, sin, cos, vn, beyond] = at_points[q];
                 let mut lam = 0.0;
                 let mut lam_slope = 0.0;
-                for k in 0..=p {
+                for k in 0..NP {
                     lam += nv[k] * nodal[k];
                     lam_slope += ns[k] * nodal[k];
                 }
                 lam_slope /= h;
                 let wh = basis.weights[q] * h;
-                bending += wh * (slope - k_e) * lam_slope;
+                bending += wh * (slope[q] - k_e) * lam_slope;
                 eigen -= ei * wh * lam_slope;
-                let cq = [wh * lam * sin, -wh * lam * cos];
+                let cq = [wh * lam * sin[q], -wh * lam * cos[q]];
                 field[0] += cq[0];
                 field[1] += cq[1];
-                within[0] += cq[0] * beyond;
-                within[1] += cq[1] * beyond;
-                length -= basis.weights[q] * (ei * slope * lam_slope + vn * lam);
+                within[0] += cq[0] * beyond[q];
+                within[1] += cq[1] * beyond[q];
+                length -= basis.weights[q] * (ei * slope[q] * lam_slope + vn[q] * lam);
             }
             let c = &mut out[i];
             c.bending[s] += bending;

@@ -82,15 +82,22 @@ pub(super) fn conditioning(
 /// vᵀ K v of the bending stiffness alone, `∫ EI (v')² ds`, element by element (the clamp's value
 /// is zero in a mode of the free nodes).
 fn bending_energy(state: &State, mode: &[f64]) -> f64 {
-    let mesh = state.mesh;
-    let basis = ElementBasis::new(mesh.degree);
-    let p = mesh.degree;
+    match state.mesh.degree {
+        1 => bending_energy_fixed::<2>(state, mode),
+        2 => bending_energy_fixed::<3>(state, mode),
+        _ => bending_energy_fixed::<4>(state, mode),
+    }
+}
+
+fn bending_energy_fixed<const NP: usize>(state: &State, mode: &[f64]) -> f64 {
+    let basis = ElementBasis::<NP>::new();
+    let p = NP - 1;
     let node = |n: usize| if n == 0 { 0.0 } else { mode[n - 1] };
     let mut total = 0.0;
-    for (e, el) in mesh.elements.iter().enumerate() {
+    for (e, el) in state.mesh.elements.iter().enumerate() {
         for (q, w) in basis.weights.iter().enumerate() {
             let slope: f64 =
-                (0..=p).map(|k| basis.slopes[q][k] * node(e * p + k)).sum::<f64>() / el.length;
+                (0..NP).map(|k| basis.slopes[q][k] * node(e * p + k)).sum::<f64>() / el.length;
             total += w * el.length * state.stiffness[e] * slope * slope;
         }
     }

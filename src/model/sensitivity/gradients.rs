@@ -12,11 +12,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::model::fem::{gauss_legendre, Mesh};
+#[cfg(target_arch = "x86_64")]
+use crate::model::trig::Avx2;
+use crate::model::trig::{sin_cos, Baseline, Lanes};
 
 /// Lagrange basis of the mesh's degree at arbitrary ξ without divisions, and the 5-point Gauss
-/// rule of the chords.
+/// rule of the chords (the solver's).
 struct ChordRule {
-    degree: usize,
     points: [f64; 5],
     weights: [f64; 5],
     inverse_denominators: [f64; 4],
@@ -32,30 +34,21 @@ impl ChordRule {
                 1.0 / (0..=degree).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>();
         }
         Self {
-            degree,
             points: points.try_into().expect("5 points"),
             weights: weights.try_into().expect("5 weights"),
             inverse_denominators,
         }
     }
 
-    /// N_k(ξ) for k = 0..=degree.
-    fn basis(&self, xi: f64, out: &mut [f64; 4]) {
-        match self.degree {
-            1 => self.basis_fixed::<2>(xi, out),
-            2 => self.basis_fixed::<3>(xi, out),
-            _ => self.basis_fixed::<4>(xi, out),
-        }
-    }
-
-    /// [`basis`](Self::basis) for `NP` = degree + 1 nodes (fixed-size loops unroll).
+    /// N_k(ξ) for k < `NP` = degree + 1 nodes (fixed-size loops unroll).
     #[inline]
-    fn basis_fixed<const NP: usize>(&self, xi: f64, out: &mut [f64; 4]) {
+    fn basis_fixed<const NP: usize>(&self, xi: f64) -> [f64; NP] {
         let p = (NP - 1) as f64;
         let mut differences = [0.0; NP];
         for (m, d) in differences.iter_mut().enumerate() {
             *d = xi - m as f64 / p;
         }
+        let mut out = [0.0; NP];
         for k in 0..NP {
             let mut product = self.inverse_denominators[k];
             for (m, d) in differences.iter().enumerate() {
@@ -65,52 +58,105 @@ impl ChordRule {
             }
             out[k] = product;
         }
+        out
     }
 }
 
 /// The chord of [a, b] inside element `e` and, per node k of the element, the two components of
 /// its derivative in θ_k (`moments[k] = ∂chord/∂θ_k`).
 struct Piece {
+    element: usize,
     first_node: usize,
     chord: [f64; 2],
+    /// The unit tangent (cos θ, sin θ) at the piece's end.
+    end_tangent: [f64; 2],
     moments: [[f64; 2]; 4],
 }
 
-fn piece(mesh: &Mesh, rule: &ChordRule, theta: &[f64], e: usize, a: f64, b: f64) -> Piece {
+fn piece(
+    lanes: impl Lanes,
+    mesh: &Mesh,
+    rule: &ChordRule,
+    theta: &[f64],
+    e: usize,
+    a: f64,
+    b: f64,
+) -> Piece {
     let el = mesh.elements[e];
     let p = mesh.degree;
     let first_node = e * p;
-    let mut out = Piece { first_node, chord: [0.0; 2], moments: [[0.0; 2]; 4] };
-    if b <= a {
-        return out;
-    }
     let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
+    let mut out = Piece {
+        element: e,
+        first_node,
+        chord: [0.0; 2],
+        end_tangent: [0.0; 2],
+        moments: [[0.0; 2]; 4],
+    };
     if p == 1 {
         let (xa, xb) = (xi(a), xi(b));
         let ta = theta[first_node] * (1.0 - xa) + theta[first_node + 1] * xa;
         let tb = theta[first_node] * (1.0 - xb) + theta[first_node + 1] * xb;
-        out.chord = crate::model::fem::arc_chord(ta, tb, b - a);
-        let (da, db) = arc_chord_partials(ta, tb, b - a);
-        for c in 0..2 {
-            out.moments[0][c] = da[c] * (1.0 - xa) + db[c] * (1.0 - xb);
-            out.moments[1][c] = da[c] * xa + db[c] * xb;
+        let (sin, cos) = sin_cos(tb);
+        out.end_tangent = [cos, sin];
+        if b > a {
+            out.chord = crate::model::fem::arc_chord(ta, tb, b - a);
+            let (da, db) = arc_chord_partials(ta, tb, b - a);
+            for c in 0..2 {
+                out.moments[0][c] = da[c] * (1.0 - xa) + db[c] * (1.0 - xb);
+                out.moments[1][c] = da[c] * xa + db[c] * xb;
+            }
         }
         return out;
     }
-    let mut values = [0.0; 4];
-    for (x, w) in rule.points.iter().zip(&rule.weights) {
-        rule.basis(xi(a + x * (b - a)), &mut values);
-        let angle: f64 = (0..=p).map(|k| values[k] * theta[first_node + k]).sum();
-        let (sin, cos) = crate::model::trig::sin_cos(angle);
-        let weight = w * (b - a);
-        out.chord[0] += weight * cos;
-        out.chord[1] += weight * sin;
-        for k in 0..=p {
-            out.moments[k][0] -= weight * sin * values[k];
-            out.moments[k][1] += weight * cos * values[k];
-        }
+    let nodal = &theta[first_node..=first_node + p];
+    let length = (b - a).max(0.0);
+    match p {
+        2 => gauss_piece::<3>(lanes, rule, nodal, [xi(a), xi(b)], length, &mut out),
+        _ => gauss_piece::<4>(lanes, rule, nodal, [xi(a), xi(b)], length, &mut out),
     }
     out
+}
+
+/// The Gauss part of [`piece`] for `NP` = degree + 1 nodes (fixed-size loops unroll): the piece
+/// is [xa, xb] in the element's coordinate, `length` long. Six lanes: the five Gauss points and
+/// the end, for its tangent.
+#[inline]
+fn gauss_piece<const NP: usize>(
+    lanes: impl Lanes,
+    rule: &ChordRule,
+    nodal: &[f64],
+    [xa, xb]: [f64; 2],
+    length: f64,
+    out: &mut Piece,
+) {
+    let nodal: [f64; NP] = nodal.try_into().expect("one angle per node");
+    let mut values = [[0.0; NP]; 6];
+    let mut angles = [0.0; 6];
+    for q in 0..6 {
+        let xi = if q < 5 { xa + rule.points[q] * (xb - xa) } else { xb };
+        values[q] = rule.basis_fixed::<NP>(xi);
+        for k in 0..NP {
+            angles[q] += values[q][k] * nodal[k];
+        }
+    }
+    let (sin, cos) = lanes.sin_cos(angles);
+    // Accumulated in registers, stored once.
+    let mut chord = [0.0; 2];
+    let mut moments = [[0.0; 2]; NP];
+    for q in 0..5 {
+        let weight = rule.weights[q] * length;
+        let (along_sin, along_cos) = (weight * sin[q], weight * cos[q]);
+        chord[0] += along_cos;
+        chord[1] += along_sin;
+        for k in 0..NP {
+            moments[k][0] -= along_sin * values[q][k];
+            moments[k][1] += along_cos * values[q][k];
+        }
+    }
+    out.chord = chord;
+    out.moments[..NP].copy_from_slice(&moments);
+    out.end_tangent = [cos[5], sin[5]];
 }
 
 /// The tip and its gradients: r_tip, ∂x_tip/∂θ and ∂z_tip/∂θ over every node, and the chord of
@@ -123,6 +169,14 @@ pub(super) struct TipGradients {
 }
 
 pub(super) fn tip_gradients(mesh: &Mesh, theta: &[f64]) -> TipGradients {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx2) = Avx2::detect() {
+        return tip_gradients_with(avx2, mesh, theta);
+    }
+    tip_gradients_with(Baseline, mesh, theta)
+}
+
+fn tip_gradients_with(lanes: impl Lanes, mesh: &Mesh, theta: &[f64]) -> TipGradients {
     let rule = ChordRule::new(mesh.degree);
     let mut out = TipGradients {
         tip: [0.0; 2],
@@ -131,7 +185,7 @@ pub(super) fn tip_gradients(mesh: &Mesh, theta: &[f64]) -> TipGradients {
         element_chords: Vec::with_capacity(mesh.elements.len()),
     };
     for (e, el) in mesh.elements.iter().enumerate() {
-        let piece = piece(mesh, &rule, theta, e, el.start, el.start + el.length);
+        let piece = piece(lanes, mesh, &rule, theta, e, el.start, el.start + el.length);
         out.tip[0] += piece.chord[0];
         out.tip[1] += piece.chord[1];
         out.element_chords.push(piece.chord);
@@ -154,6 +208,19 @@ pub(super) struct SampledPositions {
 }
 
 pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> SampledPositions {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx2) = Avx2::detect() {
+        return sample_positions_with(avx2, mesh, theta, samples);
+    }
+    sample_positions_with(Baseline, mesh, theta, samples)
+}
+
+fn sample_positions_with(
+    lanes: impl Lanes,
+    mesh: &Mesh,
+    theta: &[f64],
+    samples: &[f64],
+) -> SampledPositions {
     let rule = ChordRule::new(mesh.degree);
     let mut out = SampledPositions {
         positions: Vec::with_capacity(samples.len()),
@@ -162,8 +229,6 @@ pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> S
     };
     let mut origin = [0.0, 0.0];
     let mut j = 0;
-    let mut values = [0.0; 4];
-    let p = mesh.degree;
     for (e, el) in mesh.elements.iter().enumerate() {
         let end = el.start + el.length;
         let last = e + 1 == mesh.elements.len();
@@ -171,20 +236,18 @@ pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> S
         // Samples inside this element (every remaining one in the last element).
         while j < samples.len() && (samples[j].clamp(0.0, mesh.length) <= end || last) {
             let s = samples[j].clamp(0.0, mesh.length).max(a);
-            let cut = piece(mesh, &rule, theta, e, a, s);
+            let cut = piece(lanes, mesh, &rule, theta, e, a, s);
             origin[0] += cut.chord[0];
             origin[1] += cut.chord[1];
-            out.pieces.push((j, cut));
             out.positions.push(origin);
-            rule.basis(((s - el.start) / el.length).clamp(0.0, 1.0), &mut values);
-            let angle: f64 = (0..=p).map(|k| values[k] * theta[e * p + k]).sum();
-            let (sin, cos) = crate::model::trig::sin_cos(angle);
-            out.tangents.push([cos, sin]);
+            out.tangents.push(cut.end_tangent);
+            out.pieces.push((j, cut));
             a = s;
             j += 1;
         }
-        if j < samples.len() && a < end {
-            let rest = piece(mesh, &rule, theta, e, a, end);
+        // The rest of the element (beyond the last sample too: the pieces tile the beam).
+        if a < end {
+            let rest = piece(lanes, mesh, &rule, theta, e, a, end);
             origin[0] += rest.chord[0];
             origin[1] += rest.chord[1];
             out.pieces.push((j, rest));
@@ -194,6 +257,31 @@ pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> S
 }
 
 impl SampledPositions {
+    /// The tip and its gradients, from the pieces (which tile the beam): the same as
+    /// [`tip_gradients`] up to quadrature error, without integrating the elements again.
+    pub fn tip_gradients(&self, elements: usize, nodes: usize) -> TipGradients {
+        let mut out = TipGradients {
+            tip: [0.0; 2],
+            x: vec![0.0; nodes],
+            z: vec![0.0; nodes],
+            element_chords: vec![[0.0; 2]; elements],
+        };
+        for (_, piece) in &self.pieces {
+            out.tip[0] += piece.chord[0];
+            out.tip[1] += piece.chord[1];
+            let chord = &mut out.element_chords[piece.element];
+            chord[0] += piece.chord[0];
+            chord[1] += piece.chord[1];
+            for (k, m) in piece.moments.iter().enumerate() {
+                if piece.first_node + k < nodes {
+                    out.x[piece.first_node + k] += m[0];
+                    out.z[piece.first_node + k] += m[1];
+                }
+            }
+        }
+        out
+    }
+
     /// ∂/∂θ over every node of Σ_j weights_j · r(s_j).
     pub fn gradient(&self, weights: &[[f64; 2]], nodes: usize) -> Vec<f64> {
         // W of the pieces ending at or before sample j: the weights of samples j, j + 1, ...

@@ -30,7 +30,7 @@ pub use parameter::{requests, CostField, Parameter, Request};
 
 use channels::{channels, Channels};
 use explicit::{weighted_position_partials, SegmentGeometry};
-use gradients::{sample_positions, tip_gradients};
+use gradients::{sample_positions, tip_gradients, SampledPositions};
 use inputs::{At, InputDerivative, ModelInputs};
 use state::{levels_after, State};
 
@@ -108,8 +108,18 @@ pub fn sensitivities(
     let has_work = objectives.iter().any(|o| matches!(o, Objective::Work));
     let base = ModelInputs::new(beam, scene, cost_parameters, electric_levels);
 
+    // The shape error's samples at the final state; their pieces give the tip too.
+    let sampled = shape_objective.map(|(_, points)| {
+        // The samples of `objectives::shape_error`: s_i = i L / N.
+        let samples: Vec<f64> = (1..=points).map(|i| i as f64 * total / points as f64).collect();
+        let positions = sample_positions(mesh, theta, &samples);
+        (samples, positions)
+    });
     // Adjoints of the tip at the final state: one back-substitution each.
-    let final_tip = tip_gradients(mesh, theta);
+    let final_tip = match &sampled {
+        Some((_, positions)) => positions.tip_gradients(mesh.elements.len(), theta.len()),
+        None => tip_gradients(mesh, theta),
+    };
     let tip = final_tip.tip;
     let lambda_x = final_state.adjoint(&final_tip.x);
     let lambda_z = final_state.adjoint(&final_tip.z);
@@ -118,8 +128,8 @@ pub fn sensitivities(
     let lambda_angle = final_state.adjoint(&angle_gradient);
     let final_geometry = SegmentGeometry::new(mesh, &final_tip.element_chords, &lengths);
     let final_tip_partials = final_geometry.tip_partials(&lengths);
-    let shape = shape_objective.map(|(target, points)| {
-        ShapeAdjoint::new(&final_state, &final_geometry, &lengths, target, points, total)
+    let shape = shape_objective.zip(sampled.as_ref()).map(|((target, _), (samples, sampled))| {
+        ShapeAdjoint::new(theta.len(), &final_geometry, &lengths, target, samples, sampled, total)
     });
     let lambda_shape = shape.as_ref().map(|s| final_state.adjoint(&s.gradient));
     let mut lambdas: Vec<&[f64]> = vec![&lambda_x, &lambda_z, &lambda_angle];
@@ -273,19 +283,16 @@ struct ShapeAdjoint {
 
 impl ShapeAdjoint {
     fn new(
-        state: &State,
+        nodes: usize,
         geometry: &SegmentGeometry,
         lengths: &[f64],
         target: &Target,
-        points: usize,
+        samples: &[f64],
+        sampled: &SampledPositions,
         total: f64,
     ) -> Self {
-        let (mesh, theta) = (state.mesh, state.theta);
-        // The samples of `objectives::shape_error`: s_i = i L / N.
-        let samples: Vec<f64> = (1..=points).map(|i| i as f64 * total / points as f64).collect();
-        let sampled = sample_positions(mesh, theta, &samples);
         let positions = &sampled.positions;
-        let wanted = target.points_at(total, &samples);
+        let wanted = target.points_at(total, samples);
         let scale = 2.0 / (total * total);
         let weights: Vec<[f64; 2]> = positions
             .iter()
@@ -298,10 +305,10 @@ impl ShapeAdjoint {
             .map(|(r, t)| (r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2))
             .sum::<f64>()
             / (total * total);
-        let gradient = sampled.gradient(&weights, theta.len());
+        let gradient = sampled.gradient(&weights, nodes);
         let tangents = &sampled.tangents;
         let mut length_partials =
-            weighted_position_partials(geometry, lengths, &samples, positions, tangents, &weights);
+            weighted_position_partials(geometry, lengths, samples, positions, tangents, &weights);
         // A panel target scales with L (r_t(s_i) = L ρ(i/N)); a polyline target is resampled at
         // i·(its length)/N, independent of L. And f has 1/L².
         let target_scales = !matches!(target, Target::Points(_));
