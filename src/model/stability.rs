@@ -44,14 +44,30 @@ pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
 /// The unit vector after `iterations` steps of inverse iteration with `factor` (of A − σI): it
 /// converges to the eigenvector of the eigenvalue of A nearest σ, as (|λ₁ − σ| / |λ₂ − σ|)^k.
 pub fn inverse_iteration(factor: &Ldlt, n: usize, iterations: usize) -> Vec<f64> {
+    inverse_iteration_with_quotient(factor, n, iterations).0
+}
+
+/// [`inverse_iteration`] and the Rayleigh quotient vᵀAv of its result for A the factored
+/// matrix (unshifted), from the last step alone: with w = A⁻¹u and v = w/|w|,
+/// vᵀAv = wᵀAw / wᵀw = wᵀu / wᵀw, so no product with A is needed.
+pub fn inverse_iteration_with_quotient(
+    factor: &Ldlt,
+    n: usize,
+    iterations: usize,
+) -> (Vec<f64>, f64) {
     // A start with a component along every mode (a constant vector can be orthogonal to one).
     let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
+    let mut quotient = f64::NAN;
+    let mut previous = vec![0.0; n];
     for _ in 0..iterations {
+        previous.copy_from_slice(&v);
         factor.solve_in_place(&mut v);
-        let norm = v.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let squared = v.iter().map(|x| x * x).sum::<f64>();
+        quotient = v.iter().zip(&previous).map(|(w, u)| w * u).sum::<f64>() / squared;
+        let norm = squared.sqrt();
         v.iter_mut().for_each(|x| *x /= norm);
     }
-    v
+    (v, quotient)
 }
 
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.

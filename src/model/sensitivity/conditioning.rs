@@ -57,10 +57,8 @@ pub(super) fn conditioning(
     solution: &Solution,
 ) -> Conditioning {
     let stable = state.factor.negative_pivots() == 0;
-    let mode = softest_mode(&state.factor, state.hessian.size());
-    let mut hv = vec![0.0; mode.len()];
-    state.hessian.multiply(&mode, &mut hv);
-    let loaded: f64 = mode.iter().zip(&hv).map(|(a, b)| a * b).sum();
+    // vᵀHv comes with the mode (the factor is of H itself, unshifted).
+    let (mode, loaded) = softest_mode(&state.factor, state.hessian.size());
     let stiffness_ratio = loaded / bending_energy(state, &mode);
     let last_stage = last_loading_stage(beam, scene);
     let last_event = solution.events.last().map(|event| LastEvent {
@@ -117,9 +115,9 @@ fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
 }
 
 /// The unit eigenvector of the eigenvalue nearest zero (the lowest, for a positive definite
-/// matrix) by inverse iteration with the matrix's factor.
-fn softest_mode(factor: &Ldlt, n: usize) -> Vec<f64> {
-    stability::inverse_iteration(factor, n, INVERSE_ITERATIONS)
+/// matrix) by inverse iteration with the matrix's factor, and its Rayleigh quotient.
+fn softest_mode(factor: &Ldlt, n: usize) -> (Vec<f64>, f64) {
+    stability::inverse_iteration_with_quotient(factor, n, INVERSE_ITERATIONS)
 }
 
 #[cfg(test)]
@@ -139,11 +137,13 @@ mod tests {
             }
         }
         let factor = a.factor().expect("positive definite");
-        let v = softest_mode(&factor, n);
+        let (v, quotient) = softest_mode(&factor, n);
         let mut av = vec![0.0; n];
         a.multiply(&v, &mut av);
         let rayleigh: f64 = v.iter().zip(&av).map(|(x, y)| x * y).sum();
         let exact = 2.0 - 2.0 * (std::f64::consts::PI / (n as f64 + 1.0)).cos();
         assert!((rayleigh - exact).abs() < 1e-6 * exact, "{rayleigh} vs {exact}");
+        // The quotient from the last step is vᵀAv without the product.
+        assert!((quotient - rayleigh).abs() < 1e-12 * exact, "{quotient} vs {rayleigh}");
     }
 }

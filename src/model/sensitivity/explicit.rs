@@ -63,7 +63,12 @@ pub(super) fn weighted_position_partials(
 ) -> Vec<f64> {
     let total = *geometry.starts.last().unwrap_or(&0.0);
     let segments = lengths.len();
-    let mut out = vec![0.0; segments];
+    // Per segment i: Σ w_j and Σ w_j·τ_j over its samples, and their own term (k = i); the
+    // terms of the segments before a sample (k < i) are then suffix sums: O(samples + segments).
+    let mut weight_in = vec![[0.0; 2]; segments];
+    let mut along_in = vec![0.0; segments];
+    let mut own = vec![0.0; segments];
+    let mut moving_with_length = 0.0;
     let next_non_empty = |from: usize| (from..segments).find(|&k| lengths[k] > 0.0);
     let mut i = next_non_empty(0).unwrap_or(0);
     for j in 0..samples.len() {
@@ -79,22 +84,30 @@ pub(super) fn weighted_position_partials(
         let w = weights[j];
         let t = tangents[j];
         let w_dot_t = w[0] * t[0] + w[1] * t[1];
-        for k in 0..segments {
-            let l = lengths[k];
-            let mut value = w_dot_t * s / total;
-            if l > 0.0 {
-                if k < i {
-                    let c = geometry.chords[k];
-                    value += (w[0] * c[0] + w[1] * c[1]) / l - w_dot_t;
-                } else if k == i {
-                    let r0 = geometry.start_positions[k];
-                    let sigma = ((s - geometry.starts[k]) / l).clamp(0.0, 1.0);
-                    let r = positions[j];
-                    value += (w[0] * (r[0] - r0[0]) + w[1] * (r[1] - r0[1])) / l - sigma * w_dot_t;
-                }
-            }
-            out[k] += value;
+        moving_with_length += w_dot_t * s / total;
+        let l = lengths[i];
+        if l > 0.0 {
+            weight_in[i][0] += w[0];
+            weight_in[i][1] += w[1];
+            along_in[i] += w_dot_t;
+            let r0 = geometry.start_positions[i];
+            let sigma = ((s - geometry.starts[i]) / l).clamp(0.0, 1.0);
+            let r = positions[j];
+            own[i] += (w[0] * (r[0] - r0[0]) + w[1] * (r[1] - r0[1])) / l - sigma * w_dot_t;
         }
+    }
+    let mut out = vec![moving_with_length; segments];
+    let (mut weight_beyond, mut along_beyond) = ([0.0; 2], 0.0);
+    for k in (0..segments).rev() {
+        let l = lengths[k];
+        if l > 0.0 {
+            let c = geometry.chords[k];
+            out[k] +=
+                (weight_beyond[0] * c[0] + weight_beyond[1] * c[1]) / l - along_beyond + own[k];
+        }
+        weight_beyond[0] += weight_in[k][0];
+        weight_beyond[1] += weight_in[k][1];
+        along_beyond += along_in[k];
     }
     out
 }

@@ -200,13 +200,13 @@ impl ModelInputs {
     fn perturbed(&self, beam: &Beam, s: usize, parameter: &Parameter, value: f64) -> SegmentInputs {
         let base = self.segments[s];
         let mut settings = self.settings;
-        let mut segment = beam.segments[s].clone();
+        let original = &beam.segments[s];
         match parameter {
             // The section does not depend on these: only the length, the couple or the cost do.
             Parameter::SegmentLength { .. } => {
                 return SegmentInputs {
                     length: value,
-                    cost: settings.segment_cost(&segment, value),
+                    cost: settings.segment_cost(original, value),
                     ..base
                 };
             }
@@ -230,10 +230,26 @@ impl ModelInputs {
                     }
                 }
                 return SegmentInputs {
-                    cost: settings.segment_cost(&segment, base.length),
+                    cost: settings.segment_cost(original, base.length),
                     ..base
                 };
             }
+            Parameter::Width | Parameter::ElectricField => {
+                if matches!(parameter, Parameter::Width) {
+                    settings.width = value;
+                } else {
+                    settings.electric_field = value;
+                }
+                return settings.segment(original, base.length);
+            }
+            Parameter::TipForce { .. } | Parameter::TipMoment | Parameter::Gravity { .. } => {
+                return base
+            }
+            _ => {}
+        }
+        // The rest change a layer: the section is recomputed from a modified copy.
+        let mut segment = original.clone();
+        match parameter {
             Parameter::LayerThickness { layer, .. } => segment.layers[*layer].thickness = value,
             Parameter::Remanence { layer, .. } => {
                 if let Some(m) = segment.layers[*layer].magnetization.as_mut() {
@@ -255,11 +271,7 @@ impl ModelInputs {
                     }
                 }
             }
-            Parameter::Width => settings.width = value,
-            Parameter::ElectricField => settings.electric_field = value,
-            Parameter::TipForce { .. } | Parameter::TipMoment | Parameter::Gravity { .. } => {
-                return base
-            }
+            _ => {}
         }
         settings.segment(&segment, base.length)
     }

@@ -2,6 +2,8 @@
 //! was solved for, and its tangent stiffness H = ∇²Π, assembled and factorised once. Every adjoint
 //! solve is one back-substitution with that factor.
 
+use std::borrow::Cow;
+
 use crate::model::banded::{Ldlt, SymmetricBanded};
 use crate::model::beam::{Beam, Section};
 use crate::model::effects::{self, level_index, Context};
@@ -17,10 +19,10 @@ pub(super) struct State<'a> {
     pub theta: &'a [f64],
     pub levels: [f64; 5],
     /// EI per element.
-    pub stiffness: Vec<f64>,
-    pub loads: LoadState,
-    pub hessian: SymmetricBanded,
-    pub factor: Ldlt,
+    pub stiffness: Cow<'a, [f64]>,
+    pub loads: Cow<'a, LoadState>,
+    pub hessian: Cow<'a, SymmetricBanded>,
+    pub factor: Cow<'a, Ldlt>,
 }
 
 impl<'a> State<'a> {
@@ -32,17 +34,17 @@ impl<'a> State<'a> {
         mesh: &'a Mesh,
         theta: &'a [f64],
         levels: [f64; 5],
-        tangent: Option<&FinalTangent>,
+        tangent: Option<&'a FinalTangent>,
     ) -> Result<Self, SolveError> {
         if let Some(t) = tangent {
             return Ok(Self {
                 mesh,
                 theta,
                 levels,
-                stiffness: t.stiffness.clone(),
-                loads: t.loads.clone(),
-                hessian: t.hessian.clone(),
-                factor: t.factor.clone(),
+                stiffness: Cow::Borrowed(&t.stiffness),
+                loads: Cow::Borrowed(&t.loads),
+                hessian: Cow::Borrowed(&t.hessian),
+                factor: Cow::Borrowed(&t.factor),
             });
         }
         let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
@@ -65,7 +67,15 @@ impl<'a> State<'a> {
                     .into(),
             });
         }
-        Ok(Self { mesh, theta, levels, stiffness, loads, hessian: assembly.hessian, factor })
+        Ok(Self {
+            mesh,
+            theta,
+            levels,
+            stiffness: Cow::Owned(stiffness),
+            loads: Cow::Owned(loads),
+            hessian: Cow::Owned(assembly.hessian),
+            factor: Cow::Owned(factor),
+        })
     }
 
     /// λ = H⁻¹ ∂y/∂θ for an output gradient over every node (the clamp's entry is dropped).
