@@ -198,11 +198,26 @@ fn is_angle(parameter: &Parameter) -> bool {
 
 /// The parameter a pointer names, from its tokens (RFC 6901 escapes decoded).
 pub(crate) fn classify(pointer: &str) -> Option<Parameter> {
-    let tokens: Vec<Cow<str>> = tokens(pointer).collect();
-    let tokens: Vec<&str> = tokens.iter().map(|t| t.as_ref()).collect();
+    if pointer.contains('~') {
+        let owned: Vec<Cow<str>> = tokens(pointer).collect();
+        let borrowed: Vec<&str> = owned.iter().map(|t| t.as_ref()).collect();
+        return classify_tokens(&borrowed);
+    }
+    // No escapes: the tokens are slices of the pointer (no allocation; a differentiable
+    // number is at most seven tokens deep).
+    let mut tokens = [""; 8];
+    let mut count = 0;
+    for token in pointer.split('/').skip(1) {
+        *tokens.get_mut(count)? = token;
+        count += 1;
+    }
+    classify_tokens(&tokens[..count])
+}
+
+fn classify_tokens(tokens: &[&str]) -> Option<Parameter> {
     let index = |t: &str| t.parse::<usize>().ok();
     let component = |t: &str| index(t).filter(|&c| c < 2);
-    Some(match tokens.as_slice() {
+    Some(match tokens {
         ["beam", "width"] => Parameter::Width,
         ["beam", "segments", s, "length"] => Parameter::SegmentLength { segment: index(s)? },
         ["beam", "segments", s, "layers", l, "thickness"] => {
