@@ -21,6 +21,7 @@ use super::variables::{deserialize, VariableSet};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::document::PreparedSimulation;
+use crate::model::{self, SimulationResult};
 use crate::optim::{self, Evaluation, Variable};
 
 #[derive(Deserialize)]
@@ -233,6 +234,25 @@ impl DesignProblem {
                 (self.simulator)(document, cancel)
             },
         )
+    }
+
+    /// The simulation result of design `x` with the sensitivities of its outputs with respect to
+    /// every variable's number (`output.sensitivities` set to the variables' pointers): on the
+    /// typed document when the problem has one, through the JSON document otherwise.
+    pub fn simulate_with_sensitivities(&self, x: &[f64]) -> Result<SimulationResult, String> {
+        if let Some(prepared) = &self.prepared {
+            self.variables.check(x)?;
+            return prepared
+                .simulate_with_sensitivities(x, &Limits::default(), &CancelToken::default())
+                .map_err(|e| e.to_string());
+        }
+        let pointers: Vec<String> = self.variables.pointers.iter().flatten().cloned().collect();
+        let mut document = self.document(x)?;
+        if !document.get("output").is_some_and(Value::is_object) {
+            document["output"] = Value::Object(Map::new());
+        }
+        document["output"]["sensitivities"] = Value::from(pointers);
+        model::simulate_json(&document).map_err(|e| e.to_string())
     }
 
     /// Objective kinds in order (`shape`, `cost`, `work`).
@@ -502,5 +522,23 @@ mod tests {
         }
         let wrong_width = typed.simulate(&[0.1]).unwrap_err();
         assert_eq!(wrong_width, json_path.simulate(&[0.1]).unwrap_err());
+    }
+
+    #[test]
+    fn sensitivities_of_the_typed_document_are_those_of_the_json_one() {
+        let text = include_str!("../../examples/m-shape.json");
+        let doc: Value = serde_json::from_str(text).unwrap();
+        let typed = DesignProblem::from_json(&doc).unwrap();
+        let json_path = DesignProblem::with_simulator(&doc, simulate_with_model).unwrap();
+        let x = typed.variables.centre();
+        let from_typed = typed.simulate_with_sensitivities(&x).unwrap();
+        let from_json = json_path.simulate_with_sensitivities(&x).unwrap();
+        let derivatives = from_typed.sensitivities.as_ref().expect("sensitivities");
+        assert_eq!(derivatives.len(), 12, "every variable's pointer");
+        assert_eq!(from_typed.sensitivities, from_json.sensitivities);
+        assert_eq!(from_typed.sensitivity_conditioning, from_json.sensitivity_conditioning);
+        assert_eq!(from_typed.objectives, from_json.objectives);
+        let wrong_width = typed.simulate_with_sensitivities(&[0.1]).unwrap_err();
+        assert_eq!(wrong_width, json_path.simulate_with_sensitivities(&[0.1]).unwrap_err());
     }
 }

@@ -13,7 +13,7 @@ use serde_json::{Map, Value};
 use super::problem::DesignProblem;
 use super::run::ResultDocument;
 use crate::model::sensitivity::Conditioning;
-use crate::model::{self, SimulationResult};
+use crate::model::SimulationResult;
 use crate::optim::Variable;
 
 /// A front design's derivatives, by variable: `"M2"` for a real, `"lengths[3]"` for the fourth
@@ -45,12 +45,7 @@ pub fn design_sensitivities(
 ) -> Result<DesignSensitivities, String> {
     let pointers: Vec<String> = problem.variable_pointers().iter().flatten().cloned().collect();
     let labels = variable_labels(optim_variables(problem));
-    let mut doc = problem.document(x)?;
-    if !doc.get("output").is_some_and(Value::is_object) {
-        doc["output"] = Value::Object(Map::new());
-    }
-    doc["output"]["sensitivities"] = Value::from(pointers.clone());
-    let result: SimulationResult = model::simulate_json(&doc).map_err(|e| e.to_string())?;
+    let result: SimulationResult = problem.simulate_with_sensitivities(x)?;
     let by_pointer = result.sensitivities.unwrap_or_default();
     let mut derivatives = Map::new();
     for (label, pointer) in labels.into_iter().zip(&pointers) {
@@ -71,12 +66,7 @@ pub fn objectives_and_gradients(
     x: &[f64],
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
     let pointers: Vec<String> = problem.variable_pointers().iter().flatten().cloned().collect();
-    let mut doc = problem.document(x)?;
-    if !doc.get("output").is_some_and(Value::is_object) {
-        doc["output"] = Value::Object(Map::new());
-    }
-    doc["output"]["sensitivities"] = Value::from(pointers.clone());
-    let result: SimulationResult = model::simulate_json(&doc).map_err(|e| e.to_string())?;
+    let result: SimulationResult = problem.simulate_with_sensitivities(x)?;
     let by_pointer = result.sensitivities.unwrap_or_default();
     let kinds = problem.objective_kinds();
     let mut objectives = Vec::with_capacity(kinds.len());

@@ -56,13 +56,22 @@ pub fn simulate_json_cancellable(
     let mut simulation = Simulation::from_json_with(doc, limits)?;
     simulation.solver.cancel = cancel.clone();
     let requests = sensitivity::requests(doc, &simulation)?;
+    run_with_sensitivities(&simulation, &requests)
+}
+
+/// Solves a validated simulation, evaluates its objectives and, when `requests` is not empty,
+/// the sensitivities it asks for.
+pub fn run_with_sensitivities(
+    simulation: &Simulation,
+    requests: &[sensitivity::Request],
+) -> Result<SimulationResult, Error> {
     let solution = solve::solve(&simulation.beam, &simulation.scene, &simulation.solver)?;
     let derivatives = if requests.is_empty() {
         None
     } else {
-        Some(sensitivity::sensitivities(&requests, &simulation, &solution)?)
+        Some(sensitivity::sensitivities(requests, simulation, &solution)?)
     };
-    let mut result = result_of(&simulation, solution);
+    let mut result = result_of(simulation, solution);
     if let Some(s) = derivatives {
         result.sensitivities = Some(s.derivatives);
         result.sensitivity_conditioning = Some(s.conditioning);

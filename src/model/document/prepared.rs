@@ -10,13 +10,14 @@ use super::{from_value, MagnetizationDocument, SegmentDocument, Simulation, Simu
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::error::Error;
-use crate::model::sensitivity::{parameter_of_pointer, Parameter};
+use crate::model::sensitivity::{parameter_of_pointer, request_for, Parameter};
 use crate::model::simulate::{self, SimulationResult};
 
 /// A parsed simulation document and the numbers each solve overwrites.
 #[derive(Debug, Clone)]
 pub struct PreparedSimulation {
     document: SimulationDocument,
+    pointers: Vec<String>,
     parameters: Vec<Parameter>,
 }
 
@@ -37,7 +38,7 @@ impl PreparedSimulation {
         if !parameters.iter().all(|p| write(&mut probe, p, 0.0)) {
             return None;
         }
-        Some(Self { document: parsed, parameters })
+        Some(Self { document: parsed, pointers: pointers.to_vec(), parameters })
     }
 
     /// Solves the document with `values` (one per pointer, in order) written in, under `limits`:
@@ -48,6 +49,41 @@ impl PreparedSimulation {
         limits: &Limits,
         cancel: &CancelToken,
     ) -> Result<SimulationResult, Error> {
+        let simulation = self.simulation(values, limits, cancel)?;
+        Ok(simulate::run(&simulation)?)
+    }
+
+    /// As [`simulate`](Self::simulate), with the sensitivities of the outputs with respect to
+    /// every number it writes: what the JSON document with `output.sensitivities` set to the
+    /// pointers gives, without a JSON tree or parsing the pointers per solve.
+    pub fn simulate_with_sensitivities(
+        &self,
+        values: &[f64],
+        limits: &Limits,
+        cancel: &CancelToken,
+    ) -> Result<SimulationResult, Error> {
+        let simulation = self.simulation(values, limits, cancel)?;
+        let requests = self
+            .parameters
+            .iter()
+            .zip(&self.pointers)
+            .zip(values)
+            .enumerate()
+            .map(|(k, ((parameter, pointer), &value))| {
+                let field = format!("output.sensitivities[{k}]");
+                request_for(&simulation, pointer, field, parameter.clone(), value)
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        simulate::run_with_sensitivities(&simulation, &requests)
+    }
+
+    /// The validated simulation with `values` written in.
+    fn simulation(
+        &self,
+        values: &[f64],
+        limits: &Limits,
+        cancel: &CancelToken,
+    ) -> Result<Simulation, Error> {
         debug_assert_eq!(values.len(), self.parameters.len());
         let mut document = self.document.clone();
         for (parameter, &value) in self.parameters.iter().zip(values) {
@@ -55,7 +91,7 @@ impl PreparedSimulation {
         }
         let mut simulation = Simulation::from_document_with(&document, limits)?;
         simulation.solver.cancel = cancel.clone();
-        Ok(simulate::run(&simulation)?)
+        Ok(simulation)
     }
 }
 

@@ -26,6 +26,7 @@ use serde::Serialize;
 
 pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVENT_DISTANCE};
 pub(crate) use parameter::classify as parameter_of_pointer;
+pub(crate) use parameter::request_for;
 pub use parameter::{requests, CostField, Parameter, Request};
 
 use channels::{channels, Channels};

@@ -124,6 +124,19 @@ fn request(
             format!("the solver does not differentiate {pointer} (it differentiates {SUPPORTED})"),
         )
     })?;
+    request_for(simulation, pointer, field, parameter, value)
+}
+
+/// The request for `parameter` (named by `pointer`, reported as `field`) at the document's
+/// `value`, checked against `simulation`: a typed document that was written the number directly
+/// (`document::PreparedSimulation`) asks through this, without a JSON tree.
+pub(crate) fn request_for(
+    simulation: &Simulation,
+    pointer: &str,
+    field: String,
+    parameter: Parameter,
+    value: f64,
+) -> Result<Request, InputError> {
     match &parameter {
         Parameter::SegmentLength { segment }
             if simulation.beam.segments[*segment].length <= 0.0 =>
