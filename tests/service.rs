@@ -198,8 +198,10 @@ async fn every_error_class_is_problem_json_with_its_status() {
     assert_eq!(status, 400, "{p}");
     let (status, _) = problem_of(c.post(&jobs).body("{}").send().await.unwrap()).await;
     assert_eq!(status, 415);
+    // The server answers 413 before reading the whole body and closes that connection: a client
+    // of its own, so that the pooled connection of `c` is not the one closed under it.
     let big = json!({"variables": [], "padding": "x".repeat(300_000)});
-    let (status, _) = problem_of(c.post(&jobs).json(&big).send().await.unwrap()).await;
+    let (status, _) = problem_of(client().post(&jobs).json(&big).send().await.unwrap()).await;
     assert_eq!(status, 413);
     let (status, p) = problem_of(
         c.get(server.url("/v1/jobs/4a7f0e1c-2c1d-4f43-9a0e-58f0d7f5f2a1")).send().await.unwrap(),
