@@ -12,7 +12,7 @@
 
 use std::time::Instant;
 
-use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::banded::Ldlt;
 use crate::model::beam::{Beam, Section};
 use crate::model::config::SolverConfig;
 use crate::model::effects::{self, Context, Effect};
@@ -564,10 +564,6 @@ impl<'c> Path<'c> {
                     stiffness: std::mem::take(&mut self.stiffness),
                     loads: std::mem::take(&mut self.loads),
                     // `finish` is the last use of the path's buffers: moved, not copied.
-                    hessian: std::mem::replace(
-                        &mut self.assembly.hessian,
-                        SymmetricBanded::zeros(0, 0),
-                    ),
                     factor: std::mem::replace(&mut self.factor, Ldlt::empty()),
                 });
                 stable

@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::banded::Ldlt;
 use crate::model::fem::{LoadState, Mesh};
 
 /// Tip position and angle of a configuration.
@@ -93,13 +93,12 @@ pub struct Solution {
     final_tangent: Option<FinalTangent>,
 }
 
-/// H = ∇²Π at the final state with what it was assembled from.
+/// The factor of H = ∇²Π at the final state with what H was assembled from.
 #[derive(Debug, Clone)]
 pub(crate) struct FinalTangent {
     /// EI per element.
     pub stiffness: Vec<f64>,
     pub loads: LoadState,
-    pub hessian: SymmetricBanded,
     pub factor: Ldlt,
 }
 

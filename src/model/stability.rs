@@ -58,12 +58,14 @@ pub fn inverse_iteration_with_quotient(
     // A start with a component along every mode (a constant vector can be orthogonal to one).
     let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
     let mut quotient = f64::NAN;
-    let mut previous = vec![0.0; n];
-    for _ in 0..iterations {
-        previous.copy_from_slice(&v);
+    for i in 0..iterations {
+        // Only the last step's quotient is kept: only it keeps a copy of its start.
+        let start = (i + 1 == iterations).then(|| v.clone());
         factor.solve_in_place(&mut v);
         let squared = v.iter().map(|x| x * x).sum::<f64>();
-        quotient = v.iter().zip(&previous).map(|(w, u)| w * u).sum::<f64>() / squared;
+        if let Some(u) = start {
+            quotient = v.iter().zip(&u).map(|(w, u)| w * u).sum::<f64>() / squared;
+        }
         let norm = squared.sqrt();
         v.iter_mut().for_each(|x| *x /= norm);
     }

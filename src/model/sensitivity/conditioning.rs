@@ -57,8 +57,8 @@ pub(super) fn conditioning(
     solution: &Solution,
 ) -> Conditioning {
     let stable = state.factor.negative_pivots() == 0;
-    // vᵀHv comes with the mode (the factor is of H itself, unshifted).
-    let (mode, loaded) = softest_mode(&state.factor, state.hessian.size());
+    // vᵀHv comes with the mode (the factor is of H itself, unshifted); H is over the free nodes.
+    let (mode, loaded) = softest_mode(&state.factor, state.theta.len() - 1);
     let stiffness_ratio = loaded / bending_energy(state, &mode);
     let last_stage = last_loading_stage(beam, scene);
     let last_event = solution.events.last().map(|event| LastEvent {

@@ -169,32 +169,8 @@ pub(super) struct TipGradients {
 }
 
 pub(super) fn tip_gradients(mesh: &Mesh, theta: &[f64]) -> TipGradients {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(avx2) = Avx2::detect() {
-        return tip_gradients_with(avx2, mesh, theta);
-    }
-    tip_gradients_with(Baseline, mesh, theta)
-}
-
-fn tip_gradients_with(lanes: impl Lanes, mesh: &Mesh, theta: &[f64]) -> TipGradients {
-    let rule = ChordRule::new(mesh.degree);
-    let mut out = TipGradients {
-        tip: [0.0; 2],
-        x: vec![0.0; theta.len()],
-        z: vec![0.0; theta.len()],
-        element_chords: Vec::with_capacity(mesh.elements.len()),
-    };
-    for (e, el) in mesh.elements.iter().enumerate() {
-        let piece = piece(lanes, mesh, &rule, theta, e, el.start, el.start + el.length);
-        out.tip[0] += piece.chord[0];
-        out.tip[1] += piece.chord[1];
-        out.element_chords.push(piece.chord);
-        for k in 0..=mesh.degree {
-            out.x[piece.first_node + k] += piece.moments[k][0];
-            out.z[piece.first_node + k] += piece.moments[k][1];
-        }
-    }
-    out
+    // With no samples the pieces are the whole elements.
+    sample_positions(mesh, theta, &[]).tip_gradients(mesh.elements.len(), theta.len())
 }
 
 /// Positions and tangents at ascending sample arc lengths, with what is needed to differentiate

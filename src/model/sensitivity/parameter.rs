@@ -211,20 +211,16 @@ fn is_angle(parameter: &Parameter) -> bool {
 
 /// The parameter a pointer names, from its tokens (RFC 6901 escapes decoded).
 pub(crate) fn classify(pointer: &str) -> Option<Parameter> {
-    if pointer.contains('~') {
-        let owned: Vec<Cow<str>> = tokens(pointer).collect();
-        let borrowed: Vec<&str> = owned.iter().map(|t| t.as_ref()).collect();
-        return classify_tokens(&borrowed);
-    }
-    // No escapes: the tokens are slices of the pointer (no allocation; a differentiable
-    // number is at most seven tokens deep).
-    let mut tokens = [""; 8];
+    // A differentiable number is at most seven tokens deep; the tokens borrow from the pointer
+    // unless they hold escapes (no allocation for the usual pointer).
+    let mut owned: [Cow<str>; 8] = Default::default();
     let mut count = 0;
-    for token in pointer.split('/').skip(1) {
-        *tokens.get_mut(count)? = token;
+    for token in tokens(pointer) {
+        *owned.get_mut(count)? = token;
         count += 1;
     }
-    classify_tokens(&tokens[..count])
+    let borrowed: [&str; 8] = std::array::from_fn(|i| owned[i].as_ref());
+    classify_tokens(&borrowed[..count])
 }
 
 fn classify_tokens(tokens: &[&str]) -> Option<Parameter> {

@@ -4,7 +4,7 @@
 
 use std::borrow::Cow;
 
-use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::banded::Ldlt;
 use crate::model::beam::{Beam, Section};
 use crate::model::effects::{self, level_index, Context};
 use crate::model::error::{SolveError, SolveErrorKind};
@@ -21,7 +21,7 @@ pub(super) struct State<'a> {
     /// EI per element.
     pub stiffness: Cow<'a, [f64]>,
     pub loads: Cow<'a, LoadState>,
-    pub hessian: Cow<'a, SymmetricBanded>,
+    /// The LDLᵀ factor of H over the free nodes.
     pub factor: Cow<'a, Ldlt>,
 }
 
@@ -43,7 +43,6 @@ impl<'a> State<'a> {
                 levels,
                 stiffness: Cow::Borrowed(&t.stiffness),
                 loads: Cow::Borrowed(&t.loads),
-                hessian: Cow::Borrowed(&t.hessian),
                 factor: Cow::Borrowed(&t.factor),
             });
         }
@@ -73,7 +72,6 @@ impl<'a> State<'a> {
             levels,
             stiffness: Cow::Owned(stiffness),
             loads: Cow::Owned(loads),
-            hessian: Cow::Owned(assembly.hessian),
             factor: Cow::Owned(factor),
         })
     }
