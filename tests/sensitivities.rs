@@ -280,6 +280,28 @@ fn results_carry_only_the_objectives_of_the_document_and_the_conditioning() {
 }
 
 #[test]
+fn sensitivities_leave_the_shape_and_the_objectives_bit_for_bit() {
+    // The shape output and f_shape come from the sensitivities' own samples when the output and
+    // the objective sample alike (the case study, the elastica), and are sampled apart otherwise.
+    let mut coarse = elastica();
+    coarse["objectives"][0]["points"] = json!(40);
+    for (name, doc, pointer) in [
+        ("case study", example("m-shape-design.json"), "/beam/segments/3/length"),
+        ("elastica", elastica(), "/beam/segments/0/length"),
+        ("elastica sampled apart", coarse, "/beam/width"),
+    ] {
+        let plain = simulate(&doc);
+        let mut asked = doc.clone();
+        asked["output"]["sensitivities"] = json!([pointer]);
+        let with = simulate(&asked);
+        assert!(with["sensitivities"][pointer].is_object(), "{name}: derivatives");
+        for key in ["shape", "objectives", "tip"] {
+            assert_eq!(with[key], plain[key], "{name}: {key}");
+        }
+    }
+}
+
+#[test]
 fn a_column_close_to_buckling_is_flagged_nearly_singular() {
     // Straight cantilever under a compressive tip load P; it buckles at π²EI / (4L²).
     let mut doc = elastica();

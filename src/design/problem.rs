@@ -21,6 +21,7 @@ use super::variables::{deserialize, VariableSet};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::document::PreparedSimulation;
+use crate::model::sensitivity::Sensitivities;
 use crate::model::{self, SimulationResult};
 use crate::optim::{self, Evaluation, Variable};
 
@@ -236,10 +237,14 @@ impl DesignProblem {
         )
     }
 
-    /// The simulation result of design `x` with the sensitivities of its outputs with respect to
-    /// every variable's number (`output.sensitivities` set to the variables' pointers): on the
-    /// typed document when the problem has one, through the JSON document otherwise.
-    pub fn simulate_with_sensitivities(&self, x: &[f64]) -> Result<SimulationResult, String> {
+    /// The simulation result of design `x` and the sensitivities of its outputs with respect to
+    /// every variable's number, in the order of [`variable_pointers`](Self::variable_pointers)
+    /// (`output.sensitivities` set to the variables' pointers): on the typed document when the
+    /// problem has one, through the JSON document otherwise.
+    pub fn simulate_with_sensitivities(
+        &self,
+        x: &[f64],
+    ) -> Result<(SimulationResult, Sensitivities), String> {
         if let Some(prepared) = &self.prepared {
             self.variables.check(x)?;
             return prepared
@@ -251,8 +256,16 @@ impl DesignProblem {
         if !document.get("output").is_some_and(Value::is_object) {
             document["output"] = Value::Object(Map::new());
         }
-        document["output"]["sensitivities"] = Value::from(pointers);
-        model::simulate_json(&document).map_err(|e| e.to_string())
+        document["output"]["sensitivities"] = Value::from(pointers.clone());
+        let mut result = model::simulate_json(&document).map_err(|e| e.to_string())?;
+        let by_pointer = result.sensitivities.take().unwrap_or_default();
+        let derivatives = pointers
+            .iter()
+            .map(|p| by_pointer.get(p).copied().ok_or_else(|| format!("no derivatives for {p}")))
+            .collect::<Result<Vec<_>, String>>()?;
+        let conditioning =
+            result.sensitivity_conditioning.take().ok_or("the simulation gave no conditioning")?;
+        Ok((result, Sensitivities { derivatives, conditioning, final_shape: None }))
     }
 
     /// Objective kinds in order (`shape`, `cost`, `work`).
@@ -531,13 +544,13 @@ mod tests {
         let typed = DesignProblem::from_json(&doc).unwrap();
         let json_path = DesignProblem::with_simulator(&doc, simulate_with_model).unwrap();
         let x = typed.variables.centre();
-        let from_typed = typed.simulate_with_sensitivities(&x).unwrap();
-        let from_json = json_path.simulate_with_sensitivities(&x).unwrap();
-        let derivatives = from_typed.sensitivities.as_ref().expect("sensitivities");
-        assert_eq!(derivatives.len(), 12, "every variable's pointer");
-        assert_eq!(from_typed.sensitivities, from_json.sensitivities);
-        assert_eq!(from_typed.sensitivity_conditioning, from_json.sensitivity_conditioning);
-        assert_eq!(from_typed.objectives, from_json.objectives);
+        let (typed_result, from_typed) = typed.simulate_with_sensitivities(&x).unwrap();
+        let (json_result, from_json) = json_path.simulate_with_sensitivities(&x).unwrap();
+        assert_eq!(from_typed.derivatives.len(), 12, "every variable's pointer");
+        assert_eq!(from_typed.derivatives, from_json.derivatives);
+        assert_eq!(from_typed.conditioning, from_json.conditioning);
+        assert_eq!(typed_result.objectives, json_result.objectives);
+        assert_eq!(typed_result.shape, json_result.shape);
         let wrong_width = typed.simulate_with_sensitivities(&[0.1]).unwrap_err();
         assert_eq!(wrong_width, json_path.simulate_with_sensitivities(&[0.1]).unwrap_err());
     }

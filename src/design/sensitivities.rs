@@ -12,8 +12,6 @@ use serde_json::{Map, Value};
 
 use super::problem::DesignProblem;
 use super::run::ResultDocument;
-use crate::model::sensitivity::Conditioning;
-use crate::model::SimulationResult;
 use crate::optim::Variable;
 
 /// A front design's derivatives, by variable: `"M2"` for a real, `"lengths[3]"` for the fourth
@@ -43,20 +41,16 @@ pub fn design_sensitivities(
     problem: &DesignProblem,
     x: &[f64],
 ) -> Result<DesignSensitivities, String> {
-    let pointers: Vec<String> = problem.variable_pointers().iter().flatten().cloned().collect();
     let labels = variable_labels(optim_variables(problem));
-    let result: SimulationResult = problem.simulate_with_sensitivities(x)?;
-    let by_pointer = result.sensitivities.unwrap_or_default();
+    let (_, sensitivities) = problem.simulate_with_sensitivities(x)?;
     let mut derivatives = Map::new();
-    for (label, pointer) in labels.into_iter().zip(&pointers) {
-        let value =
-            by_pointer.get(pointer).ok_or_else(|| format!("no derivatives for {pointer}"))?;
+    for (label, value) in labels.into_iter().zip(&sensitivities.derivatives) {
         derivatives.insert(label, serde_json::to_value(value).map_err(|e| e.to_string())?);
     }
-    let conditioning: Option<Conditioning> = result.sensitivity_conditioning;
     Ok(DesignSensitivities {
         derivatives,
-        conditioning: serde_json::to_value(conditioning).map_err(|e| e.to_string())?,
+        conditioning: serde_json::to_value(&sensitivities.conditioning)
+            .map_err(|e| e.to_string())?,
     })
 }
 
@@ -65,9 +59,7 @@ pub fn objectives_and_gradients(
     problem: &DesignProblem,
     x: &[f64],
 ) -> Result<(Vec<f64>, Vec<Vec<f64>>), String> {
-    let pointers: Vec<String> = problem.variable_pointers().iter().flatten().cloned().collect();
-    let result: SimulationResult = problem.simulate_with_sensitivities(x)?;
-    let by_pointer = result.sensitivities.unwrap_or_default();
+    let (result, sensitivities) = problem.simulate_with_sensitivities(x)?;
     let kinds = problem.objective_kinds();
     let mut objectives = Vec::with_capacity(kinds.len());
     let mut gradients = Vec::with_capacity(kinds.len());
@@ -79,14 +71,10 @@ pub fn objectives_and_gradients(
             _ => None,
         };
         objectives.push(value.ok_or_else(|| format!("the simulation did not compute {kind}"))?);
-        let gradient = pointers
+        let gradient = sensitivities
+            .derivatives
             .iter()
-            .map(|p| {
-                by_pointer
-                    .get(p)
-                    .and_then(|d| d.objective(kind))
-                    .ok_or_else(|| format!("no derivative of {kind} by {p}"))
-            })
+            .map(|d| d.objective(kind).ok_or_else(|| format!("no derivative of {kind}")))
             .collect::<Result<Vec<f64>, String>>()?;
         gradients.push(gradient);
     }

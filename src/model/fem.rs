@@ -47,6 +47,19 @@ struct ReferenceBasis {
     chord_weights: [f64; 5],
 }
 
+/// A 5-point Gauss chord and what it is summed from ([`Mesh::gauss_chord`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct GaussChord<const NP: usize> {
+    pub chord: [f64; 2],
+    /// The rule's weights on [0, 1].
+    pub weights: [f64; 5],
+    /// values[q][k] = N_k at the q-th point.
+    pub values: [[f64; NP]; 5],
+    /// sin θ and cos θ at the five points, then at b.
+    pub sines: [f64; 6],
+    pub cosines: [f64; 6],
+}
+
 /// Loads at one point of the path, laid out for assembly.
 #[derive(Debug, Clone, Default)]
 pub struct LoadState {
@@ -236,6 +249,13 @@ impl Mesh {
 
     pub fn points_per_element(&self) -> usize {
         self.basis.weights.len()
+    }
+
+    /// The assembly's rule on the reference element [0, 1] (degree + 1 Gauss points): points,
+    /// weights, and the basis values and slopes, `[q * (degree + 1) + k]` = N_k(ξ_q), N_k'(ξ_q).
+    pub(crate) fn reference_rule(&self) -> (&[f64], &[f64], &[f64], &[f64]) {
+        let b = &self.basis;
+        (&b.points, &b.weights, &b.values, &b.slopes)
     }
 
     /// Arc length of every quadrature point, element-major.
@@ -462,7 +482,7 @@ impl Mesh {
 
     /// Angle at arc length `s` interpolated in element `e`.
     #[inline]
-    fn angle_in(&self, theta: &[f64], e: usize, s: f64) -> f64 {
+    pub(crate) fn angle_in(&self, theta: &[f64], e: usize, s: f64) -> f64 {
         let el = self.elements[e];
         let p = self.degree;
         let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
@@ -485,7 +505,8 @@ impl Mesh {
         }
         let th = &theta[e * p..e * p + NP];
         let inverse = &self.basis.inverse_denominators[..NP];
-        // Summed from 0.0 in k order, products from 1.0 in m order: as `Iterator::sum/product`.
+        // Summed from 0.0 in k order, products from 1.0 in m order: as `Iterator::sum/product`
+        // (and as `dot(basis_at(ξ), θ)`, whose basis the sensitivities reuse: the same bits).
         let mut sum = 0.0;
         for k in 0..NP {
             let mut product = 1.0;
@@ -497,6 +518,37 @@ impl Mesh {
             sum += inverse[k] * product * th[k];
         }
         sum
+    }
+
+    /// The Lagrange basis N_k(ξ) for `NP` = degree + 1 nodes, with the constant denominators
+    /// precomputed: products from 1.0 in m order, then times the inverse denominator.
+    #[inline]
+    fn basis_at<const NP: usize>(&self, xi: f64) -> [f64; NP] {
+        let p = NP - 1;
+        let mut differences = [0.0; NP];
+        for (m, d) in differences.iter_mut().enumerate() {
+            *d = xi - m as f64 / p as f64;
+        }
+        let inverse = &self.basis.inverse_denominators[..NP];
+        let mut out = [0.0; NP];
+        for k in 0..NP {
+            let mut product = 1.0;
+            for (m, d) in differences.iter().enumerate() {
+                if m != k {
+                    product *= d;
+                }
+            }
+            out[k] = inverse[k] * product;
+        }
+        out
+    }
+
+    /// ξ of arc length `s` in element `e` (clamped into [0, 1]), as [`angle_in`](Self::angle_in)
+    /// computes it.
+    #[inline]
+    fn xi_in(&self, e: usize, s: f64) -> f64 {
+        let el = self.elements[e];
+        ((s - el.start) / el.length).clamp(0.0, 1.0)
     }
 
     /// ∫ (cos θ, sin θ) ds over [a, b] inside element `e`: exact for linear elements (θ linear:
@@ -513,13 +565,62 @@ impl Mesh {
         }
         let mut sum = [0.0, 0.0];
         let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
-        let angles = xs.map(|x| self.angle_in(theta, e, a + x * (b - a)));
+        // A plain loop, not `array::map`: the map's closure is not always inlined here.
+        let mut angles = [0.0; 5];
+        for q in 0..5 {
+            angles[q] = self.angle_in(theta, e, a + xs[q] * (b - a));
+        }
         let (sines, cosines) = lanes.sin_cos(angles);
         for ((w, sin), cos) in ws.iter().zip(sines).zip(cosines) {
             sum[0] += w * cos;
             sum[1] += w * sin;
         }
         [sum[0] * (b - a), sum[1] * (b - a)]
+    }
+
+    /// The Gauss chord of [a, b] in element `e` for `NP` = degree + 1 ≥ 3 nodes, with the basis
+    /// values, sines and cosines it is summed from, and a sixth lane at `b` for the tangent there:
+    /// for callers that differentiate the chord too (the sensitivities). Its chord has the bits of
+    /// [`chord`](Self::chord)'s.
+    #[inline(always)]
+    pub(crate) fn gauss_chord<const NP: usize>(
+        &self,
+        lanes: impl trig::Lanes,
+        theta: &[f64],
+        e: usize,
+        a: f64,
+        b: f64,
+    ) -> GaussChord<NP> {
+        let p = NP - 1;
+        let nodal = &theta[e * p..e * p + NP];
+        let xs = &self.basis.chord_points;
+        let mut values = [[0.0; NP]; 5];
+        let mut angles = [0.0; 6];
+        for q in 0..5 {
+            values[q] = self.basis_at::<NP>(self.xi_in(e, a + xs[q] * (b - a)));
+            angles[q] = dot(&values[q], nodal);
+        }
+        angles[5] = dot(&self.basis_at::<NP>(self.xi_in(e, b)), nodal);
+        // Lanes are computed independently: the first five are those `chord` sums.
+        let (sines, cosines) = lanes.sin_cos(angles);
+        let chord = if b <= a {
+            [0.0, 0.0]
+        } else {
+            let first = |v: [f64; 6]| -> [f64; 5] { [v[0], v[1], v[2], v[3], v[4]] };
+            self.gauss_sum(&first(sines), &first(cosines), b - a)
+        };
+        GaussChord { chord, weights: self.basis.chord_weights, values, sines, cosines }
+    }
+
+    /// The sum of [`chord`](Self::chord)'s Gauss rule, in its order.
+    #[inline(always)]
+    fn gauss_sum(&self, sines: &[f64; 5], cosines: &[f64; 5], length: f64) -> [f64; 2] {
+        let mut sum = [0.0, 0.0];
+        for ((w, sin), cos) in self.basis.chord_weights.iter().zip(sines).zip(cosines) {
+            sum[0] += w * cos;
+            sum[1] += w * sin;
+        }
+        [sum[0] * length, sum[1] * length]
     }
 
     /// Positions r(s) at ascending arc lengths `s` (clamped into [0, L]).
@@ -609,6 +710,16 @@ impl Mesh {
             })
             .collect()
     }
+}
+
+/// Σ_k a_k b_k, summed from 0.0 in k order.
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut sum = 0.0;
+    for (x, y) in a.iter().zip(b) {
+        sum += x * y;
+    }
+    sum
 }
 
 /// Chord of a circular arc of length `l` whose tangent turns linearly from `ta` to `tb`.

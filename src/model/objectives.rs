@@ -263,12 +263,13 @@ pub fn shape_error_at(actual: &[[f64; 2]], s: &[f64], target: &Target, length: f
     if s.is_empty() || length <= 0.0 {
         return 0.0;
     }
-    let wanted = target.points_at(length, s);
-    let sum: f64 = actual
-        .iter()
-        .zip(&wanted)
-        .map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2))
-        .sum();
+    shape_error_of(actual, &target.points_at(length, s), length)
+}
+
+/// f_shape from the positions `actual` and the target's points `wanted` at the same samples.
+pub fn shape_error_of(actual: &[[f64; 2]], wanted: &[[f64; 2]], length: f64) -> f64 {
+    let sum: f64 =
+        actual.iter().zip(wanted).map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sum();
     sum / (length * length)
 }
 

@@ -65,18 +65,31 @@ pub fn run_with_sensitivities(
     simulation: &Simulation,
     requests: &[sensitivity::Request],
 ) -> Result<SimulationResult, Error> {
+    let (mut result, sensitivities) = run_with_derivatives(simulation, requests)?;
+    if let Some(s) = sensitivities {
+        let by_pointer =
+            requests.iter().map(|r| r.pointer.to_string()).zip(s.derivatives).collect();
+        result.sensitivities = Some(by_pointer);
+        result.sensitivity_conditioning = Some(s.conditioning);
+    }
+    Ok(result)
+}
+
+/// As [`run_with_sensitivities`], the derivatives kept apart in the order of `requests` (none
+/// when `requests` is empty) rather than written into the result by pointer.
+pub fn run_with_derivatives(
+    simulation: &Simulation,
+    requests: &[sensitivity::Request],
+) -> Result<(SimulationResult, Option<sensitivity::Sensitivities>), Error> {
     let solution = solve::solve(&simulation.beam, &simulation.scene, &simulation.solver)?;
-    let derivatives = if requests.is_empty() {
+    let sensitivities = if requests.is_empty() {
         None
     } else {
         Some(sensitivity::sensitivities(requests, simulation, &solution)?)
     };
-    let mut result = result_of(simulation, solution);
-    if let Some(s) = derivatives {
-        result.sensitivities = Some(s.derivatives);
-        result.sensitivity_conditioning = Some(s.conditioning);
-    }
-    Ok(result)
+    let sampled = sensitivities.as_ref().and_then(|d| d.final_shape.as_ref());
+    let result = result_of(simulation, solution, sampled);
+    Ok((result, sensitivities))
 }
 
 /// Simulates a document given as text under the default [`Limits`].
@@ -101,21 +114,35 @@ pub fn simulate_with(text: &str, limits: &Limits) -> Result<SimulationResult, Er
 /// Solves a validated simulation and evaluates its objectives.
 pub fn run(simulation: &Simulation) -> Result<SimulationResult, SolveError> {
     let solution = solve::solve(&simulation.beam, &simulation.scene, &simulation.solver)?;
-    Ok(result_of(simulation, solution))
+    Ok(result_of(simulation, solution, None))
 }
 
-/// The result document of `solution` of `simulation` (no sensitivities).
-fn result_of(simulation: &Simulation, solution: solve::Solution) -> SimulationResult {
+/// The result document of `solution` of `simulation` (no sensitivities). `sampled`: the shape
+/// objective's samples the sensitivities already took (the same bits as sampling here).
+fn result_of(
+    simulation: &Simulation,
+    solution: solve::Solution,
+    sampled: Option<&sensitivity::SampledShape>,
+) -> SimulationResult {
     let Simulation { beam, scene, objectives, output, .. } = simulation;
     let length = solution.length();
     let s: Vec<f64> =
         (0..=output.points).map(|k| k as f64 * length / output.points as f64).collect();
-    let shape = solution.positions_at(&s);
+    // Taken at s_i = i L / N, i ≥ 1; the clamp's position is the origin.
+    let sampled = sampled.filter(|shape| shape.points == output.points && shape.points > 0);
+    let shape = match sampled {
+        Some(shape) => std::iter::once([0.0, 0.0]).chain(shape.positions.iter().copied()).collect(),
+        None => solution.positions_at(&s),
+    };
     let mut values = ObjectiveValues::default();
     for objective in objectives {
-        let value = match objective {
+        let value = match (objective, sampled) {
+            // The sensitivities sampled the shape objective (there is at most one).
+            (Objective::Shape { points, .. }, Some(shape)) if shape.points == *points => {
+                shape.shape_error
+            }
             // The output shape samples the same arc lengths (k L / N): no second pass.
-            Objective::Shape { target, points } if *points == output.points && *points > 0 => {
+            (Objective::Shape { target, points }, _) if *points == output.points && *points > 0 => {
                 objectives::shape_error_at(&shape[1..], &s[1..], target, length)
             }
             _ => objective.evaluate(beam, scene, &solution),

@@ -44,19 +44,18 @@ pub fn lowest_eigenpair(a: &SymmetricBanded) -> (f64, Vec<f64>) {
 /// The unit vector after `iterations` steps of inverse iteration with `factor` (of A − σI): it
 /// converges to the eigenvector of the eigenvalue of A nearest σ, as (|λ₁ − σ| / |λ₂ − σ|)^k.
 pub fn inverse_iteration(factor: &Ldlt, n: usize, iterations: usize) -> Vec<f64> {
-    inverse_iteration_with_quotient(factor, n, iterations).0
+    inverse_iteration_with_quotient(factor, generic_start(n, f64::sin), iterations).0
 }
 
-/// [`inverse_iteration`] and the Rayleigh quotient vᵀAv of its result for A the factored
-/// matrix (unshifted), from the last step alone: with w = A⁻¹u and v = w/|w|,
+/// [`inverse_iteration`] from `start` (consumed), with the Rayleigh quotient vᵀAv of its result
+/// for A the factored matrix (unshifted), from the last step alone: with w = A⁻¹u and v = w/|w|,
 /// vᵀAv = wᵀAw / wᵀw = wᵀu / wᵀw, so no product with A is needed.
 pub fn inverse_iteration_with_quotient(
     factor: &Ldlt,
-    n: usize,
+    start: Vec<f64>,
     iterations: usize,
 ) -> (Vec<f64>, f64) {
-    // A start with a component along every mode (a constant vector can be orthogonal to one).
-    let mut v: Vec<f64> = (0..n).map(|i| 1.0 + 0.1 * (i as f64 * 0.7).sin()).collect();
+    let mut v = start;
     let mut quotient = f64::NAN;
     for i in 0..iterations {
         // Only the last step's quotient is kept: only it keeps a copy of its start.
@@ -70,6 +69,13 @@ pub fn inverse_iteration_with_quotient(
         v.iter_mut().for_each(|x| *x /= norm);
     }
     (v, quotient)
+}
+
+/// A start with a component along every mode (a constant vector can be orthogonal to one):
+/// `1 + 0.1 sin(0.7 i)`, the sine from `sine` (libm's for the solver, whose paths depend on
+/// its bits).
+pub fn generic_start(n: usize, sine: impl Fn(f64) -> f64) -> Vec<f64> {
+    (0..n).map(|i| 1.0 + 0.1 * sine(i as f64 * 0.7)).collect()
 }
 
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.

@@ -4,21 +4,26 @@
 //! that again with path tracking (about 12 % of an M-shape evaluation's instructions, callgrind).
 //! The validation, the errors and the result are the same as for the JSON document.
 
+use std::sync::Arc;
+
 use serde_json::Value;
 
 use super::{from_value, MagnetizationDocument, SegmentDocument, Simulation, SimulationDocument};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
 use crate::model::error::Error;
-use crate::model::sensitivity::{parameter_of_pointer, request_for, Parameter};
+use crate::model::sensitivity::{parameter_of_pointer, request_for, Parameter, Sensitivities};
 use crate::model::simulate::{self, SimulationResult};
 
 /// A parsed simulation document and the numbers each solve overwrites.
 #[derive(Debug, Clone)]
 pub struct PreparedSimulation {
     document: SimulationDocument,
-    pointers: Vec<String>,
     parameters: Vec<Parameter>,
+    /// The pointers, and `output.sensitivities[k]` for errors: made once, shared by every
+    /// solve's sensitivity requests.
+    pointers: Vec<Arc<str>>,
+    fields: Vec<Arc<str>>,
 }
 
 impl PreparedSimulation {
@@ -38,7 +43,13 @@ impl PreparedSimulation {
         if !parameters.iter().all(|p| write(&mut probe, p, 0.0)) {
             return None;
         }
-        Some(Self { document: parsed, pointers: pointers.to_vec(), parameters })
+        let fields = (0..pointers.len()).map(|k| format!("output.sensitivities[{k}]").into());
+        Some(Self {
+            document: parsed,
+            parameters,
+            pointers: pointers.iter().map(|p| Arc::from(p.as_str())).collect(),
+            fields: fields.collect(),
+        })
     }
 
     /// Solves the document with `values` (one per pointer, in order) written in, under `limits`:
@@ -54,27 +65,34 @@ impl PreparedSimulation {
     }
 
     /// As [`simulate`](Self::simulate), with the sensitivities of the outputs with respect to
-    /// every number it writes: what the JSON document with `output.sensitivities` set to the
-    /// pointers gives, without a JSON tree or parsing the pointers per solve.
+    /// every number it writes, in the order of the pointers: what the JSON document with
+    /// `output.sensitivities` set to the pointers gives, without a JSON tree or parsing the
+    /// pointers per solve.
     pub fn simulate_with_sensitivities(
         &self,
         values: &[f64],
         limits: &Limits,
         cancel: &CancelToken,
-    ) -> Result<SimulationResult, Error> {
+    ) -> Result<(SimulationResult, Sensitivities), Error> {
         let simulation = self.simulation(values, limits, cancel)?;
         let requests = self
             .parameters
             .iter()
-            .zip(&self.pointers)
+            .zip(self.pointers.iter().zip(&self.fields))
             .zip(values)
-            .enumerate()
-            .map(|(k, ((parameter, pointer), &value))| {
-                let field = format!("output.sensitivities[{k}]");
+            .map(|((parameter, (pointer, field)), &value)| {
                 request_for(&simulation, pointer, field, parameter.clone(), value)
             })
             .collect::<Result<Vec<_>, _>>()?;
-        simulate::run_with_sensitivities(&simulation, &requests)
+        match simulate::run_with_derivatives(&simulation, &requests)? {
+            (result, Some(sensitivities)) => Ok((result, sensitivities)),
+            // No pointers: nothing to differentiate, and a stable state to report on is
+            // still asked for.
+            (_, None) => Err(Error::Input(crate::model::error::InputError::new(
+                "output.sensitivities",
+                "no pointers to differentiate",
+            ))),
+        }
     }
 
     /// The validated simulation with `values` written in.

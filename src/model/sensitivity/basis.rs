@@ -2,7 +2,7 @@
 //! points on [0, 1]), for `NP` = degree + 1 nodes, in fixed-size arrays so that the loops over
 //! nodes and points unroll.
 
-use crate::model::fem::{gauss_legendre, lagrange};
+use crate::model::fem::Mesh;
 
 pub(super) struct ElementBasis<const NP: usize> {
     pub points: [f64; NP],
@@ -14,18 +14,18 @@ pub(super) struct ElementBasis<const NP: usize> {
 }
 
 impl<const NP: usize> ElementBasis<NP> {
-    pub fn new() -> Self {
-        let (points, weights) = gauss_legendre(NP);
-        let mut values = [[0.0; NP]; NP];
-        let mut slopes = [[0.0; NP]; NP];
-        for (q, &xi) in points.iter().enumerate() {
-            lagrange(NP - 1, xi, &mut values[q], &mut slopes[q]);
-        }
+    /// The mesh's own rule (computed once with the mesh), copied into arrays; `NP` must be its
+    /// degree + 1.
+    pub fn of(mesh: &Mesh) -> Self {
+        let (points, weights, values, slopes) = mesh.reference_rule();
+        let table = |flat: &[f64]| -> [[f64; NP]; NP] {
+            std::array::from_fn(|q| std::array::from_fn(|k| flat[q * NP + k]))
+        };
         Self {
-            points: points.try_into().expect("NP points"),
-            weights: weights.try_into().expect("NP weights"),
-            values,
-            slopes,
+            points: points.try_into().expect("degree + 1 points"),
+            weights: weights.try_into().expect("degree + 1 weights"),
+            values: table(values),
+            slopes: table(slopes),
         }
     }
 }

@@ -14,6 +14,9 @@
 use super::basis::ElementBasis;
 use super::inputs::{At, InputDerivative, ModelInputs};
 use crate::model::fem::{LoadState, Mesh};
+#[cfg(target_arch = "x86_64")]
+use crate::model::trig::Avx2;
+use crate::model::trig::{Baseline, Lanes};
 
 /// Responses of Λ per segment (indexed like `Beam::segments`).
 pub(super) struct Channels {
@@ -41,15 +44,52 @@ pub(super) fn channels(
     segment_lengths: &[f64],
     lambdas: &[&[f64]],
 ) -> Vec<Channels> {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(avx2) = Avx2::detect() {
+        // SAFETY: the CPU has AVX2 (detected just above).
+        return unsafe {
+            by_degree_avx2(avx2, mesh, theta, stiffness, loads, segment_lengths, lambdas)
+        };
+    }
+    by_degree(Baseline, mesh, theta, stiffness, loads, segment_lengths, lambdas)
+}
+
+/// [`by_degree`] compiled for AVX2: a degree-3 element's four nodes fill one vector register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn by_degree_avx2(
+    avx2: Avx2,
+    mesh: &Mesh,
+    theta: &[f64],
+    stiffness: &[f64],
+    loads: &LoadState,
+    segment_lengths: &[f64],
+    lambdas: &[&[f64]],
+) -> Vec<Channels> {
+    by_degree(avx2, mesh, theta, stiffness, loads, segment_lengths, lambdas)
+}
+
+#[inline(always)]
+fn by_degree(
+    lanes: impl Lanes,
+    mesh: &Mesh,
+    theta: &[f64],
+    stiffness: &[f64],
+    loads: &LoadState,
+    segment_lengths: &[f64],
+    lambdas: &[&[f64]],
+) -> Vec<Channels> {
     match mesh.degree {
-        1 => channels_fixed::<2>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
-        2 => channels_fixed::<3>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
-        _ => channels_fixed::<4>(mesh, theta, stiffness, loads, segment_lengths, lambdas),
+        1 => channels_fixed::<2>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
+        2 => channels_fixed::<3>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
+        _ => channels_fixed::<4>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
     }
 }
 
 /// [`channels`] for `NP` = degree + 1 nodes and as many Gauss points per element.
+#[inline(always)]
 fn channels_fixed<const NP: usize>(
+    lanes: impl Lanes,
     mesh: &Mesh,
     theta: &[f64],
     stiffness: &[f64],
@@ -75,7 +115,7 @@ fn channels_fixed<const NP: usize>(
         end += l;
         segment_end.push(end);
     }
-    let basis = ElementBasis::<NP>::new();
+    let basis = ElementBasis::<NP>::of(mesh);
     let p = NP - 1;
     let has_field = !loads.field.is_empty();
     // Σ_q c_q (end of its segment − s_q): the part of the outboard sum inside the segment.
@@ -89,32 +129,33 @@ fn channels_fixed<const NP: usize>(
         let nodal_theta: [f64; NP] = theta[first..first + NP].try_into().expect("NP nodes");
         // Per Gauss point: θ', sin θ, cos θ, v_n and the segment length beyond it.
         let mut slope = [0.0; NP];
-        let mut sin = [0.0; NP];
-        let mut cos = [0.0; NP];
+        let mut angles = [0.0; NP];
         let mut vn = [0.0; NP];
         let mut beyond = [0.0; NP];
         for q in 0..NP {
             let (nv, ns) = (&basis.values[q], &basis.slopes[q]);
-            let mut angle = 0.0;
             let mut rate = 0.0;
             for k in 0..NP {
-                angle += nv[k] * nodal_theta[k];
+                angles[q] += nv[k] * nodal_theta[k];
                 rate += ns[k] * nodal_theta[k];
             }
-            (sin[q], cos[q]) = crate::model::trig::sin_cos(angle);
             slope[q] = rate / h;
-            if has_field {
-                let v = loads.field[e * NP + q];
-                vn[q] = -v[0] * sin[q] + v[1] * cos[q];
-            }
             beyond[q] = segment_end[s] - (el.start + basis.points[q] * h);
+        }
+        let (sin, cos) = lanes.sin_cos(angles);
+        if has_field {
+            let field = &loads.field[e * NP..(e + 1) * NP];
+            for q in 0..NP {
+                vn[q] = -field[q][0] * sin[q] + field[q][1] * cos[q];
+            }
         }
         for (i, lambda) in lambdas.iter().enumerate() {
             // λ on the element's nodes, zero at the clamp (not an unknown).
             let mut nodal = [0.0; NP];
-            for (k, value) in nodal.iter_mut().enumerate() {
-                let node = first + k;
-                *value = if node == 0 { 0.0 } else { lambda[node - 1] };
+            if first == 0 {
+                nodal[1..].copy_from_slice(&lambda[..NP - 1]);
+            } else {
+                nodal.copy_from_slice(&lambda[first - 1..first - 1 + NP]);
             }
             let (mut bending, mut eigen, mut length) = (0.0, 0.0, 0.0);
             let (mut field, mut within) = ([0.0; 2], [0.0; 2]);

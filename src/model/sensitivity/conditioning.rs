@@ -15,6 +15,7 @@ use crate::model::beam::Beam;
 use crate::model::scene::{Input, Scene};
 use crate::model::solve::{EventKind, Solution};
 use crate::model::stability;
+use crate::model::trig::sin_cos;
 
 /// Below this stiffness ratio the derivatives describe a nearly singular state.
 pub const NEARLY_SINGULAR_RATIO: f64 = 1e-2;
@@ -88,7 +89,7 @@ fn bending_energy(state: &State, mode: &[f64]) -> f64 {
 }
 
 fn bending_energy_fixed<const NP: usize>(state: &State, mode: &[f64]) -> f64 {
-    let basis = ElementBasis::<NP>::new();
+    let basis = ElementBasis::<NP>::of(state.mesh);
     let p = NP - 1;
     let node = |n: usize| if n == 0 { 0.0 } else { mode[n - 1] };
     let mut total = 0.0;
@@ -117,7 +118,9 @@ fn last_loading_stage(beam: &Beam, scene: &Scene) -> Option<usize> {
 /// The unit eigenvector of the eigenvalue nearest zero (the lowest, for a positive definite
 /// matrix) by inverse iteration with the matrix's factor, and its Rayleigh quotient.
 fn softest_mode(factor: &Ldlt, n: usize) -> (Vec<f64>, f64) {
-    stability::inverse_iteration_with_quotient(factor, n, INVERSE_ITERATIONS)
+    // The crate's polynomial sine: a few ulps from libm's and a fraction of its cost.
+    let start = stability::generic_start(n, |x| sin_cos(x).0);
+    stability::inverse_iteration_with_quotient(factor, start, INVERSE_ITERATIONS)
 }
 
 #[cfg(test)]

@@ -1,66 +1,21 @@
 //! The positions the outputs are made of, and their gradients with respect to the nodal angles
 //! (the right-hand sides of the adjoint solves), in one quadrature pass each.
 //!
-//! A chord `∫_a^b (cos θ, sin θ) ds` inside an element is integrated as the solver does: in closed
-//! form for linear elements (a circular arc), by 5-point Gauss otherwise, and its derivative in the
-//! element's nodal angles is `∫_a^b (−sin θ, cos θ) N_k ds` by the same rule. The shape error's
-//! samples cut the elements into sub-intervals; a sample's position is the sum of the chords
-//! before it, so `∂/∂θ_k Σ_j d_j · r(s_j) = Σ_intervals W · ∂chord/∂θ_k` with W the sum of the
-//! weights d_j of the samples at or beyond the interval.
+//! The positions are the solver's (`Mesh::positions_at`), bit for bit: a sample's position is
+//! the sum of the whole chords of the elements before it plus the chord from its element's start
+//! to it, each `∫_a^b (cos θ, sin θ) ds` integrated as the solver does (in closed form for linear
+//! elements, a circular arc; by 5-point Gauss otherwise). A chord's derivative in the element's
+//! nodal angles is `∫_a^b (−sin θ, cos θ) N_k ds` by the same rule, from the same sines and
+//! cosines. So `∂/∂θ_k Σ_j d_j · r(s_j)` is a sum over the pieces: a sample's own piece with its
+//! weight d_j, a whole element with the sum of the weights of the samples beyond it.
 
 // Index loops mirror the quadrature formulas (as in fem.rs).
 #![allow(clippy::needless_range_loop)]
 
-use crate::model::fem::{gauss_legendre, Mesh};
+use crate::model::fem::Mesh;
 #[cfg(target_arch = "x86_64")]
 use crate::model::trig::Avx2;
 use crate::model::trig::{sin_cos, Baseline, Lanes};
-
-/// Lagrange basis of the mesh's degree at arbitrary ξ without divisions, and the 5-point Gauss
-/// rule of the chords (the solver's).
-struct ChordRule {
-    points: [f64; 5],
-    weights: [f64; 5],
-    inverse_denominators: [f64; 4],
-}
-
-impl ChordRule {
-    fn new(degree: usize) -> Self {
-        let (points, weights) = gauss_legendre(5);
-        let node = |k: usize| k as f64 / degree as f64;
-        let mut inverse_denominators = [0.0; 4];
-        for (k, inverse) in inverse_denominators.iter_mut().enumerate().take(degree + 1) {
-            *inverse =
-                1.0 / (0..=degree).filter(|&m| m != k).map(|m| node(k) - node(m)).product::<f64>();
-        }
-        Self {
-            points: points.try_into().expect("5 points"),
-            weights: weights.try_into().expect("5 weights"),
-            inverse_denominators,
-        }
-    }
-
-    /// N_k(ξ) for k < `NP` = degree + 1 nodes (fixed-size loops unroll).
-    #[inline]
-    fn basis_fixed<const NP: usize>(&self, xi: f64) -> [f64; NP] {
-        let p = (NP - 1) as f64;
-        let mut differences = [0.0; NP];
-        for (m, d) in differences.iter_mut().enumerate() {
-            *d = xi - m as f64 / p;
-        }
-        let mut out = [0.0; NP];
-        for k in 0..NP {
-            let mut product = self.inverse_denominators[k];
-            for (m, d) in differences.iter().enumerate() {
-                if m != k {
-                    product *= d;
-                }
-            }
-            out[k] = product;
-        }
-        out
-    }
-}
 
 /// The chord of [a, b] inside element `e` and, per node k of the element, the two components of
 /// its derivative in θ_k (`moments[k] = ∂chord/∂θ_k`).
@@ -73,19 +28,18 @@ struct Piece {
     moments: [[f64; 2]; 4],
 }
 
-fn piece(
-    lanes: impl Lanes,
-    mesh: &Mesh,
-    rule: &ChordRule,
-    theta: &[f64],
-    e: usize,
-    a: f64,
-    b: f64,
-) -> Piece {
-    let el = mesh.elements[e];
+/// Which samples' weights a piece's chord enters with.
+#[derive(Clone, Copy)]
+enum Weight {
+    /// A sample's own piece (from its element's start to it): that sample's weight.
+    Sample(usize),
+    /// A whole element: the weights of the samples from this one on (all beyond the element).
+    From(usize),
+}
+
+fn piece(lanes: impl Lanes, mesh: &Mesh, theta: &[f64], e: usize, a: f64, b: f64) -> Piece {
     let p = mesh.degree;
     let first_node = e * p;
-    let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
     let mut out = Piece {
         element: e,
         first_node,
@@ -94,9 +48,12 @@ fn piece(
         moments: [[0.0; 2]; 4],
     };
     if p == 1 {
+        // As `Mesh::chord`: the arc between the angles at a and b.
+        let el = mesh.elements[e];
+        let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
         let (xa, xb) = (xi(a), xi(b));
-        let ta = theta[first_node] * (1.0 - xa) + theta[first_node + 1] * xa;
-        let tb = theta[first_node] * (1.0 - xb) + theta[first_node + 1] * xb;
+        let ta = mesh.angle_in(theta, e, a);
+        let tb = mesh.angle_in(theta, e, b);
         let (sin, cos) = sin_cos(tb);
         out.end_tangent = [cos, sin];
         if b > a {
@@ -109,54 +66,42 @@ fn piece(
         }
         return out;
     }
-    let nodal = &theta[first_node..=first_node + p];
-    let length = (b - a).max(0.0);
     match p {
-        2 => gauss_piece::<3>(lanes, rule, nodal, [xi(a), xi(b)], length, &mut out),
-        _ => gauss_piece::<4>(lanes, rule, nodal, [xi(a), xi(b)], length, &mut out),
+        2 => gauss_piece::<3>(lanes, mesh, theta, e, [a, b], &mut out),
+        _ => gauss_piece::<4>(lanes, mesh, theta, e, [a, b], &mut out),
     }
     out
 }
 
-/// The Gauss part of [`piece`] for `NP` = degree + 1 nodes (fixed-size loops unroll): the piece
-/// is [xa, xb] in the element's coordinate, `length` long. Six lanes: the five Gauss points and
-/// the end, for its tangent.
+/// The Gauss part of [`piece`] for `NP` = degree + 1 nodes (fixed-size loops unroll): the
+/// solver's chord, and its moments from the same sines and cosines.
 #[inline]
 fn gauss_piece<const NP: usize>(
     lanes: impl Lanes,
-    rule: &ChordRule,
-    nodal: &[f64],
-    [xa, xb]: [f64; 2],
-    length: f64,
+    mesh: &Mesh,
+    theta: &[f64],
+    e: usize,
+    [a, b]: [f64; 2],
     out: &mut Piece,
 ) {
-    let nodal: [f64; NP] = nodal.try_into().expect("one angle per node");
-    let mut values = [[0.0; NP]; 6];
-    let mut angles = [0.0; 6];
-    for q in 0..6 {
-        let xi = if q < 5 { xa + rule.points[q] * (xb - xa) } else { xb };
-        values[q] = rule.basis_fixed::<NP>(xi);
-        for k in 0..NP {
-            angles[q] += values[q][k] * nodal[k];
-        }
+    let gauss = mesh.gauss_chord::<NP>(lanes, theta, e, a, b);
+    out.chord = gauss.chord;
+    out.end_tangent = [gauss.cosines[5], gauss.sines[5]];
+    if b <= a {
+        return;
     }
-    let (sin, cos) = lanes.sin_cos(angles);
+    let length = b - a;
     // Accumulated in registers, stored once.
-    let mut chord = [0.0; 2];
     let mut moments = [[0.0; 2]; NP];
     for q in 0..5 {
-        let weight = rule.weights[q] * length;
-        let (along_sin, along_cos) = (weight * sin[q], weight * cos[q]);
-        chord[0] += along_cos;
-        chord[1] += along_sin;
+        let weight = gauss.weights[q] * length;
+        let (along_sin, along_cos) = (weight * gauss.sines[q], weight * gauss.cosines[q]);
         for k in 0..NP {
-            moments[k][0] -= along_sin * values[q][k];
-            moments[k][1] += along_cos * values[q][k];
+            moments[k][0] -= along_sin * gauss.values[q][k];
+            moments[k][1] += along_cos * gauss.values[q][k];
         }
     }
-    out.chord = chord;
     out.moments[..NP].copy_from_slice(&moments);
-    out.end_tangent = [cos[5], sin[5]];
 }
 
 /// The tip and its gradients: r_tip, ∂x_tip/∂θ and ∂z_tip/∂θ over every node, and the chord of
@@ -176,65 +121,78 @@ pub(super) fn tip_gradients(mesh: &Mesh, theta: &[f64]) -> TipGradients {
 /// Positions and tangents at ascending sample arc lengths, with what is needed to differentiate
 /// any weighted sum of the positions afterwards.
 pub(super) struct SampledPositions {
+    /// `Mesh::positions_at` at the samples, the same bits.
     pub positions: Vec<[f64; 2]>,
     pub tangents: Vec<[f64; 2]>,
-    /// The sub-intervals between element ends and samples, in order: the first sample at or
-    /// beyond each, and its chord derivatives.
-    pieces: Vec<(usize, Piece)>,
+    /// Every sample's own piece and every whole element, in order, with the weights each enters
+    /// with.
+    pieces: Vec<(Weight, Piece)>,
 }
 
 pub(super) fn sample_positions(mesh: &Mesh, theta: &[f64], samples: &[f64]) -> SampledPositions {
     #[cfg(target_arch = "x86_64")]
     if let Some(avx2) = Avx2::detect() {
-        return sample_positions_with(avx2, mesh, theta, samples);
+        // SAFETY: the CPU has AVX2 (detected just above).
+        return unsafe { sample_positions_avx2(avx2, mesh, theta, samples) };
     }
     sample_positions_with(Baseline, mesh, theta, samples)
 }
 
+/// [`sample_positions`] compiled for AVX2, as `Mesh::positions_at`: the same bits.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sample_positions_avx2(
+    avx2: Avx2,
+    mesh: &Mesh,
+    theta: &[f64],
+    samples: &[f64],
+) -> SampledPositions {
+    sample_positions_with(avx2, mesh, theta, samples)
+}
+
+/// The walk of `Mesh::positions_at_portable`, keeping every chord's moments.
+#[inline(always)]
 fn sample_positions_with(
     lanes: impl Lanes,
     mesh: &Mesh,
     theta: &[f64],
     samples: &[f64],
 ) -> SampledPositions {
-    let rule = ChordRule::new(mesh.degree);
+    let elements = &mesh.elements;
     let mut out = SampledPositions {
         positions: Vec::with_capacity(samples.len()),
         tangents: Vec::with_capacity(samples.len()),
-        pieces: Vec::with_capacity(samples.len() + mesh.elements.len()),
+        pieces: Vec::with_capacity(samples.len() + elements.len()),
     };
+    let whole = |out: &mut SampledPositions, origin: &mut [f64; 2], e: usize, beyond: usize| {
+        let el = elements[e];
+        let chord = piece(lanes, mesh, theta, e, el.start, el.start + el.length);
+        *origin = [origin[0] + chord.chord[0], origin[1] + chord.chord[1]];
+        out.pieces.push((Weight::From(beyond), chord));
+    };
+    let mut e = 0;
     let mut origin = [0.0, 0.0];
-    let mut j = 0;
-    for (e, el) in mesh.elements.iter().enumerate() {
-        let end = el.start + el.length;
-        let last = e + 1 == mesh.elements.len();
-        let mut a = el.start;
-        // Samples inside this element (every remaining one in the last element).
-        while j < samples.len() && (samples[j].clamp(0.0, mesh.length) <= end || last) {
-            let s = samples[j].clamp(0.0, mesh.length).max(a);
-            let cut = piece(lanes, mesh, &rule, theta, e, a, s);
-            origin[0] += cut.chord[0];
-            origin[1] += cut.chord[1];
-            out.positions.push(origin);
-            out.tangents.push(cut.end_tangent);
-            out.pieces.push((j, cut));
-            a = s;
-            j += 1;
+    for (j, &target) in samples.iter().enumerate() {
+        let target = target.clamp(0.0, mesh.length);
+        while e + 1 < elements.len() && elements[e].start + elements[e].length <= target {
+            whole(&mut out, &mut origin, e, j);
+            e += 1;
         }
-        // The rest of the element (beyond the last sample too: the pieces tile the beam).
-        if a < end {
-            let rest = piece(lanes, mesh, &rule, theta, e, a, end);
-            origin[0] += rest.chord[0];
-            origin[1] += rest.chord[1];
-            out.pieces.push((j, rest));
-        }
+        let el = elements[e];
+        let own = piece(lanes, mesh, theta, e, el.start, target.min(el.start + el.length));
+        out.positions.push([origin[0] + own.chord[0], origin[1] + own.chord[1]]);
+        out.tangents.push(own.end_tangent);
+        out.pieces.push((Weight::Sample(j), own));
+    }
+    for e in e..elements.len() {
+        whole(&mut out, &mut origin, e, samples.len());
     }
     out
 }
 
 impl SampledPositions {
-    /// The tip and its gradients, from the pieces (which tile the beam): the same as
-    /// [`tip_gradients`] up to quadrature error, without integrating the elements again.
+    /// The tip and its gradients, from the whole elements' pieces (which tile the beam), without
+    /// integrating the elements again.
     pub fn tip_gradients(&self, elements: usize, nodes: usize) -> TipGradients {
         let mut out = TipGradients {
             tip: [0.0; 2],
@@ -242,12 +200,10 @@ impl SampledPositions {
             z: vec![0.0; nodes],
             element_chords: vec![[0.0; 2]; elements],
         };
-        for (_, piece) in &self.pieces {
+        for (_, piece) in self.pieces.iter().filter(|(w, _)| matches!(w, Weight::From(_))) {
             out.tip[0] += piece.chord[0];
             out.tip[1] += piece.chord[1];
-            let chord = &mut out.element_chords[piece.element];
-            chord[0] += piece.chord[0];
-            chord[1] += piece.chord[1];
+            out.element_chords[piece.element] = piece.chord;
             for (k, m) in piece.moments.iter().enumerate() {
                 if piece.first_node + k < nodes {
                     out.x[piece.first_node + k] += m[0];
@@ -260,14 +216,17 @@ impl SampledPositions {
 
     /// ∂/∂θ over every node of Σ_j weights_j · r(s_j).
     pub fn gradient(&self, weights: &[[f64; 2]], nodes: usize) -> Vec<f64> {
-        // W of the pieces ending at or before sample j: the weights of samples j, j + 1, ...
+        // The weights of samples j, j + 1, ...
         let mut beyond = vec![[0.0; 2]; weights.len() + 1];
         for j in (0..weights.len()).rev() {
             beyond[j] = [beyond[j + 1][0] + weights[j][0], beyond[j + 1][1] + weights[j][1]];
         }
         let mut out = vec![0.0; nodes];
-        for (j, piece) in &self.pieces {
-            let w = beyond[*j];
+        for (weight, piece) in &self.pieces {
+            let w = match *weight {
+                Weight::Sample(j) => weights[j],
+                Weight::From(j) => beyond[j],
+            };
             for (k, m) in piece.moments.iter().enumerate() {
                 if piece.first_node + k < nodes {
                     out[piece.first_node + k] += w[0] * m[0] + w[1] * m[1];
@@ -329,18 +288,13 @@ mod tests {
     fn positions_match_the_solvers_and_their_gradients_match_central_differences() {
         for degree in 1..=3 {
             let (mesh, theta) = mesh_and_state(degree);
-            let samples = [0.004, 0.0101, 0.017, 0.03];
-            let weights = [[0.3, -1.0], [1.0, 0.5], [-0.7, 0.2], [0.4, 0.9]];
+            // The clamp, inside elements, a segment boundary (a node) and the tip.
+            let samples = [0.0, 0.004, 0.01, 0.0101, 0.017, 0.03];
+            let weights =
+                [[0.2, 0.1], [0.3, -1.0], [-0.5, 0.8], [1.0, 0.5], [-0.7, 0.2], [0.4, 0.9]];
             let sampled = sample_positions(&mesh, &theta, &samples);
-            let solver = mesh.positions_at(&theta, &samples);
-            // The same 5-point rule on the sub-intervals between samples rather than on
-            // [element start, sample]: equal to quadrature error (6e-12 m here, on 7 elements).
-            for (mine, theirs) in sampled.positions.iter().zip(&solver) {
-                let gap = (mine[0] - theirs[0]).abs().max((mine[1] - theirs[1]).abs());
-                assert!(gap < 1e-9 * 0.03, "degree {degree}: positions differ by {gap:e} m");
-            }
-            // The gradient is exact for these positions (not for the solver's rule on other
-            // intervals, which differs by the quadrature error above).
+            // The solver's positions, bit for bit (the shape output reuses them).
+            assert_eq!(sampled.positions, mesh.positions_at(&theta, &samples), "degree {degree}");
             let value = |t: &[f64]| -> f64 {
                 sample_positions(&mesh, t, &samples)
                     .positions

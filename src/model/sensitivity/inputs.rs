@@ -5,7 +5,7 @@
 //! contraction), never of a solve.
 
 use super::parameter::{CostField, Parameter};
-use crate::model::beam::{Beam, Segment};
+use crate::model::beam::{Beam, Section, Segment};
 use crate::model::objectives::CostParameters;
 use crate::model::scene::{MagneticField, Scene};
 
@@ -109,8 +109,10 @@ impl InputDerivative {
 }
 
 impl ModelInputs {
+    /// The inputs of `beam` (whose segments have `sections`) under `scene`.
     pub fn new(
         beam: &Beam,
+        sections: &[Section],
         scene: &Scene,
         cost_parameters: Option<CostParameters>,
         electric_levels: [f64; 2],
@@ -122,7 +124,12 @@ impl ModelInputs {
             electric_levels,
             cost_parameters,
         };
-        let segments = beam.segments.iter().map(|s| settings.segment(s, s.length)).collect();
+        let segments = beam
+            .segments
+            .iter()
+            .zip(sections)
+            .map(|(s, section)| settings.segment_with(s, section, s.length))
+            .collect();
         Self { segments, gravity: scene.gravity, settings }
     }
 
@@ -280,7 +287,11 @@ impl ModelInputs {
 impl Settings {
     /// The inputs of `segment` with length `length`.
     fn segment(&self, segment: &Segment, length: f64) -> SegmentInputs {
-        let section = segment.section(self.width);
+        self.segment_with(segment, &segment.section(self.width), length)
+    }
+
+    /// [`segment`](Self::segment) with the segment's section already computed.
+    fn segment_with(&self, segment: &Segment, section: &Section, length: f64) -> SegmentInputs {
         SegmentInputs {
             stiffness: section.bending_stiffness,
             eigen_final: section.eigen_curvature(self.electric_levels[0] * self.electric_field),

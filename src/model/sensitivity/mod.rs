@@ -20,8 +20,6 @@ mod inputs;
 mod parameter;
 mod state;
 
-use std::collections::BTreeMap;
-
 use serde::Serialize;
 
 pub use conditioning::{Conditioning, LastEvent, NEARLY_SINGULAR_RATIO, NEAR_EVENT_DISTANCE};
@@ -35,6 +33,7 @@ use gradients::{sample_positions, tip_gradients, SampledPositions};
 use inputs::{At, InputDerivative, ModelInputs};
 use state::{levels_after, State};
 
+use crate::model::beam::Section;
 use crate::model::document::Simulation;
 use crate::model::effects::level_index;
 use crate::model::error::{Error, InputError};
@@ -69,11 +68,23 @@ impl OutputDerivatives {
     }
 }
 
-/// Derivatives by pointer, and how far the state they describe is from singular.
+/// Derivatives per request (in the order of the requests), and how far the state they describe
+/// is from singular.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sensitivities {
-    pub derivatives: BTreeMap<String, OutputDerivatives>,
+    pub derivatives: Vec<OutputDerivatives>,
     pub conditioning: Conditioning,
+    /// The shape error's samples at the final state, which the result need not compute again.
+    pub final_shape: Option<SampledShape>,
+}
+
+/// The positions at s_i = i L / N, i = 1..N, of the first shape objective (N its points) and
+/// its value: the bits of `Mesh::positions_at` and `objectives::shape_error`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SampledShape {
+    pub points: usize,
+    pub positions: Vec<[f64; 2]>,
+    pub shape_error: f64,
 }
 
 /// The sensitivities asked for by `requests` (from [`requests`]) of the solved `simulation`.
@@ -87,11 +98,14 @@ pub fn sensitivities(
     let total = solution.length();
     let (mesh, theta) = solution.final_state();
     let levels = levels_after(&scene.sequence);
-    let final_state = State::new(beam, scene, mesh, theta, levels, solution.final_tangent())?;
+    let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
+    let tangent = solution.final_tangent();
+    let final_state = State::new(beam, &sections, scene, mesh, theta, levels, tangent)?;
     let preload_stage = scene.sequence.iter().position(|s| s.ramp.contains(&Input::TipForce));
     let preload_state = match (solution.preload_state(), preload_stage) {
         (Some((mesh, theta)), Some(k)) => {
-            Some(State::new(beam, scene, mesh, theta, levels_after(&scene.sequence[..=k]), None)?)
+            let levels = levels_after(&scene.sequence[..=k]);
+            Some(State::new(beam, &sections, scene, mesh, theta, levels, None)?)
         }
         _ => None,
     };
@@ -107,7 +121,7 @@ pub fn sensitivities(
         _ => None,
     });
     let has_work = objectives.iter().any(|o| matches!(o, Objective::Work));
-    let base = ModelInputs::new(beam, scene, cost_parameters, electric_levels);
+    let base = ModelInputs::new(beam, &sections, scene, cost_parameters, electric_levels);
 
     // The shape error's samples at the final state; their pieces give the tip too.
     let sampled = shape_objective.map(|(_, points)| {
@@ -132,6 +146,13 @@ pub fn sensitivities(
     let shape = shape_objective.zip(sampled.as_ref()).map(|((target, _), (samples, sampled))| {
         ShapeAdjoint::new(theta.len(), &final_geometry, &lengths, target, samples, sampled, total)
     });
+    let final_shape = shape_objective.zip(sampled.as_ref()).zip(shape.as_ref()).map(
+        |(((_, points), (_, sampled)), shape)| SampledShape {
+            points,
+            positions: sampled.positions.clone(),
+            shape_error: shape.value,
+        },
+    );
     let lambda_shape = shape.as_ref().map(|s| final_state.adjoint(&s.gradient));
     let mut lambdas: Vec<&[f64]> = vec![&lambda_x, &lambda_z, &lambda_angle];
     if let Some(l) = &lambda_shape {
@@ -181,7 +202,7 @@ pub fn sensitivities(
     let final_levels = final_state.channel_levels();
     let preload_levels = preload_state.as_ref().map(State::channel_levels);
     let closed_form = solution.diagnostics.closed_form;
-    let mut derivatives = BTreeMap::new();
+    let mut derivatives = Vec::with_capacity(requests.len());
     for request in requests {
         let d = base.derivative(beam, &request.parameter, request.value, request.step);
         check_admissible(request, &base, &d, &final_state, closed_form)?;
@@ -213,10 +234,10 @@ pub fn sensitivities(
             };
             out.work = Some(explicit - response(&work_final) - at_preload);
         }
-        derivatives.insert(request.pointer.clone(), out);
+        derivatives.push(out);
     }
     let conditioning = conditioning::conditioning(&final_state, beam, scene, solution);
-    Ok(Sensitivities { derivatives, conditioning })
+    Ok(Sensitivities { derivatives, conditioning, final_shape })
 }
 
 /// Refuses a parameter whose change the final discretisation cannot represent.
@@ -234,7 +255,7 @@ fn check_admissible(
         || (moves(&base.gravity) && d.segments.iter().any(|(_, s)| s.mass != 0.0));
     if closed_form && shape_dependent {
         return Err(InputError::new(
-            &request.field,
+            &*request.field,
             format!(
                 "{}: the path has no shape-dependent load (it is solved in closed form, one \
                  element per segment), so the derivative with respect to a load that would \
@@ -255,7 +276,7 @@ fn check_admissible(
     .find(|&(input, changes)| unramped(input, changes));
     if let Some((input, _)) = not_ramped {
         return Err(InputError::new(
-            &request.field,
+            &*request.field,
             format!(
                 "{}: no stage of scene.sequence ramps {}, so it cannot change",
                 request.pointer,
@@ -267,7 +288,7 @@ fn check_admissible(
         && (moves(&base.gravity) || moves(&d.gravity));
     if gravity_on && base.segments.iter().any(|s| s.mass.is_none() && s.length > 0.0) {
         return Err(InputError::new(
-            &request.field,
+            &*request.field,
             format!("{}: gravity needs the density of every layer", request.pointer),
         ));
     }
@@ -276,6 +297,8 @@ fn check_admissible(
 
 /// The shape error's adjoint right-hand side and explicit length derivatives at the final state.
 struct ShapeAdjoint {
+    /// f_shape, as `objectives::shape_error_at` sums it.
+    value: f64,
     /// ∂f_shape/∂θ over every node.
     gradient: Vec<f64>,
     /// ∂f_shape/∂l_k at fixed nodal angles.
@@ -300,12 +323,7 @@ impl ShapeAdjoint {
             .zip(&wanted)
             .map(|(r, t)| [scale * (r[0] - t[0]), scale * (r[1] - t[1])])
             .collect();
-        let value: f64 = positions
-            .iter()
-            .zip(&wanted)
-            .map(|(r, t)| (r[0] - t[0]).powi(2) + (r[1] - t[1]).powi(2))
-            .sum::<f64>()
-            / (total * total);
+        let value = crate::model::objectives::shape_error_of(positions, &wanted, total);
         let gradient = sampled.gradient(&weights, nodes);
         let tangents = &sampled.tangents;
         let mut length_partials =
@@ -323,6 +341,6 @@ impl ShapeAdjoint {
                 *partial -= target_term + 2.0 * value / total;
             }
         }
-        Self { gradient, length_partials }
+        Self { value, gradient, length_partials }
     }
 }

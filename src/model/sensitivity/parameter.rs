@@ -3,6 +3,7 @@
 //! names its entry of `output.sensitivities`.
 
 use std::borrow::Cow;
+use std::sync::Arc;
 
 use serde_json::Value;
 
@@ -71,9 +72,10 @@ pub enum CostField {
 /// One entry of `output.sensitivities`, checked against the document.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Request {
-    pub pointer: String,
+    /// Shared, not copied: a prepared simulation makes its requests once per solve.
+    pub pointer: Arc<str>,
     /// `output.sensitivities[k]`, for errors.
-    pub field: String,
+    pub field: Arc<str>,
     pub parameter: Parameter,
     /// The number in the document (document units: degrees for `_deg`).
     pub value: f64,
@@ -124,7 +126,7 @@ fn request(
             format!("the solver does not differentiate {pointer} (it differentiates {SUPPORTED})"),
         )
     })?;
-    request_for(simulation, pointer, field, parameter, value)
+    request_for(simulation, &Arc::from(pointer), &Arc::from(field), parameter, value)
 }
 
 /// The request for `parameter` (named by `pointer`, reported as `field`) at the document's
@@ -132,8 +134,8 @@ fn request(
 /// (`document::PreparedSimulation`) asks through this, without a JSON tree.
 pub(crate) fn request_for(
     simulation: &Simulation,
-    pointer: &str,
-    field: String,
+    pointer: &Arc<str>,
+    field: &Arc<str>,
     parameter: Parameter,
     value: f64,
 ) -> Result<Request, InputError> {
@@ -142,7 +144,7 @@ pub(crate) fn request_for(
             if simulation.beam.segments[*segment].length <= 0.0 =>
         {
             return Err(InputError::new(
-                &field,
+                &**field,
                 format!(
                     "{pointer} is zero: an absent segment has no elements, so the derivative \
                      along its length is not defined on this discretisation"
@@ -156,7 +158,7 @@ pub(crate) fn request_for(
                 .is_some_and(|o| matches!(o, Objective::Cost(_)));
             if !is_cost {
                 return Err(InputError::new(
-                    &field,
+                    &**field,
                     format!("{pointer} is not in a cost objective"),
                 ));
             }
@@ -170,7 +172,7 @@ pub(crate) fn request_for(
     } else {
         ZERO_STEP
     };
-    Ok(Request { pointer: pointer.to_owned(), field, parameter, value, step })
+    Ok(Request { pointer: pointer.clone(), field: field.clone(), parameter, value, step })
 }
 
 /// The number `pointer` names in `doc`. (The design layer's `resolve_number` does the same for a

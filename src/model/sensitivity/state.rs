@@ -27,9 +27,11 @@ pub(super) struct State<'a> {
 
 impl<'a> State<'a> {
     /// The state `theta` on `mesh` at `levels`, with its tangent stiffness: `tangent` when the
-    /// solver handed over the one it factorised there, assembled and factorised here otherwise.
+    /// solver handed over the one it factorised there, assembled and factorised here otherwise
+    /// (`sections`: those of `beam`'s segments).
     pub fn new(
         beam: &Beam,
+        sections: &[Section],
         scene: &Scene,
         mesh: &'a Mesh,
         theta: &'a [f64],
@@ -46,9 +48,8 @@ impl<'a> State<'a> {
                 factor: Cow::Borrowed(&t.factor),
             });
         }
-        let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
         let quadrature_points = mesh.quadrature_points();
-        let context = Context { mesh, sections: &sections, quadrature_points: &quadrature_points };
+        let context = Context { mesh, sections, quadrature_points: &quadrature_points };
         let present = effects::effects_of(beam, scene, &context)?;
         let mut loads = LoadState::default();
         effects::load_state(&present, &levels, &context, &mut loads);
