@@ -78,7 +78,10 @@ async fn a_job_killed_mid_run_resumes_from_its_checkpoint_with_the_same_front() 
 #[tokio::test(flavor = "multi_thread")]
 async fn sigterm_hands_the_running_job_back_and_exits_zero() {
     let dir = temp_dir("term");
-    let document = small_problem("m-shape.json", 16, 400);
+    // Long enough to be running still when it is cancelled after the restart: the readers' two
+    // seconds alone can take a few hundred generations (400 in all once finished before the
+    // cancel, in a CI run).
+    let document = small_problem("m-shape.json", 16, 3000);
     let server = Server::start(&dir, &["--threads", "1"]);
     let id = submit(&server, &document).await;
     wait_for(&server, &id, LONG, |j| j["progress"]["generation"].as_u64() >= Some(2)).await;

@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 mod bench;
 mod bench_solver;
+mod checkpoint_writer;
 mod input;
 mod optimize;
 mod output;

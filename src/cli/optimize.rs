@@ -17,6 +17,7 @@ use beamopt::optim::{Checkpoint, Control, Generation, Nsga2Config, Run};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::Value;
 
+use super::checkpoint_writer::CheckpointWriter;
 use super::sweep::{output_dir, with_threads, write_file};
 
 use super::output::outln;
@@ -106,15 +107,14 @@ pub fn run(args: Args) -> Result<(), String> {
     let started = Instant::now();
     let kinds = problem.objective_kinds().to_vec();
     let mut save_error: Option<String> = None;
+    // Every generation, off the loop: the file is at most one generation behind the last
+    // complete one, so a stopped run loses at most that one and the one in progress.
+    let mut writer = out.as_ref().map(|dir| CheckpointWriter::spawn(dir.join("checkpoint.json")));
     let on_generation = |g: &Generation| {
         progress.set_position(g.generation as u64);
         progress.set_message(progress_message(g, &kinds));
-        if let Some(dir) = &out {
-            // Every generation: a stopped run loses at most the generation in progress.
-            let saved = serde_json::to_string(&g.checkpoint())
-                .map_err(|e| e.to_string())
-                .and_then(|json| write_file(&dir.join("checkpoint.json"), &json));
-            if let Err(e) = saved {
+        if let Some(writer) = writer.as_mut() {
+            if let Err(e) = writer.write(g.checkpoint()) {
                 save_error = Some(e);
                 return Control::Stop;
             }
@@ -131,8 +131,10 @@ pub fn run(args: Args) -> Result<(), String> {
         run.map(|run| run.with_cancel(interrupted.clone()).observe(on_generation))
     })?;
     progress.finish_and_clear();
+    // Written before the final checkpoint below, which must not be overtaken.
+    let flushed = writer.map_or(Ok(()), CheckpointWriter::finish);
     let result = outcome?;
-    if let Some(error) = save_error {
+    if let Some(error) = save_error.or(flushed.err()) {
         return Err(format!("writing the checkpoint: {error}"));
     }
     let elapsed = started.elapsed().as_secs_f64();
@@ -190,7 +192,7 @@ fn check_writable(dir: &Path) -> Result<(), String> {
 /// Set on the first Ctrl-C (SIGINT): the run then stops at the end of the generation in
 /// progress and writes its result and checkpoint. A second Ctrl-C quits at once.
 /// Raised by Ctrl-C: the run stops within one Newton iteration and keeps its last complete
-/// generation (the checkpoint of every generation is already written).
+/// generation (whose checkpoint is written before the result).
 fn interrupt_token() -> CancelToken {
     let token = CancelToken::new();
     let set = token.clone();
