@@ -110,6 +110,18 @@ impl Segment {
                 })
             })
             .collect();
+        Section {
+            neutral_axis,
+            bending_stiffness,
+            mass_per_length,
+            eigen_curvature_terms,
+            magnetic_moment: self.magnetic_moment(width),
+        }
+    }
+
+    /// The section's magnetic moment per unit length, Σ w t B_r (cos φ, sin φ) over the
+    /// magnetised layers: [`Section::magnetic_moment`], without the rest of the section.
+    pub fn magnetic_moment(&self, width: f64) -> [f64; 2] {
         let mut magnetic_moment = [0.0; 2];
         for l in &self.layers {
             if let Some(m) = l.magnetization {
@@ -118,13 +130,7 @@ impl Segment {
                 magnetic_moment[1] += a * m.angle.sin();
             }
         }
-        Section {
-            neutral_axis,
-            bending_stiffness,
-            mass_per_length,
-            eigen_curvature_terms,
-            magnetic_moment,
-        }
+        magnetic_moment
     }
 }
 

@@ -496,7 +496,7 @@ impl Mesh {
     }
 
     /// The Lagrange interpolant of element `e` at ξ for `NP` = degree + 1 nodes.
-    #[inline]
+    #[inline(always)]
     fn angle_fixed<const NP: usize>(&self, theta: &[f64], e: usize, xi: f64) -> f64 {
         let p = NP - 1;
         let mut differences = [0.0; NP];
@@ -522,7 +522,7 @@ impl Mesh {
 
     /// The Lagrange basis N_k(ξ) for `NP` = degree + 1 nodes, with the constant denominators
     /// precomputed: products from 1.0 in m order, then times the inverse denominator.
-    #[inline]
+    #[inline(always)]
     fn basis_at<const NP: usize>(&self, xi: f64) -> [f64; NP] {
         let p = NP - 1;
         let mut differences = [0.0; NP];
@@ -545,7 +545,7 @@ impl Mesh {
 
     /// ξ of arc length `s` in element `e` (clamped into [0, 1]), as [`angle_in`](Self::angle_in)
     /// computes it.
-    #[inline]
+    #[inline(always)]
     fn xi_in(&self, e: usize, s: f64) -> f64 {
         let el = self.elements[e];
         ((s - el.start) / el.length).clamp(0.0, 1.0)
@@ -563,19 +563,32 @@ impl Mesh {
             let tb = self.angle_in(theta, e, b);
             return arc_chord(ta, tb, b - a);
         }
-        let mut sum = [0.0, 0.0];
-        let (xs, ws) = (&self.basis.chord_points, &self.basis.chord_weights);
-        // A plain loop, not `array::map`: the map's closure is not always inlined here.
-        let mut angles = [0.0; 5];
-        for q in 0..5 {
-            angles[q] = self.angle_in(theta, e, a + xs[q] * (b - a));
-        }
+        let angles = match self.degree {
+            2 => self.chord_angles::<3>(theta, e, a, b),
+            _ => self.chord_angles::<4>(theta, e, a, b),
+        };
         let (sines, cosines) = lanes.sin_cos(angles);
-        for ((w, sin), cos) in ws.iter().zip(sines).zip(cosines) {
+        let mut sum = [0.0, 0.0];
+        // As `gauss_sum`, written out on this hot path.
+        for ((w, sin), cos) in self.basis.chord_weights.iter().zip(sines).zip(cosines) {
             sum[0] += w * cos;
             sum[1] += w * sin;
         }
         [sum[0] * (b - a), sum[1] * (b - a)]
+    }
+
+    /// The angles at the chord rule's five points on [a, b] in element `e`, for `NP` = degree + 1
+    /// nodes: `angle_in` at each point, its arithmetic unchanged, with the degree dispatched once
+    /// per chord rather than per point (so the five points compile as one straight run).
+    #[inline(always)]
+    fn chord_angles<const NP: usize>(&self, theta: &[f64], e: usize, a: f64, b: f64) -> [f64; 5] {
+        let xs = &self.basis.chord_points;
+        let mut angles = [0.0; 5];
+        for q in 0..5 {
+            let xi = self.xi_in(e, a + xs[q] * (b - a));
+            angles[q] = self.angle_fixed::<NP>(theta, e, xi);
+        }
+        angles
     }
 
     /// The Gauss chord of [a, b] in element `e` for `NP` = degree + 1 ≥ 3 nodes, with the basis

@@ -37,6 +37,8 @@ enum Weight {
     From(usize),
 }
 
+// Inlined into the AVX2 build of the sample pass, like the solver's chords.
+#[inline(always)]
 fn piece(lanes: impl Lanes, mesh: &Mesh, theta: &[f64], e: usize, a: f64, b: f64) -> Piece {
     let p = mesh.degree;
     let first_node = e * p;
@@ -75,7 +77,7 @@ fn piece(lanes: impl Lanes, mesh: &Mesh, theta: &[f64], e: usize, a: f64, b: f64
 
 /// The Gauss part of [`piece`] for `NP` = degree + 1 nodes (fixed-size loops unroll): the
 /// solver's chord, and its moments from the same sines and cosines.
-#[inline]
+#[inline(always)]
 fn gauss_piece<const NP: usize>(
     lanes: impl Lanes,
     mesh: &Mesh,
@@ -179,7 +181,8 @@ fn sample_positions_with(
             e += 1;
         }
         let el = elements[e];
-        let own = piece(lanes, mesh, theta, e, el.start, target.min(el.start + el.length));
+        let end = target.min(el.start + el.length);
+        let own = piece(lanes, mesh, theta, e, el.start, end);
         out.positions.push([origin[0] + own.chord[0], origin[1] + own.chord[1]]);
         out.tangents.push(own.end_tangent);
         out.pieces.push((Weight::Sample(j), own));

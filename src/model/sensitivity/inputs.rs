@@ -258,15 +258,22 @@ impl ModelInputs {
         let mut segment = original.clone();
         match parameter {
             Parameter::LayerThickness { layer, .. } => segment.layers[*layer].thickness = value,
-            Parameter::Remanence { layer, .. } => {
+            // Only the magnetic moment (and the cost) depend on the magnetisation.
+            Parameter::Remanence { layer, .. } | Parameter::MagnetizationAngle { layer, .. } => {
                 if let Some(m) = segment.layers[*layer].magnetization.as_mut() {
-                    m.remanence = value;
+                    if matches!(parameter, Parameter::Remanence { .. }) {
+                        m.remanence = value;
+                    } else {
+                        m.angle = value.to_radians();
+                    }
                 }
-            }
-            Parameter::MagnetizationAngle { layer, .. } => {
-                if let Some(m) = segment.layers[*layer].magnetization.as_mut() {
-                    m.angle = value.to_radians();
-                }
+                let moment = segment.magnetic_moment(settings.width);
+                return SegmentInputs {
+                    moment,
+                    couple: magnetic_couple(settings.field, moment),
+                    cost: settings.segment_cost(&segment, base.length),
+                    ..base
+                };
             }
             Parameter::YoungsModulus { material } | Parameter::Density { material } => {
                 let modulus = matches!(parameter, Parameter::YoungsModulus { .. });
