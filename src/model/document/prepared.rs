@@ -11,7 +11,7 @@ use serde_json::Value;
 use super::{from_value, MagnetizationDocument, SegmentDocument, Simulation, SimulationDocument};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
-use crate::model::error::Error;
+use crate::model::error::{Error, InputError};
 use crate::model::sensitivity::{parameter_of_pointer, request_for, Parameter, Sensitivities};
 use crate::model::simulate::{self, SimulationResult};
 
@@ -86,9 +86,8 @@ impl PreparedSimulation {
             .collect::<Result<Vec<_>, _>>()?;
         match simulate::run_with_derivatives(&simulation, &requests)? {
             (result, Some(sensitivities)) => Ok((result, sensitivities)),
-            // No pointers: nothing to differentiate, and a stable state to report on is
-            // still asked for.
-            (_, None) => Err(Error::Input(crate::model::error::InputError::new(
+            // Only a document with no pointers at all gets no sensitivities.
+            (_, None) => Err(Error::Input(InputError::new(
                 "output.sensitivities",
                 "no pointers to differentiate",
             ))),
