@@ -483,12 +483,10 @@ impl Mesh {
     /// Angle at arc length `s` interpolated in element `e`.
     #[inline]
     pub(crate) fn angle_in(&self, theta: &[f64], e: usize, s: f64) -> f64 {
-        let el = self.elements[e];
-        let p = self.degree;
-        let xi = ((s - el.start) / el.length).clamp(0.0, 1.0);
+        let xi = self.xi_in(e, s);
         // Lagrange form with the constant denominators precomputed: no divisions on this path
         // (it runs five times for every output point of every evaluation).
-        match p {
+        match self.degree {
             1 => self.angle_fixed::<2>(theta, e, xi),
             2 => self.angle_fixed::<3>(theta, e, xi),
             _ => self.angle_fixed::<4>(theta, e, xi),
@@ -505,8 +503,8 @@ impl Mesh {
         }
         let th = &theta[e * p..e * p + NP];
         let inverse = &self.basis.inverse_denominators[..NP];
-        // Summed from 0.0 in k order, products from 1.0 in m order: as `Iterator::sum/product`
-        // (and as `dot(basis_at(ξ), θ)`, whose basis the sensitivities reuse: the same bits).
+        // `dot(basis_at(ξ), θ)` (the same bits), written out: an array of the basis costs the
+        // solver's hot path about 9 k instructions per case-study document.
         let mut sum = 0.0;
         for k in 0..NP {
             let mut product = 1.0;
@@ -521,7 +519,8 @@ impl Mesh {
     }
 
     /// The Lagrange basis N_k(ξ) for `NP` = degree + 1 nodes, with the constant denominators
-    /// precomputed: products from 1.0 in m order, then times the inverse denominator.
+    /// precomputed: products from 1.0 in m order, then times the inverse denominator (the
+    /// angles and the sensitivities' moments both come from it).
     #[inline(always)]
     fn basis_at<const NP: usize>(&self, xi: f64) -> [f64; NP] {
         let p = NP - 1;
@@ -543,10 +542,9 @@ impl Mesh {
         out
     }
 
-    /// ξ of arc length `s` in element `e` (clamped into [0, 1]), as [`angle_in`](Self::angle_in)
-    /// computes it.
+    /// ξ of arc length `s` in element `e`, clamped into [0, 1].
     #[inline(always)]
-    fn xi_in(&self, e: usize, s: f64) -> f64 {
+    pub(crate) fn xi_in(&self, e: usize, s: f64) -> f64 {
         let el = self.elements[e];
         ((s - el.start) / el.length).clamp(0.0, 1.0)
     }
@@ -568,13 +566,7 @@ impl Mesh {
             _ => self.chord_angles::<4>(theta, e, a, b),
         };
         let (sines, cosines) = lanes.sin_cos(angles);
-        let mut sum = [0.0, 0.0];
-        // As `gauss_sum`, written out on this hot path.
-        for ((w, sin), cos) in self.basis.chord_weights.iter().zip(sines).zip(cosines) {
-            sum[0] += w * cos;
-            sum[1] += w * sin;
-        }
-        [sum[0] * (b - a), sum[1] * (b - a)]
+        self.gauss_sum(&sines, &cosines, b - a)
     }
 
     /// The angles at the chord rule's five points on [a, b] in element `e`, for `NP` = degree + 1
@@ -625,7 +617,7 @@ impl Mesh {
         GaussChord { chord, weights: self.basis.chord_weights, values, sines, cosines }
     }
 
-    /// The sum of [`chord`](Self::chord)'s Gauss rule, in its order.
+    /// [`chord`](Self::chord)'s Gauss sum of the cosines and sines at its five points.
     #[inline(always)]
     fn gauss_sum(&self, sines: &[f64; 5], cosines: &[f64; 5], length: f64) -> [f64; 2] {
         let mut sum = [0.0, 0.0];
@@ -716,10 +708,8 @@ impl Mesh {
         s.iter()
             .map(|&target| {
                 let target = self.advance_to(&mut e, target);
-                let el = self.elements[e];
-                let xi = ((target - el.start) / el.length).clamp(0.0, 1.0);
-                lagrange(p, xi, &mut values, &mut slopes);
-                (0..=p).map(|k| slopes[k] * theta[e * p + k]).sum::<f64>() / el.length
+                lagrange(p, self.xi_in(e, target), &mut values, &mut slopes);
+                (0..=p).map(|k| slopes[k] * theta[e * p + k]).sum::<f64>() / self.elements[e].length
             })
             .collect()
     }

@@ -44,45 +44,38 @@ pub(super) fn channels(
     segment_lengths: &[f64],
     lambdas: &[&[f64]],
 ) -> Vec<Channels> {
+    let pass = Pass { mesh, theta, stiffness, loads, segment_lengths };
     #[cfg(target_arch = "x86_64")]
     if let Some(avx2) = Avx2::detect() {
         // SAFETY: the CPU has AVX2 (detected just above).
-        return unsafe {
-            by_degree_avx2(avx2, mesh, theta, stiffness, loads, segment_lengths, lambdas)
-        };
+        return unsafe { by_degree_avx2(avx2, pass, lambdas) };
     }
-    by_degree(Baseline, mesh, theta, stiffness, loads, segment_lengths, lambdas)
+    by_degree(Baseline, pass, lambdas)
+}
+
+/// What a pass reads: the state, its bending stiffness and loads per element, the segments.
+#[derive(Clone, Copy)]
+struct Pass<'a> {
+    mesh: &'a Mesh,
+    theta: &'a [f64],
+    stiffness: &'a [f64],
+    loads: &'a LoadState,
+    segment_lengths: &'a [f64],
 }
 
 /// [`by_degree`] compiled for AVX2: a degree-3 element's four nodes fill one vector register.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn by_degree_avx2(
-    avx2: Avx2,
-    mesh: &Mesh,
-    theta: &[f64],
-    stiffness: &[f64],
-    loads: &LoadState,
-    segment_lengths: &[f64],
-    lambdas: &[&[f64]],
-) -> Vec<Channels> {
-    by_degree(avx2, mesh, theta, stiffness, loads, segment_lengths, lambdas)
+fn by_degree_avx2(avx2: Avx2, pass: Pass, lambdas: &[&[f64]]) -> Vec<Channels> {
+    by_degree(avx2, pass, lambdas)
 }
 
 #[inline(always)]
-fn by_degree(
-    lanes: impl Lanes,
-    mesh: &Mesh,
-    theta: &[f64],
-    stiffness: &[f64],
-    loads: &LoadState,
-    segment_lengths: &[f64],
-    lambdas: &[&[f64]],
-) -> Vec<Channels> {
-    match mesh.degree {
-        1 => channels_fixed::<2>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
-        2 => channels_fixed::<3>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
-        _ => channels_fixed::<4>(lanes, mesh, theta, stiffness, loads, segment_lengths, lambdas),
+fn by_degree(lanes: impl Lanes, pass: Pass, lambdas: &[&[f64]]) -> Vec<Channels> {
+    match pass.mesh.degree {
+        1 => channels_fixed::<2>(lanes, pass, lambdas),
+        2 => channels_fixed::<3>(lanes, pass, lambdas),
+        _ => channels_fixed::<4>(lanes, pass, lambdas),
     }
 }
 
@@ -90,11 +83,7 @@ fn by_degree(
 #[inline(always)]
 fn channels_fixed<const NP: usize>(
     lanes: impl Lanes,
-    mesh: &Mesh,
-    theta: &[f64],
-    stiffness: &[f64],
-    loads: &LoadState,
-    segment_lengths: &[f64],
+    Pass { mesh, theta, stiffness, loads, segment_lengths }: Pass,
     lambdas: &[&[f64]],
 ) -> Vec<Channels> {
     let segments = segment_lengths.len();

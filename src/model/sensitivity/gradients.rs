@@ -51,9 +51,7 @@ fn piece(lanes: impl Lanes, mesh: &Mesh, theta: &[f64], e: usize, a: f64, b: f64
     };
     if p == 1 {
         // As `Mesh::chord`: the arc between the angles at a and b.
-        let el = mesh.elements[e];
-        let xi = |s: f64| ((s - el.start) / el.length).clamp(0.0, 1.0);
-        let (xa, xb) = (xi(a), xi(b));
+        let (xa, xb) = (mesh.xi_in(e, a), mesh.xi_in(e, b));
         let ta = mesh.angle_in(theta, e, a);
         let tb = mesh.angle_in(theta, e, b);
         let (sin, cos) = sin_cos(tb);

@@ -146,13 +146,12 @@ pub fn sensitivities(
     let shape = shape_objective.zip(sampled.as_ref()).map(|((target, _), (samples, sampled))| {
         ShapeAdjoint::new(theta.len(), &final_geometry, &lengths, target, samples, sampled, total)
     });
-    let final_shape = shape_objective.zip(sampled.as_ref()).zip(shape.as_ref()).map(
-        |(((_, points), (_, sampled)), shape)| SampledShape {
-            points,
-            positions: sampled.positions.clone(),
-            shape_error: shape.value,
-        },
-    );
+    // Handed to the result, which then samples the shape no second time.
+    let final_shape = shape.as_ref().zip(sampled).map(|(shape, (samples, sampled))| SampledShape {
+        points: samples.len(),
+        positions: sampled.positions,
+        shape_error: shape.value,
+    });
     let lambda_shape = shape.as_ref().map(|s| final_state.adjoint(&s.gradient));
     let mut lambdas: Vec<&[f64]> = vec![&lambda_x, &lambda_z, &lambda_angle];
     if let Some(l) = &lambda_shape {
