@@ -558,8 +558,10 @@ impl<'c> Path<'c> {
                 / self.moment_scale;
             let stable = if self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
                 let stable = self.factor.negative_pivots() == 0
-                    || stability::lowest_eigenvalue(&self.assembly.hessian)
-                        > -1e-9 * self.stiffness_scale;
+                    || stability::lowest_eigenvalue_above(
+                        &self.assembly.hessian,
+                        -1e-9 * self.stiffness_scale,
+                    );
                 final_tangent = Some(FinalTangent {
                     stiffness: std::mem::take(&mut self.stiffness),
                     loads: std::mem::take(&mut self.loads),

@@ -78,6 +78,14 @@ pub fn generic_start(n: usize, sine: impl Fn(f64) -> f64) -> Vec<f64> {
     (0..n).map(|i| 1.0 + 0.1 * sine(i as f64 * 0.7)).collect()
 }
 
+/// Whether every eigenvalue of `a` lies above `bound`: one Sturm count (the inertia of
+/// A − bound·I) where [`lowest_eigenvalue`] bisects with some forty. False when A − bound·I is
+/// exactly singular (the lowest eigenvalue is `bound`) or its factorisation is not finite, as a
+/// NaN eigenvalue compares.
+pub fn lowest_eigenvalue_above(a: &SymmetricBanded, bound: f64) -> bool {
+    a.count_below(bound, &mut Ldlt::empty()) == Some(0)
+}
+
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.
 /// NaN when the spectrum cannot be bracketed in finite numbers.
 pub fn lowest_eigenvalue(a: &SymmetricBanded) -> f64 {
@@ -144,6 +152,10 @@ mod tests {
         }
     }
 
+    fn scale_of(eigenvalue: f64) -> f64 {
+        eigenvalue.abs().max(1.0)
+    }
+
     /// Random symmetric banded matrices, definite and indefinite, against nalgebra's dense
     /// symmetric eigen-decomposition: bifurcation detection rests on this value's sign.
     #[test]
@@ -167,8 +179,14 @@ mod tests {
             }
             let exact = dense.clone().symmetric_eigen().eigenvalues.min();
             let lambda = lowest_eigenvalue(&a);
+            // The one-count test agrees with the bisection on either side of the eigenvalue.
+            for offset in [-1e-6, -1e-3, 1e-3, 1e-6] {
+                let bound = exact + offset * scale_of(exact);
+                assert_eq!(lowest_eigenvalue_above(&a, bound), offset < 0.0, "case {case}");
+                assert_eq!(lowest_eigenvalue_above(&a, bound), lambda > bound, "case {case}");
+            }
             let (pair, vector) = lowest_eigenpair(&a);
-            let scale = exact.abs().max(1.0);
+            let scale = scale_of(exact);
             assert!((lambda - exact).abs() < 1e-9 * scale, "case {case}: {lambda} vs {exact}");
             assert!((pair - exact).abs() < 1e-9 * scale, "case {case}: {pair} vs {exact}");
             // The vector is an eigenvector: ‖A v − λ v‖ small against ‖v‖ = 1.
@@ -193,6 +211,9 @@ mod tests {
             let lambda = lowest_eigenvalue(&a);
             let (pair, v) = lowest_eigenpair(&a);
             assert!(lambda.is_nan() || lambda.is_finite(), "{lambda}");
+            if !lambda.is_finite() {
+                assert!(!lowest_eigenvalue_above(&a, -1e300), "{big}: unresolvable is not stable");
+            }
             assert_eq!(v.len(), 4);
             assert!(pair.is_nan() || pair.is_finite());
         }

@@ -96,7 +96,7 @@ impl Path<'_> {
     /// round-off.
     pub(super) fn is_marginally_stable(&mut self, theta: &[f64]) -> bool {
         self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
-        stability::lowest_eigenvalue(&self.assembly.hessian) > -1e-9 * self.stiffness_scale
+        stability::lowest_eigenvalue_above(&self.assembly.hessian, -1e-9 * self.stiffness_scale)
     }
 
     /// Damped Newton descent of the energy at the current loads to a stable minimum: the Hessian
