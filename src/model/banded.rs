@@ -96,15 +96,16 @@ impl SymmetricBanded {
     pub fn factor_shifted_into(&self, shift: f64, out: &mut Ldlt) -> bool {
         // Fixed bandwidths unroll and drop bounds checks; the operation order is the generic one.
         match self.b {
-            1 => self.factor_fixed::<2>(shift, out),
-            2 => self.factor_fixed::<3>(shift, out),
-            3 => self.factor_fixed::<4>(shift, out),
+            1 => self.factor_fixed::<2>(shift, out, self.n),
+            2 => self.factor_fixed::<3>(shift, out, self.n),
+            3 => self.factor_fixed::<4>(shift, out, self.n.min(3)) && self.factor_cubic(shift, out),
             _ => self.factor_generic(shift, out),
         }
     }
 
-    /// [`factor_shifted_into`](Self::factor_shifted_into) for half-bandwidth `W − 1`.
-    fn factor_fixed<const W: usize>(&self, shift: f64, out: &mut Ldlt) -> bool {
+    /// [`factor_shifted_into`](Self::factor_shifted_into) for half-bandwidth `W − 1`, of the first
+    /// `rows` rows (all of them but for the cubic kernel, which takes over after the first three).
+    fn factor_fixed<const W: usize>(&self, shift: f64, out: &mut Ldlt, rows: usize) -> bool {
         let (n, b) = (self.n, W - 1);
         debug_assert_eq!(self.b, b);
         out.n = n;
@@ -114,7 +115,7 @@ impl SymmetricBanded {
         let band = &self.band[..n * W];
         let lower = &mut out.lower[..n * W];
         let diagonal = &mut out.diagonal[..n];
-        for i in 0..n {
+        for i in 0..rows {
             let a: &[f64; W] = band[i * W..(i + 1) * W].try_into().expect("row");
             // The b rows above (fewer at the top) and their pivots; row[j] = L[i][i − j].
             let first = i.saturating_sub(b);
@@ -133,6 +134,42 @@ impl SymmetricBanded {
                 return false;
             }
             diagonal[i] = d;
+        }
+        true
+    }
+
+    /// Rows 3.. of a half-bandwidth-3 factorisation (the cubic elements' Hessian, the hot path of
+    /// every solve), after [`factor_fixed`](Self::factor_fixed) did the first three: the
+    /// three pivots and three L entries a row needs from the rows above ride along in locals. The
+    /// arithmetic is `factor_row`'s for c = 3, operation for operation.
+    fn factor_cubic(&self, shift: f64, out: &mut Ldlt) -> bool {
+        const W: usize = 4;
+        let n = self.n;
+        if n <= 3 {
+            return true;
+        }
+        let band = &self.band[..n * W];
+        let lower = &mut out.lower[..n * W];
+        let diagonal = &mut out.diagonal[..n];
+        // Pivots of rows i − 3, i − 2, i − 1; L[i−2][i−3], L[i−1][i−3], L[i−1][i−2].
+        let (mut p0, mut p1, mut p2) = (diagonal[0], diagonal[1], diagonal[2]);
+        let (mut l10, mut l20, mut l21) = (lower[W + 1], lower[2 * W + 2], lower[2 * W + 1]);
+        for (a, (row, pivot)) in
+            band.chunks_exact(W).zip(lower.chunks_exact_mut(W).zip(diagonal.iter_mut())).skip(3)
+        {
+            let r3 = a[3] / p0;
+            let r2 = (a[2] - r3 * p0 * l10) / p1;
+            let r1 = (a[1] - r3 * p0 * l20 - r2 * p1 * l21) / p2;
+            let d = a[0] - shift - r3 * r3 * p0 - r2 * r2 * p1 - r1 * r1 * p2;
+            if d == 0.0 || !d.is_finite() {
+                return false;
+            }
+            row[1] = r1;
+            row[2] = r2;
+            row[3] = r3;
+            *pivot = d;
+            (p0, p1, p2) = (p1, p2, d);
+            (l10, l20, l21) = (l21, r2, r1);
         }
         true
     }
@@ -227,7 +264,7 @@ impl Ldlt {
         match self.b {
             1 => self.solve_fixed::<2>(x),
             2 => self.solve_fixed::<3>(x),
-            3 => self.solve_fixed::<4>(x),
+            3 => self.solve_cubic(x),
             _ => self.solve_generic(x),
         }
     }
@@ -275,6 +312,43 @@ impl Ldlt {
                 sum -= below[t * W + t + 1] * window[t + 1];
             }
             window[0] = sum;
+        }
+    }
+
+    /// [`solve_in_place`](Self::solve_in_place) for half-bandwidth 3 in `solve_fixed`'s operation
+    /// order: the three neighbours each sweep needs ride along in locals, and the division by D
+    /// happens as the backward sweep reaches a row (the forward sweep needs undivided values).
+    fn solve_cubic(&self, x: &mut [f64]) {
+        const W: usize = 4;
+        let n = self.n;
+        if n <= 3 {
+            self.solve_fixed::<W>(x);
+            return;
+        }
+        let lower = &self.lower[..n * W];
+        let diagonal = &self.diagonal[..n];
+        let x = &mut x[..n];
+        x[1] -= lower[W + 1] * x[0];
+        x[2] = x[2] - lower[2 * W + 2] * x[0] - lower[2 * W + 1] * x[1];
+        let (mut y0, mut y1, mut y2) = (x[0], x[1], x[2]);
+        for (xi, row) in x.iter_mut().zip(lower.chunks_exact(W)).skip(3) {
+            let y = *xi - row[3] * y0 - row[2] * y1 - row[1] * y2;
+            *xi = y;
+            (y0, y1, y2) = (y1, y2, y);
+        }
+        // Backward: x1, x2, x3 are x of rows i + 1, i + 2, i + 3.
+        let last = n - 1;
+        x[last] /= diagonal[last];
+        x[last - 1] = x[last - 1] / diagonal[last - 1] - lower[last * W + 1] * x[last];
+        x[last - 2] = x[last - 2] / diagonal[last - 2]
+            - lower[(last - 1) * W + 1] * x[last - 1]
+            - lower[last * W + 2] * x[last];
+        let (mut x1, mut x2, mut x3) = (x[last - 2], x[last - 1], x[last]);
+        for i in (0..n - 3).rev() {
+            let below = &lower[(i + 1) * W..(i + 4) * W];
+            let xi = x[i] / diagonal[i] - below[1] * x1 - below[W + 2] * x2 - below[2 * W + 3] * x3;
+            x[i] = xi;
+            (x1, x2, x3) = (xi, x1, x2);
         }
     }
 
@@ -341,6 +415,35 @@ mod tests {
             let exact = dense.lu().solve(&nalgebra::DVector::from_vec(rhs)).unwrap();
             for (l, r) in x.iter().zip(exact.iter()) {
                 assert!((l - r).abs() < 1e-8 * (1.0 + r.abs()));
+            }
+        }
+    }
+
+    /// The unrolled kernels promise the generic loops' operation order: the same bits, which the
+    /// solver's paths (and so every front) depend on.
+    #[test]
+    fn fixed_bandwidth_kernels_give_the_generic_bits() {
+        for b in 1..=3 {
+            for n in (1..=9).chain([17, 40]) {
+                let (a, _) = random_banded(n, b, 100 * b as u64 + n as u64);
+                let (mut fixed, mut generic) = (Ldlt::empty(), Ldlt::empty());
+                let shift = 0.1;
+                assert!(a.factor_shifted_into(shift, &mut fixed));
+                assert!(a.factor_generic(shift, &mut generic));
+                let w = b + 1;
+                for i in 0..n {
+                    assert_eq!(fixed.diagonal[i].to_bits(), generic.diagonal[i].to_bits());
+                    for j in 1..=i.min(b) {
+                        let (f, g) = (fixed.lower[i * w + j], generic.lower[i * w + j]);
+                        assert_eq!(f.to_bits(), g.to_bits(), "b {b} n {n} L[{i}][{}]", i - j);
+                    }
+                }
+                let rhs: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin()).collect();
+                let (mut x, mut y) = (rhs.clone(), rhs);
+                fixed.solve_in_place(&mut x);
+                generic.solve_generic(&mut y);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&x), bits(&y), "b {b} n {n}");
             }
         }
     }
