@@ -96,16 +96,19 @@ impl SymmetricBanded {
     pub fn factor_shifted_into(&self, shift: f64, out: &mut Ldlt) -> bool {
         // Fixed bandwidths unroll and drop bounds checks; the operation order is the generic one.
         match self.b {
-            1 => self.factor_fixed::<2>(shift, out, self.n),
-            2 => self.factor_fixed::<3>(shift, out, self.n),
-            3 => self.factor_fixed::<4>(shift, out, self.n.min(3)) && self.factor_cubic(shift, out),
+            1 => self.factor_fixed::<2>(shift, out),
+            2 => self.factor_fixed::<3>(shift, out),
+            3 => {
+                let mut rows = CubicRows::new(out, self.n, shift);
+                rows.advance(&self.band, self.n);
+                rows.finish()
+            }
             _ => self.factor_generic(shift, out),
         }
     }
 
-    /// [`factor_shifted_into`](Self::factor_shifted_into) for half-bandwidth `W − 1`, of the first
-    /// `rows` rows (all of them but for the cubic kernel, which takes over after the first three).
-    fn factor_fixed<const W: usize>(&self, shift: f64, out: &mut Ldlt, rows: usize) -> bool {
+    /// [`factor_shifted_into`](Self::factor_shifted_into) for half-bandwidth `W − 1`.
+    fn factor_fixed<const W: usize>(&self, shift: f64, out: &mut Ldlt) -> bool {
         let (n, b) = (self.n, W - 1);
         debug_assert_eq!(self.b, b);
         out.n = n;
@@ -115,7 +118,7 @@ impl SymmetricBanded {
         let band = &self.band[..n * W];
         let lower = &mut out.lower[..n * W];
         let diagonal = &mut out.diagonal[..n];
-        for i in 0..rows {
+        for i in 0..n {
             let a: &[f64; W] = band[i * W..(i + 1) * W].try_into().expect("row");
             // The b rows above (fewer at the top) and their pivots; row[j] = L[i][i − j].
             let first = i.saturating_sub(b);
@@ -134,42 +137,6 @@ impl SymmetricBanded {
                 return false;
             }
             diagonal[i] = d;
-        }
-        true
-    }
-
-    /// Rows 3.. of a half-bandwidth-3 factorisation (the cubic elements' Hessian, the hot path of
-    /// every solve), after [`factor_fixed`](Self::factor_fixed) did the first three: the
-    /// three pivots and three L entries a row needs from the rows above ride along in locals. The
-    /// arithmetic is `factor_row`'s for c = 3, operation for operation.
-    fn factor_cubic(&self, shift: f64, out: &mut Ldlt) -> bool {
-        const W: usize = 4;
-        let n = self.n;
-        if n <= 3 {
-            return true;
-        }
-        let band = &self.band[..n * W];
-        let lower = &mut out.lower[..n * W];
-        let diagonal = &mut out.diagonal[..n];
-        // Pivots of rows i − 3, i − 2, i − 1; L[i−2][i−3], L[i−1][i−3], L[i−1][i−2].
-        let (mut p0, mut p1, mut p2) = (diagonal[0], diagonal[1], diagonal[2]);
-        let (mut l10, mut l20, mut l21) = (lower[W + 1], lower[2 * W + 2], lower[2 * W + 1]);
-        for (a, (row, pivot)) in
-            band.chunks_exact(W).zip(lower.chunks_exact_mut(W).zip(diagonal.iter_mut())).skip(3)
-        {
-            let r3 = a[3] / p0;
-            let r2 = (a[2] - r3 * p0 * l10) / p1;
-            let r1 = (a[1] - r3 * p0 * l20 - r2 * p1 * l21) / p2;
-            let d = a[0] - shift - r3 * r3 * p0 - r2 * r2 * p1 - r1 * r1 * p2;
-            if d == 0.0 || !d.is_finite() {
-                return false;
-            }
-            row[1] = r1;
-            row[2] = r2;
-            row[3] = r3;
-            *pivot = d;
-            (p0, p1, p2) = (p1, p2, d);
-            (l10, l20, l21) = (l21, r2, r1);
         }
         true
     }
@@ -242,6 +209,128 @@ fn factor_row<const W: usize>(
         d -= l * l * pivots[t];
     }
     d
+}
+
+/// LDLᵀ of a half-bandwidth-3 matrix (the cubic elements' Hessian, the hot path of every solve)
+/// built as its rows become final. The Newton assembly hands over each row once no element adds
+/// to it any more, so the factorisation's chain (every row waits for the pivot above it) runs
+/// beside the assembly of the next element instead of after all of them;
+/// [`SymmetricBanded::factor_shifted_into`] feeds it the whole matrix at once. The arithmetic is
+/// `factor_row`'s, operation for operation: the same bits either way.
+pub struct CubicRows<'f> {
+    factor: &'f mut Ldlt,
+    shift: f64,
+    /// Rows factored so far.
+    next: usize,
+    /// Pivots of rows next − 3, next − 2, next − 1.
+    pivots: [f64; 3],
+    /// L[next−2][next−3], L[next−1][next−3], L[next−1][next−2]: all a row needs of the rows above
+    /// besides their pivots.
+    above: [f64; 3],
+    singular: bool,
+}
+
+impl<'f> CubicRows<'f> {
+    /// Starts the factorisation of an `n`×`n` matrix shifted by `shift` into `factor`.
+    pub fn new(factor: &'f mut Ldlt, n: usize, shift: f64) -> Self {
+        factor.n = n;
+        factor.b = 3;
+        factor.lower.resize(n * 4, 0.0);
+        factor.diagonal.resize(n, 0.0);
+        Self { factor, shift, next: 0, pivots: [0.0; 3], above: [0.0; 3], singular: false }
+    }
+
+    /// Factors the rows before `complete` of `band` (the matrix's lower band in
+    /// [`SymmetricBanded`]'s layout, at least `complete` rows of it): they must be final.
+    #[inline(always)]
+    pub fn advance(&mut self, band: &[f64], complete: usize) {
+        const W: usize = 4;
+        if self.singular {
+            return;
+        }
+        let lower = &mut self.factor.lower[..];
+        let diagonal = &mut self.factor.diagonal[..];
+        // The first three rows have fewer rows above: the generic row.
+        while self.next < complete.min(3) {
+            let i = self.next;
+            let a: &[f64; W] = band[i * W..(i + 1) * W].try_into().expect("row");
+            let (above, rest) = lower.split_at_mut(i * W);
+            let row: &mut [f64; W] = (&mut rest[..W]).try_into().expect("row");
+            let d = factor_row::<W>(a, row, above, &diagonal[..i], i, self.shift);
+            if d == 0.0 || !d.is_finite() {
+                self.singular = true;
+                return;
+            }
+            diagonal[i] = d;
+            self.next += 1;
+            if self.next == 3 {
+                self.pivots = [diagonal[0], diagonal[1], diagonal[2]];
+                self.above = [lower[W + 1], lower[2 * W + 2], lower[2 * W + 1]];
+            }
+        }
+        if complete <= self.next {
+            return;
+        }
+        let mut window = CubicWindow { pivots: self.pivots, above: self.above, good: true };
+        let (start, count) = (self.next, complete - self.next);
+        let (band, lower) = (&band[start * W..complete * W], &mut lower[start * W..complete * W]);
+        let diagonal = &mut diagonal[start..complete];
+        if count == 3 {
+            // An inner element's three rows: a fixed trip count, unrolled.
+            for k in 0..3 {
+                let row = window.row(band[k * W..(k + 1) * W].try_into().expect("row"), self.shift);
+                lower[k * W..(k + 1) * W].copy_from_slice(&row);
+                diagonal[k] = window.pivots[2];
+            }
+        } else {
+            for (a, (row, pivot)) in
+                band.chunks_exact(W).zip(lower.chunks_exact_mut(W).zip(diagonal.iter_mut()))
+            {
+                row.copy_from_slice(&window.row(a.try_into().expect("row"), self.shift));
+                *pivot = window.pivots[2];
+            }
+        }
+        // Rows past a zero or non-finite pivot are garbage; the factorisation is reported
+        // missing, as at the first bad pivot.
+        self.singular = !window.good;
+        self.next = complete;
+        self.pivots = window.pivots;
+        self.above = window.above;
+    }
+
+    /// Whether every row was factored, each with a finite non-zero pivot (else the
+    /// factorisation does not exist).
+    pub fn finish(self) -> bool {
+        !self.singular && self.next == self.factor.n
+    }
+}
+
+/// What a row of the cubic kernel needs of the three rows above it (see [`CubicRows`]).
+struct CubicWindow {
+    /// Pivots of rows i − 3, i − 2, i − 1.
+    pivots: [f64; 3],
+    /// L[i−2][i−3], L[i−1][i−3], L[i−1][i−2].
+    above: [f64; 3],
+    /// No zero or non-finite pivot so far.
+    good: bool,
+}
+
+impl CubicWindow {
+    /// Row i of L (entries 1..=3; entry 0 unused) from A's row `a`; its pivot becomes
+    /// `pivots[2]` as the window moves down a row. `factor_row`'s operations for c = 3.
+    #[inline(always)]
+    fn row(&mut self, a: &[f64; 4], shift: f64) -> [f64; 4] {
+        let [p0, p1, p2] = self.pivots;
+        let [l10, l20, l21] = self.above;
+        let r3 = a[3] / p0;
+        let r2 = (a[2] - r3 * p0 * l10) / p1;
+        let r1 = (a[1] - r3 * p0 * l20 - r2 * p1 * l21) / p2;
+        let d = a[0] - shift - r3 * r3 * p0 - r2 * r2 * p1 - r1 * r1 * p2;
+        self.good &= d != 0.0 && d.is_finite();
+        self.pivots = [p1, p2, d];
+        self.above = [l21, r2, r1];
+        [0.0, r1, r2, r3]
+    }
 }
 
 impl Ldlt {
@@ -446,6 +535,50 @@ mod tests {
                 assert_eq!(bits(&x), bits(&y), "b {b} n {n}");
             }
         }
+    }
+
+    /// Fed a few rows at a time, as the assembly hands them over, the cubic factorisation gives
+    /// the one-shot bits, and reports a zero pivot wherever it falls.
+    #[test]
+    fn cubic_rows_fed_piecewise_give_the_one_shot_bits() {
+        for n in [1, 2, 3, 4, 5, 8, 17, 40] {
+            let (a, _) = random_banded(n, 3, 300 + n as u64);
+            let mut whole = Ldlt::empty();
+            assert!(a.factor_shifted_into(0.1, &mut whole));
+            for chunk in [1, 2, 3, 5] {
+                let mut pieces = Ldlt::empty();
+                let mut rows = CubicRows::new(&mut pieces, n, 0.1);
+                let mut complete = 0;
+                while complete < n {
+                    complete = (complete + chunk).min(n);
+                    rows.advance(&a.band, complete);
+                }
+                assert!(rows.finish(), "n {n} chunk {chunk}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&pieces.diagonal), bits(&whole.diagonal), "n {n} chunk {chunk}");
+                for i in 0..n {
+                    for j in 1..=i.min(3) {
+                        let (p, w) = (pieces.lower[i * 4 + j], whole.lower[i * 4 + j]);
+                        assert_eq!(
+                            p.to_bits(),
+                            w.to_bits(),
+                            "n {n} chunk {chunk} L[{i}][{}]",
+                            i - j
+                        );
+                    }
+                }
+            }
+        }
+        // A matrix whose pivot vanishes at row 5: tridiagonal 1, 1, … with unit off-diagonals
+        // gives pivots 1, 0 — make row 5 singular by its diagonal.
+        let n = 12;
+        let mut a = SymmetricBanded::zeros(n, 3);
+        for i in 0..n {
+            a.add(i, i, if i == 5 { 0.0 } else { 2.0 });
+        }
+        let mut factor = Ldlt::empty();
+        assert!(!a.factor_shifted_into(0.0, &mut factor), "a zero pivot has no factorisation");
+        assert!(a.factor_shifted_into(-1.0, &mut factor), "shifted, it has");
     }
 
     #[test]

@@ -11,7 +11,7 @@
 // Index loops mirror the matrix formulas; iterator chains would hide them.
 #![allow(clippy::needless_range_loop)]
 
-use crate::model::banded::SymmetricBanded;
+use crate::model::banded::{CubicRows, Ldlt, SymmetricBanded};
 use crate::model::trig;
 
 /// Element layout over the beam. Zero-length segments get no element.
@@ -77,6 +77,17 @@ pub struct Assembly {
     pub energy: f64,
     pub gradient: Vec<f64>,
     pub hessian: SymmetricBanded,
+}
+
+/// One call of the assembly kernel: its inputs, its output and, for Newton's cubic elements, the
+/// factorisation that takes each Hessian row as soon as it is final.
+struct AssemblyJob<'a, 'r, 'f> {
+    theta: &'a [f64],
+    stiffness: &'a [f64],
+    loads: &'a LoadState,
+    with_energy: bool,
+    out: &'a mut Assembly,
+    rows: Option<&'r mut CubicRows<'f>>,
 }
 
 /// Gauss–Legendre points and weights on [0, 1].
@@ -288,15 +299,49 @@ impl Mesh {
         with_energy: bool,
         out: &mut Assembly,
     ) {
+        self.assemble_job(AssemblyJob { theta, stiffness, loads, with_energy, out, rows: None });
+    }
+
+    /// [`assemble`](Self::assemble) (without the energy) and the LDLᵀ factorisation of the
+    /// Hessian into `factor`, as Newton needs them: for cubic elements each row is factored as
+    /// soon as the elements that add to it are done, so the factorisation's chain of divisions
+    /// overlaps the assembly. The same bits as assembling, then factoring. False when the
+    /// factorisation does not exist (a zero or non-finite pivot).
+    pub fn assemble_factored(
+        &self,
+        theta: &[f64],
+        stiffness: &[f64],
+        loads: &LoadState,
+        out: &mut Assembly,
+        factor: &mut Ldlt,
+    ) -> bool {
+        if (self.degree, self.points_per_element()) != (3, 4) {
+            self.assemble(theta, stiffness, loads, false, out);
+            return out.hessian.factor_shifted_into(0.0, factor);
+        }
+        let mut rows = CubicRows::new(factor, out.hessian.size(), 0.0);
+        let with_energy = false;
+        self.assemble_job(AssemblyJob {
+            theta,
+            stiffness,
+            loads,
+            with_energy,
+            out,
+            rows: Some(&mut rows),
+        });
+        rows.finish()
+    }
+
+    fn assemble_job(&self, job: AssemblyJob) {
         // The kernel is compiled per degree: fixed-size loops unroll and lose their bounds
         // checks (assembly is about half of an evaluation).
         #[cfg(target_arch = "x86_64")]
         if let Some(avx2) = trig::Avx2::detect() {
             // SAFETY: the CPU has AVX2 (detected just above).
-            unsafe { self.assemble_avx2(avx2, theta, stiffness, loads, with_energy, out) };
+            unsafe { self.assemble_avx2(avx2, job) };
             return;
         }
-        self.assemble_by_degree(trig::Baseline, theta, stiffness, loads, with_energy, out);
+        self.assemble_by_degree(trig::Baseline, job);
     }
 
     /// [`assemble`](Self::assemble) compiled for AVX2: the Gauss points of an element run four
@@ -304,32 +349,16 @@ impl Mesh {
     /// same bits as the baseline build.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    fn assemble_avx2(
-        &self,
-        avx2: trig::Avx2,
-        theta: &[f64],
-        stiffness: &[f64],
-        loads: &LoadState,
-        with_energy: bool,
-        out: &mut Assembly,
-    ) {
-        self.assemble_by_degree(avx2, theta, stiffness, loads, with_energy, out);
+    fn assemble_avx2(&self, avx2: trig::Avx2, job: AssemblyJob) {
+        self.assemble_by_degree(avx2, job);
     }
 
     #[inline(always)]
-    fn assemble_by_degree(
-        &self,
-        lanes: impl trig::Lanes,
-        theta: &[f64],
-        stiffness: &[f64],
-        loads: &LoadState,
-        with_energy: bool,
-        out: &mut Assembly,
-    ) {
+    fn assemble_by_degree(&self, lanes: impl trig::Lanes, job: AssemblyJob) {
         match (self.degree, self.points_per_element()) {
-            (1, 2) => self.assemble_fixed::<2, 2>(lanes, theta, stiffness, loads, with_energy, out),
-            (2, 3) => self.assemble_fixed::<3, 3>(lanes, theta, stiffness, loads, with_energy, out),
-            (3, 4) => self.assemble_fixed::<4, 4>(lanes, theta, stiffness, loads, with_energy, out),
+            (1, 2) => self.assemble_fixed::<2, 2>(lanes, job),
+            (2, 3) => self.assemble_fixed::<3, 3>(lanes, job),
+            (3, 4) => self.assemble_fixed::<4, 4>(lanes, job),
             _ => unreachable!("degree 1–3 with degree + 1 Gauss points"),
         }
     }
@@ -340,12 +369,9 @@ impl Mesh {
     fn assemble_fixed<const NP: usize, const NQ: usize>(
         &self,
         lanes: impl trig::Lanes,
-        theta: &[f64],
-        stiffness: &[f64],
-        loads: &LoadState,
-        with_energy: bool,
-        out: &mut Assembly,
+        job: AssemblyJob,
     ) {
+        let AssemblyJob { theta, stiffness, loads, with_energy, out, mut rows } = job;
         let p = NP - 1;
         let basis = &self.basis;
         let mut values = [[0.0; NP]; NQ];
@@ -461,6 +487,11 @@ impl Mesh {
                 for (offset, entry) in entries.iter_mut().enumerate() {
                     *entry += local_h[k][k - offset];
                 }
+            }
+            if let Some(rows) = rows.as_deref_mut() {
+                // The element's last node is shared with the next element.
+                let final_rows = if e + 1 == elements { elements * p } else { first + p - 1 };
+                rows.advance(band, final_rows);
             }
         }
         let last = out.gradient.len() - 1;
@@ -801,16 +832,31 @@ mod tests {
                 (0..mesh.elements.len()).map(|e| 1e-5 * (1.0 + e as f64)).collect();
             let (mut dispatched, mut baseline) = (mesh.new_assembly(), mesh.new_assembly());
             mesh.assemble(&theta, &stiffness, &loads, true, &mut dispatched);
-            mesh.assemble_by_degree(
-                trig::Baseline,
-                &theta,
-                &stiffness,
-                &loads,
-                true,
-                &mut baseline,
-            );
+            let job = AssemblyJob {
+                theta: &theta,
+                stiffness: &stiffness,
+                loads: &loads,
+                with_energy: true,
+                out: &mut baseline,
+                rows: None,
+            };
+            mesh.assemble_by_degree(trig::Baseline, job);
             assert_eq!(dispatched.energy.to_bits(), baseline.energy.to_bits(), "P{degree}");
             let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            // Assembling and factoring in one pass gives the bits of the two passes.
+            let (mut fused, mut fused_factor) = (mesh.new_assembly(), Ldlt::empty());
+            let (mut apart, mut apart_factor) = (mesh.new_assembly(), Ldlt::empty());
+            let fused_ok =
+                mesh.assemble_factored(&theta, &stiffness, &loads, &mut fused, &mut fused_factor);
+            mesh.assemble(&theta, &stiffness, &loads, false, &mut apart);
+            assert_eq!(fused_ok, apart.hessian.factor_shifted_into(0.0, &mut apart_factor));
+            assert!(fused_ok, "P{degree}: this Hessian has a factorisation");
+            assert_eq!(bits(&fused.gradient), bits(&apart.gradient), "P{degree}");
+            assert_eq!(bits(fused_factor.pivots()), bits(apart_factor.pivots()), "P{degree}");
+            let (mut x, mut y) = (fused.gradient.clone(), fused.gradient.clone());
+            fused_factor.solve_in_place(&mut x);
+            apart_factor.solve_in_place(&mut y);
+            assert_eq!(bits(&x), bits(&y), "P{degree}");
             assert_eq!(bits(&dispatched.gradient), bits(&baseline.gradient), "P{degree}");
             let (h, g) =
                 (dispatched.hessian.band_mut().to_vec(), baseline.hessian.band_mut().to_vec());

@@ -46,8 +46,14 @@ impl Path<'_> {
             if self.out_of_time() {
                 return None;
             }
-            self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
-            if !self.assembly.hessian.factor_shifted_into(0.0, &mut self.factor) {
+            let factored = self.mesh.assemble_factored(
+                theta,
+                &self.stiffness,
+                &self.loads,
+                &mut self.assembly,
+                &mut self.factor,
+            );
+            if !factored {
                 return None;
             }
             for (s, g) in step.iter_mut().zip(&self.assembly.gradient) {
