@@ -19,7 +19,9 @@ use crate::model::effects::{self, Context, Effect};
 use crate::model::error::{SolveError, SolveErrorKind};
 use crate::model::fem::{Assembly, LoadState, Mesh};
 use crate::model::scene::{Input, Scene};
-use crate::model::solution::{Diagnostics, Event, EventKind, FinalTangent, Solution, StepRecord};
+use crate::model::solution::{
+    Diagnostics, Event, EventKind, FinalTangent, PreloadState, Solution, StepRecord,
+};
 use crate::model::stability;
 
 mod newton;
@@ -224,7 +226,7 @@ impl<'c> Path<'c> {
                 // A stage whose inputs change nothing is skipped.
                 if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                     preload_tip = Some(self.tip_position(&theta));
-                    preload_state = Some((self.mesh.clone(), theta.clone()));
+                    preload_state = Some(self.preload_state(&theta));
                 }
                 continue;
             }
@@ -276,10 +278,21 @@ impl<'c> Path<'c> {
             }
             if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                 preload_tip = Some(self.tip_position(&theta));
-                preload_state = Some((self.mesh.clone(), theta.clone()));
+                preload_state = Some(self.preload_state(&theta));
             }
         }
         Ok(self.finish(theta, preload_tip, closed_form)?.with_preload_state(preload_state))
+    }
+
+    /// The state at `theta` with the loads set on the current mesh. Before any stage has set
+    /// loads they are empty, and the sensitivities build them.
+    fn preload_state(&self, theta: &[f64]) -> PreloadState {
+        let set = self.loads.eigen_curvature.len() == self.mesh.elements.len();
+        PreloadState {
+            mesh: self.mesh.clone(),
+            theta: theta.to_vec(),
+            loads: set.then(|| self.loads.clone()),
+        }
     }
 
     /// θ of the exact piecewise-circular solution (linear elements, one per segment).

@@ -84,13 +84,22 @@ pub struct Solution {
     /// Nodal angles (rad, unwrapped), clamp first.
     theta: Vec<f64>,
     preload_tip: [f64; 2],
-    /// Mesh and nodal angles when `preload_tip` was taken (for sensitivities of `f_work`).
-    preload_state: Option<(Mesh, Vec<f64>)>,
+    /// The state when `preload_tip` was taken (for sensitivities of `f_work`).
+    preload_state: Option<PreloadState>,
     /// r(L), integrated once: the result, `f_work` and the benchmarks all ask for it.
     tip_position: [f64; 2],
     /// The tangent stiffness the solver assembled and factorised at the final state, handed to
     /// the sensitivities so that they need not assemble it again.
     final_tangent: Option<FinalTangent>,
+}
+
+/// The preloaded state: mesh, nodal angles and, when a stage had set them, the loads the solver
+/// held there (the sensitivities assemble its tangent from them instead of rebuilding them).
+#[derive(Debug, Clone)]
+pub(crate) struct PreloadState {
+    pub mesh: Mesh,
+    pub theta: Vec<f64>,
+    pub loads: Option<LoadState>,
 }
 
 /// The factor of H = ∇²Π at the final state with what H was assembled from.
@@ -135,7 +144,7 @@ impl Solution {
         self.final_tangent.as_ref()
     }
 
-    pub(crate) fn with_preload_state(mut self, state: Option<(Mesh, Vec<f64>)>) -> Self {
+    pub(crate) fn with_preload_state(mut self, state: Option<PreloadState>) -> Self {
         self.preload_state = state;
         self
     }
@@ -148,7 +157,12 @@ impl Solution {
     /// The discretisation and nodal angles of the preloaded state; `None` when no stage ramps a
     /// tip force (the preload tip is then the undeformed one).
     pub fn preload_state(&self) -> Option<(&Mesh, &[f64])> {
-        self.preload_state.as_ref().map(|(mesh, theta)| (mesh, theta.as_slice()))
+        self.preload_state.as_ref().map(|state| (&state.mesh, state.theta.as_slice()))
+    }
+
+    /// The loads the solver held at the preloaded state, if a stage had set any.
+    pub(crate) fn preload_loads(&self) -> Option<&LoadState> {
+        self.preload_state.as_ref().and_then(|state| state.loads.as_ref())
     }
 
     pub fn length(&self) -> f64 {

@@ -31,7 +31,7 @@ use channels::{channels, Channels};
 use explicit::{weighted_position_partials, SegmentGeometry};
 use gradients::{sample_positions, tip_gradients, SampledPositions};
 use inputs::{At, InputDerivative, ModelInputs};
-use state::{levels_after, State};
+use state::{levels_after, Known, State};
 
 use crate::model::beam::Section;
 use crate::model::document::Simulation;
@@ -99,13 +99,14 @@ pub fn sensitivities(
     let (mesh, theta) = solution.final_state();
     let levels = levels_after(&scene.sequence);
     let sections: Vec<Section> = beam.segments.iter().map(|s| s.section(beam.width)).collect();
-    let tangent = solution.final_tangent();
-    let final_state = State::new(beam, &sections, scene, mesh, theta, levels, tangent)?;
+    let known = solution.final_tangent().map_or(Known::Nothing, Known::Tangent);
+    let final_state = State::new(beam, &sections, scene, mesh, theta, levels, known)?;
     let preload_stage = scene.sequence.iter().position(|s| s.ramp.contains(&Input::TipForce));
     let preload_state = match (solution.preload_state(), preload_stage) {
         (Some((mesh, theta)), Some(k)) => {
             let levels = levels_after(&scene.sequence[..=k]);
-            Some(State::new(beam, &sections, scene, mesh, theta, levels, None)?)
+            let known = solution.preload_loads().map_or(Known::Nothing, Known::Loads);
+            Some(State::new(beam, &sections, scene, mesh, theta, levels, known)?)
         }
         _ => None,
     };
