@@ -569,16 +569,28 @@ mod tests {
                 }
             }
         }
-        // A matrix whose pivot vanishes at row 5: tridiagonal 1, 1, … with unit off-diagonals
-        // gives pivots 1, 0 — make row 5 singular by its diagonal.
-        let n = 12;
-        let mut a = SymmetricBanded::zeros(n, 3);
-        for i in 0..n {
-            a.add(i, i, if i == 5 { 0.0 } else { 2.0 });
+        // A diagonal matrix with one zero: the factorisation does not exist, whether the zero
+        // falls among the first three rows (the generic rows) or below them (the kernel), and
+        // however the rows are fed; shifted, it exists.
+        for zero_row in [1, 5] {
+            let n = 12;
+            let mut a = SymmetricBanded::zeros(n, 3);
+            for i in 0..n {
+                a.add(i, i, if i == zero_row { 0.0 } else { 2.0 });
+            }
+            let mut factor = Ldlt::empty();
+            assert!(!a.factor_shifted_into(0.0, &mut factor), "zero at row {zero_row}");
+            for chunk in [1, 2, 3, 5] {
+                let mut rows = CubicRows::new(&mut factor, n, 0.0);
+                let mut complete = 0;
+                while complete < n {
+                    complete = (complete + chunk).min(n);
+                    rows.advance(&a.band, complete);
+                }
+                assert!(!rows.finish(), "zero at row {zero_row}, chunk {chunk}");
+            }
+            assert!(a.factor_shifted_into(-1.0, &mut factor), "shifted, it has");
         }
-        let mut factor = Ldlt::empty();
-        assert!(!a.factor_shifted_into(0.0, &mut factor), "a zero pivot has no factorisation");
-        assert!(a.factor_shifted_into(-1.0, &mut factor), "shifted, it has");
     }
 
     #[test]
