@@ -22,12 +22,15 @@ for _ in $(seq 100); do grep -q "listening on" "$work/out" 2>/dev/null && break;
 base=$(sed -n 's/^listening on //p' "$work/out")
 [ -n "$base" ] || { cat "$work/err"; echo "the server did not start"; exit 1; }
 echo "schemathesis against $base"
+# One worker: with two, CPython 3.11's ast module (which hypothesis calls to describe its
+# strategies) races between threads and fails the run with "AST constructor recursion depth
+# mismatch" (python/cpython#106905), an error in the tool, not in the API.
 # positive_data_acceptance is left out on purpose: the schema of a document body is "an object",
 # and most generated objects are not valid beam documents, which the API rightly answers with 422.
 set +e
 "$VENV/bin/schemathesis" run "$base/openapi.json" \
   --checks all --exclude-checks positive_data_acceptance \
-  --max-examples "${MAX_EXAMPLES:-60}" --seed 1 --no-shrink --workers 2 \
+  --max-examples "${MAX_EXAMPLES:-60}" --seed 1 --no-shrink --workers 1 \
   --request-timeout 20 --suppress-health-check all \
   --report ndjson --report-ndjson-path "$work/events.ndjson" --no-color
 status=$?
