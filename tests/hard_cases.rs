@@ -158,20 +158,29 @@ fn soft_hinge_folding_under_huge_compression_agrees_across_resolutions() {
     };
     let mut scene = scene();
     scene.tip_force = [-0.003_693_013_064_224_595_5, 0.0];
+    let tip_at = |config: SolverConfig| {
+        let solution = solve(&beam, &scene, &config).unwrap();
+        assert!(solution.diagnostics.stable);
+        assert!(solution.events.iter().any(|e| e.kind == EventKind::Snap));
+        solution.tip()
+    };
+    // Refinement at a moment-jump tolerance of 1e-2 resolves the layer from any start.
     let tips: Vec<_> = [16, 96, 400]
         .into_iter()
         .map(|elements| {
-            let config = SolverConfig { elements, ..SolverConfig::default() };
-            let solution = solve(&beam, &scene, &config).unwrap();
-            assert!(solution.diagnostics.stable);
-            assert!(solution.events.iter().any(|e| e.kind == EventKind::Snap));
-            solution.tip()
+            tip_at(SolverConfig { elements, refine_tolerance: 1e-2, ..SolverConfig::default() })
         })
         .collect();
     for tip in &tips {
         assert!((tip.angle_deg - 180.0).abs() < 1e-6, "{tip:?}");
         assert!((tip.x - tips[0].x).abs() < 1e-9 && (tip.z - tips[0].z).abs() < 1e-9);
     }
+    // The default preset (coarser refinement, then the final state on the mesh halved twice)
+    // lands within its 1e-6·L of them.
+    let default = tip_at(SolverConfig::default());
+    let length = 0.0005 + 0.006_368_137_267_978_16;
+    let off = (default.x - tips[2].x).hypot(default.z - tips[2].z) / length;
+    assert!(off < 1e-6, "{off:e}·L");
 }
 
 #[test]

@@ -134,3 +134,37 @@ fn measured_convergence_order_of_each_discretisation() {
         }
     }
 }
+
+/// Tip (x, z) and the three objectives of `document` solved with `solver`.
+fn tip_and_objectives(document: &serde_json::Value, solver: serde_json::Value) -> [f64; 5] {
+    let mut document = document.clone();
+    document["solver"] = solver;
+    let result = beamopt::model::simulate::simulate_json(&document).unwrap();
+    let result = serde_json::to_value(&result).unwrap();
+    let number = |pointer: &str| result.pointer(pointer).and_then(|v| v.as_f64()).unwrap();
+    ["/tip/x", "/tip/z", "/objectives/shape", "/objectives/cost", "/objectives/work"].map(number)
+}
+
+/// The final refinements solve the final state, and the preloaded one the work is measured
+/// from, on the mesh halved twice: on the ramp (a 10 mN preload) the coarse path's tip and
+/// objectives come within what the halved mesh resolves, the work included.
+#[test]
+fn final_refinements_resolve_the_final_and_the_preloaded_state() {
+    let document = example_document("ramp-design.json");
+    let reference = tip_and_objectives(
+        &document,
+        serde_json::json!({"method": "fem-p3", "elements": 512, "tolerance": 1e-12,
+                           "refine_tolerance": 0}),
+    );
+    let length = 0.03;
+    let errors = |solver| {
+        let got = tip_and_objectives(&document, solver);
+        let tip = (got[0] - reference[0]).hypot(got[1] - reference[1]) / length;
+        let relative = |k: usize| (got[k] - reference[k]).abs() / reference[k].abs();
+        [tip, relative(2), relative(4)]
+    };
+    let path_only = errors(serde_json::json!({"elements": 8, "final_refinements": 0}));
+    let refined = errors(serde_json::json!({"elements": 8, "final_refinements": 2}));
+    assert!(path_only.iter().all(|&e| e > 1e-5), "{path_only:?}");
+    assert!(refined.iter().all(|&e| e < 3e-7), "{refined:?}");
+}

@@ -47,6 +47,8 @@ pub fn run(args: Args) -> Result<(), String> {
     let reference_config = SolverConfig {
         elements: 512,
         tolerance: 1e-12,
+        refine_tolerance: 0.0,
+        final_refinements: 0,
         ..SolverConfig::preset("accurate").expect("preset exists")
     };
     let mut rows = Vec::new();

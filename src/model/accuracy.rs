@@ -166,6 +166,7 @@ impl Subject {
             elements,
             tolerance,
             refine_tolerance: 0.0,
+            final_refinements: 0,
             record_steps: false,
             ..self.base.clone()
         }
@@ -434,6 +435,7 @@ pub fn measure_preset(
 ) -> Row {
     let config = SolverConfig {
         refine_tolerance: preset.refine_tolerance,
+        final_refinements: preset.final_refinements,
         ..subject.config(preset.method, preset.elements, preset.tolerance)
     };
     measure(subject, &config, reference, timing)

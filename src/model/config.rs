@@ -62,6 +62,11 @@ pub struct SolverConfig {
     /// state re-solved (unresolved boundary layers at soft hinges). 0 disables refinement.
     #[serde(default)]
     pub refine_tolerance: f64,
+    /// Uniform refinements of the final state: each halves every element and solves the final
+    /// loads again from the interpolated state. The path (which decides the branch) runs on the
+    /// coarser mesh; only the final state, which is all the objectives read, gets the finer one.
+    #[serde(default)]
+    pub final_refinements: usize,
     /// Keep a record of every converged increment (`output.every_step`).
     #[serde(default)]
     pub record_steps: bool,
@@ -78,31 +83,33 @@ impl SolverConfig {
     pub fn preset(name: &str) -> Option<Self> {
         // Chosen from `beamopt study accuracy` (docs/accuracy.md) on the case study, three
         // other length distributions and the ramp case. fast (cubic, one element per segment):
-        // 6.5e-5·L on the case study, 1.2e-4·L on the ramp. balanced: tip 1.1–3.3e-7·L on all
-        // five, f_shape and f_work ≤ 1.1e-6 relative except at Υ = 1/3 (f_shape 4.3e-6) and
-        // Υ = 7 (both 1.8e-6); 24 elements bring every objective within 6.1e-7 for 13–45 % more
-        // instructions, so that is left to an override. accurate: ≤ 1.2e-11·L on all five; 64
-        // elements gave only 6–9e-9·L on some. The Newton tolerance changes no error beyond 1e-6.
+        // 6.5e-5·L on the case study, 1.2e-4·L on the ramp. balanced follows fast's path and
+        // solves the final state (and the preloaded one, for the work) on a mesh halved twice:
+        // only that state enters the objectives. accurate: the same path at a tighter Newton
+        // tolerance, and the final state on a mesh halved four times.
         let balanced = Self {
             method: Method::FemP3,
-            elements: 16,
+            elements: 8,
             tolerance: 1e-6,
             max_iterations: 30,
             max_step_angle: 0.6,
             max_halvings: 12,
             time_limit_ms: 10_000,
-            refine_tolerance: 1e-2,
+            refine_tolerance: 5e-2,
+            final_refinements: 2,
             record_steps: false,
             cancel: CancelToken::default(),
         };
         match name {
-            "fast" => {
-                Some(Self { elements: 8, tolerance: 1e-4, refine_tolerance: 5e-2, ..balanced })
-            }
+            "fast" => Some(Self { tolerance: 1e-4, final_refinements: 0, ..balanced }),
             "balanced" => Some(balanced),
-            "accurate" => {
-                Some(Self { elements: 128, tolerance: 1e-10, refine_tolerance: 1e-4, ..balanced })
-            }
+            "accurate" => Some(Self {
+                elements: 128,
+                tolerance: 1e-10,
+                refine_tolerance: 1e-4,
+                final_refinements: 0,
+                ..balanced
+            }),
             _ => None,
         }
     }

@@ -225,8 +225,15 @@ impl<'c> Path<'c> {
             if active.is_empty() {
                 // A stage whose inputs change nothing is skipped.
                 if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
-                    preload_tip = Some(self.tip_position(&theta));
-                    preload_state = Some(self.preload_state(&theta));
+                    let (tip, state) = self.capture_preload(
+                        beam,
+                        scene,
+                        &mut effects,
+                        &levels,
+                        &theta,
+                        closed_form,
+                    )?;
+                    (preload_tip, preload_state) = (Some(tip), Some(state));
                 }
                 continue;
             }
@@ -277,11 +284,44 @@ impl<'c> Path<'c> {
                 }
             }
             if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
-                preload_tip = Some(self.tip_position(&theta));
-                preload_state = Some(self.preload_state(&theta));
+                let (tip, state) =
+                    self.capture_preload(beam, scene, &mut effects, &levels, &theta, closed_form)?;
+                (preload_tip, preload_state) = (Some(tip), Some(state));
             }
         }
+        if !closed_form {
+            let (halvings, _) =
+                self.halve_uniformly(beam, scene, &mut effects, &levels, &mut theta)?;
+            self.refinements += halvings;
+        }
         Ok(self.finish(theta, preload_tip, closed_form)?.with_preload_state(preload_state))
+    }
+
+    /// The preloaded state (the end of the tip force's stage) and its tip. With
+    /// `final_refinements` it is solved again on the finer meshes the final state gets, so that
+    /// the work's displacement is as accurate as the final state; the path goes on on its own mesh.
+    fn capture_preload(
+        &mut self,
+        beam: &Beam,
+        scene: &Scene,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+        theta: &[f64],
+        closed_form: bool,
+    ) -> Result<([f64; 2], PreloadState), SolveError> {
+        // Before any stage has set loads the beam is straight, exact on every mesh; so is a
+        // closed-form solution.
+        let loads_set = self.loads.eigen_curvature.len() == self.mesh.elements.len();
+        if closed_form || !loads_set || self.config.final_refinements == 0 {
+            return Ok((self.tip_position(theta), self.preload_state(theta)));
+        }
+        let mut refined = theta.to_vec();
+        let (_, path_mesh) = self.halve_uniformly(beam, scene, effects, levels, &mut refined)?;
+        let captured = (self.tip_position(&refined), self.preload_state(&refined));
+        if let Some(path_mesh) = path_mesh {
+            self.restore(path_mesh, effects, levels);
+        }
+        Ok(captured)
     }
 
     /// The state at `theta` with the loads set on the current mesh. Before any stage has set

@@ -56,6 +56,7 @@ pub fn config(method: Method, elements: usize) -> SolverConfig {
         elements,
         tolerance: 1e-13,
         refine_tolerance: 0.0,
+        final_refinements: 0,
         ..SolverConfig::default()
     }
 }

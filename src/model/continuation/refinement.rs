@@ -6,12 +6,19 @@ use super::Path;
 use crate::model::beam::Beam;
 use crate::model::effects::{self, Effect};
 use crate::model::error::SolveError;
+use crate::model::fem::Mesh;
 use crate::model::scene::Scene;
 
 /// Most refinement rounds at the end of one stage.
 const MAX_REFINEMENTS: usize = 12;
 /// Refinement stops growing the mesh beyond this many nodes.
 const MAX_REFINED_NODES: usize = 8193;
+
+/// A mesh and the effects built on it, taken out by [`Path::install`].
+pub(super) struct Installed {
+    mesh: Mesh,
+    effects: Vec<Box<dyn Effect>>,
+}
 
 impl Path<'_> {
     /// Largest jump of the bending moment between neighbouring elements (and against M_tip at
@@ -60,30 +67,87 @@ impl Path<'_> {
             }
             let mesh = self.mesh.split(&flagged);
             let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
-            let previous_mesh = std::mem::replace(&mut self.mesh, mesh);
-            let previous_effects = std::mem::take(effects);
-            self.install_mesh();
-            *effects = effects::effects_of(beam, scene, &self.context())?;
-            self.set_loads(effects, levels);
+            let coarser = self.install(mesh, beam, scene, effects, levels)?;
             // Energy descent rather than Newton: on an unresolved layer the refined answer can
             // be far from the interpolated one, and descent stays in its basin.
             let mut trial = interpolated;
-            match self.minimise(&mut trial) {
-                Some(_) => {
-                    *theta = trial;
-                    self.refinements += 1;
-                }
-                None => {
-                    self.mesh = previous_mesh;
-                    self.install_mesh();
-                    *effects = previous_effects;
-                    self.set_loads(effects, levels);
-                    return Ok(());
-                }
+            if self.minimise(&mut trial).is_none() {
+                self.restore(coarser, effects, levels);
+                return Ok(());
             }
+            *theta = trial;
+            self.refinements += 1;
         }
         self.discretisation_error = self.moment_jumps(theta).0;
         Ok(())
+    }
+
+    /// Halves every element up to `final_refinements` times and solves the current loads again
+    /// on each finer mesh, by Newton from the state interpolated from the coarser one. A halving
+    /// whose Newton fails keeps the last good mesh and state. Returns how many halvings took and,
+    /// when any did, the mesh as it was (for [`Path::restore`]).
+    pub(super) fn halve_uniformly(
+        &mut self,
+        beam: &Beam,
+        scene: &Scene,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+        theta: &mut Vec<f64>,
+    ) -> Result<(usize, Option<Installed>), SolveError> {
+        let mut original = None;
+        let mut halvings = 0;
+        for _ in 0..self.config.final_refinements {
+            let all: Vec<usize> = (0..self.mesh.elements.len()).collect();
+            if self.mesh.node_count() + all.len() * self.mesh.degree > MAX_REFINED_NODES {
+                break;
+            }
+            let mesh = self.mesh.split(&all);
+            let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
+            let coarser = self.install(mesh, beam, scene, effects, levels)?;
+            // Newton rather than descent: the halved mesh's answer lies within the coarser mesh's
+            // discretisation error of the interpolated state, and Newton keeps a state that is
+            // stable only marginally where descent could leave it.
+            let mut trial = interpolated.clone();
+            if self.newton(&mut trial, &interpolated, false).is_none() {
+                self.restore(coarser, effects, levels);
+                break;
+            }
+            *theta = trial;
+            halvings += 1;
+            original.get_or_insert(coarser);
+        }
+        Ok((halvings, original))
+    }
+
+    /// Puts `mesh` in place of the current one, with the effects and loads at `levels` built on
+    /// it; returns what it replaced.
+    pub(super) fn install(
+        &mut self,
+        mesh: Mesh,
+        beam: &Beam,
+        scene: &Scene,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+    ) -> Result<Installed, SolveError> {
+        let mesh = std::mem::replace(&mut self.mesh, mesh);
+        let replaced = Installed { mesh, effects: std::mem::take(effects) };
+        self.install_mesh();
+        *effects = effects::effects_of(beam, scene, &self.context())?;
+        self.set_loads(effects, levels);
+        Ok(replaced)
+    }
+
+    /// Puts back what [`Path::install`] replaced.
+    pub(super) fn restore(
+        &mut self,
+        replaced: Installed,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+    ) {
+        self.mesh = replaced.mesh;
+        self.install_mesh();
+        *effects = replaced.effects;
+        self.set_loads(effects, levels);
     }
 
     /// Rebuilds everything that depends on the mesh.

@@ -33,6 +33,10 @@ pub struct SolverDocument {
     /// adaptive refinement.
     #[serde(default)]
     pub refine_tolerance: Option<f64>,
+    /// Uniform refinements of the final state (each halves every element); 0 keeps the path's
+    /// mesh.
+    #[serde(default)]
+    pub final_refinements: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Default, Deserialize)]
@@ -94,9 +98,16 @@ impl SolverDocument {
             config.refine_tolerance =
                 check_non_negative("solver.refine_tolerance", refine_tolerance)?;
         }
+        if let Some(final_refinements) = self.final_refinements {
+            check_at_most("solver.final_refinements", final_refinements, MAX_FINAL_REFINEMENTS)?;
+            config.final_refinements = final_refinements;
+        }
         Ok(config)
     }
 }
+
+/// Each final refinement doubles the mesh; the solver also stops at its node cap.
+const MAX_FINAL_REFINEMENTS: usize = 4;
 
 impl OutputDocument {
     pub fn validate(&self) -> Result<OutputSpec, InputError> {

@@ -257,6 +257,18 @@ fn refine_tolerance_override() {
 }
 
 #[test]
+fn final_refinements_override() {
+    let solver = |v: Value| with("/solver", v);
+    fails(&solver(json!({"final_refinements": 5})), "solver.final_refinements", "(got 5)");
+    fails(&solver(json!({"final_refinements": -1})), "solver.final_refinements", "");
+    let config = |v: Value| Simulation::from_json(&solver(v)).expect("valid").solver;
+    assert_eq!(config(json!({"final_refinements": 0})).final_refinements, 0);
+    assert_eq!(config(json!({"preset": "fast", "final_refinements": 3})).final_refinements, 3);
+    let balanced = SolverConfig::preset("balanced").expect("preset");
+    assert_eq!(config(json!({})).final_refinements, balanced.final_refinements);
+}
+
+#[test]
 fn output_rules() {
     fails(&with("/output", json!({"points": 0})), "output.points", "must be ≥ 1 (got 0)");
     let sim = Simulation::from_json(&with("/output", json!({"every_step": true}))).expect("ok");
