@@ -103,13 +103,7 @@ impl SolverConfig {
         match name {
             "fast" => Some(Self { tolerance: 1e-4, final_refinements: 0, ..balanced }),
             "balanced" => Some(balanced),
-            "accurate" => Some(Self {
-                elements: 128,
-                tolerance: 1e-10,
-                refine_tolerance: 1e-4,
-                final_refinements: 0,
-                ..balanced
-            }),
+            "accurate" => Some(Self { tolerance: 1e-10, final_refinements: 4, ..balanced }),
             _ => None,
         }
     }
