@@ -47,6 +47,7 @@ pub fn run(args: Args) -> Result<(), String> {
     let reference_config = SolverConfig {
         elements: 512,
         tolerance: 1e-12,
+        path_tolerance: None,
         refine_tolerance: 1e-4,
         final_refinements: 0,
         ..SolverConfig::preset("accurate").expect("preset exists")

@@ -165,6 +165,7 @@ impl Subject {
             method,
             elements,
             tolerance,
+            path_tolerance: None,
             refine_tolerance: 0.0,
             final_refinements: 0,
             record_steps: false,
@@ -434,6 +435,7 @@ pub fn measure_preset(
     timing: Timing,
 ) -> Row {
     let config = SolverConfig {
+        path_tolerance: preset.path_tolerance,
         refine_tolerance: preset.refine_tolerance,
         final_refinements: preset.final_refinements,
         ..subject.config(preset.method, preset.elements, preset.tolerance)

@@ -44,11 +44,16 @@ pub struct SolverConfig {
     /// Number of elements over the whole length (distributed over segments by length, at least
     /// one per non-empty segment).
     pub elements: usize,
-    /// Newton stops when the largest angle update is below this (rad). Inside a stage (not its
-    /// last increment) it also stops when the next update is predicted below this from the
-    /// observed quadratic contraction: the next increment's Newton corrects the rest. Recorded
-    /// steps (`every_step`) follow the same path, so recording changes no result.
+    /// Newton stops at the answer (the final state, and the preloaded one the work is measured
+    /// from) when the largest angle update is below this (rad).
     pub tolerance: f64,
+    /// The same along the path, where only the branch and the next start depend on the state
+    /// (`None`: `tolerance`). Inside a stage (not its last increment) Newton also stops when the
+    /// next update is predicted below this from the observed quadratic contraction: the next
+    /// increment's Newton corrects the rest. Recorded steps (`every_step`) follow the same path,
+    /// so recording changes no result.
+    #[serde(default)]
+    pub path_tolerance: Option<f64>,
     /// Newton iterations per increment before it counts as failed.
     pub max_iterations: usize,
     /// Largest change of any nodal angle within one increment (rad) before the increment is halved.
@@ -91,6 +96,7 @@ impl SolverConfig {
             method: Method::FemP3,
             elements: 8,
             tolerance: 1e-6,
+            path_tolerance: Some(1e-4),
             max_iterations: 30,
             max_step_angle: 0.6,
             max_halvings: 12,
@@ -106,6 +112,11 @@ impl SolverConfig {
             "accurate" => Some(Self { tolerance: 1e-10, final_refinements: 4, ..balanced }),
             _ => None,
         }
+    }
+
+    /// Newton's tolerance along the path.
+    pub fn path_tolerance(&self) -> f64 {
+        self.path_tolerance.unwrap_or(self.tolerance)
     }
 
     pub const PRESETS: [&'static str; 3] = ["fast", "balanced", "accurate"];

@@ -384,11 +384,12 @@ impl<'c> Path<'c> {
             // `output.every_step` (the service's design pages) must end in the same state, bit
             // for bit, as the evaluation that ranked it.
             let intermediate = target < 1.0;
-            let mut outcome = self.newton(&mut trial, theta, intermediate);
+            let tolerance = self.config.path_tolerance();
+            let mut outcome = self.newton(&mut trial, theta, intermediate, tolerance);
             if outcome.is_none() && predictor.extrapolates() {
                 // The predictor can overshoot near a turning point: retry from the last state.
                 trial.copy_from_slice(theta);
-                outcome = self.newton(&mut trial, theta, intermediate);
+                outcome = self.newton(&mut trial, theta, intermediate, tolerance);
             }
             match outcome {
                 Some(converged)

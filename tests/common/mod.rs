@@ -55,6 +55,7 @@ pub fn config(method: Method, elements: usize) -> SolverConfig {
         method,
         elements,
         tolerance: 1e-13,
+        path_tolerance: None,
         refine_tolerance: 0.0,
         final_refinements: 0,
         ..SolverConfig::default()

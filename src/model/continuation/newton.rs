@@ -25,10 +25,11 @@ impl Path<'_> {
         theta: &mut [f64],
         start: &[f64],
         intermediate: bool,
+        tolerance: f64,
     ) -> Option<Converged> {
         let mut step = std::mem::take(&mut self.step);
         step.resize(theta.len() - 1, 0.0);
-        let outcome = self.newton_with(theta, start, intermediate, &mut step);
+        let outcome = self.newton_with(theta, start, intermediate, tolerance, &mut step);
         self.step = step;
         outcome
     }
@@ -38,6 +39,7 @@ impl Path<'_> {
         theta: &mut [f64],
         start: &[f64],
         intermediate: bool,
+        tolerance: f64,
         step: &mut [f64],
     ) -> Option<Converged> {
         let cfg = self.config;
@@ -83,8 +85,8 @@ impl Path<'_> {
             let predicted_converged = intermediate
                 && self.contraction > 0.0
                 && size < CONTRACTION_RANGE
-                && self.contraction * size * size < cfg.tolerance;
-            if size < cfg.tolerance || predicted_converged {
+                && self.contraction * size * size < tolerance;
+            if size < tolerance || predicted_converged {
                 if max_difference(theta, start) > cfg.max_step_angle {
                     return None;
                 }
@@ -142,7 +144,7 @@ impl Path<'_> {
             if !size.is_finite() {
                 return None;
             }
-            if positive_definite && size < self.config.tolerance {
+            if positive_definite && size < self.config.path_tolerance() {
                 for (t, s) in theta[1..].iter_mut().zip(&step) {
                     *t += s;
                 }

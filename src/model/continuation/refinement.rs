@@ -83,9 +83,10 @@ impl Path<'_> {
     }
 
     /// Halves every element up to `final_refinements` times and solves the current loads again
-    /// on each finer mesh, by Newton from the state interpolated from the coarser one. A halving
-    /// whose Newton fails keeps the last good mesh and state. Returns how many halvings took and,
-    /// when any did, the mesh as it was (for [`Path::restore`]).
+    /// on each finer mesh to `tolerance`, by Newton from the state interpolated from the coarser
+    /// one. A halving whose Newton fails keeps the last good mesh and state. Without halvings, a
+    /// path solved more loosely than `tolerance` is solved on to it. Returns how many halvings
+    /// took and, when any did, the mesh as it was (for [`Path::restore`]).
     pub(super) fn halve_uniformly(
         &mut self,
         beam: &Beam,
@@ -94,6 +95,13 @@ impl Path<'_> {
         levels: &[f64; 5],
         theta: &mut Vec<f64>,
     ) -> Result<(usize, Option<Installed>), SolveError> {
+        let tolerance = self.config.tolerance;
+        if self.config.final_refinements == 0 && self.config.path_tolerance() > tolerance {
+            let mut trial = theta.clone();
+            if self.newton(&mut trial, theta, false, tolerance).is_some() {
+                *theta = trial;
+            }
+        }
         let mut original = None;
         let mut halvings = 0;
         for _ in 0..self.config.final_refinements {
@@ -108,7 +116,7 @@ impl Path<'_> {
             // discretisation error of the interpolated state, and Newton keeps a state that is
             // stable only marginally where descent could leave it.
             let mut trial = interpolated.clone();
-            if self.newton(&mut trial, &interpolated, false).is_none() {
+            if self.newton(&mut trial, &interpolated, false, tolerance).is_none() {
                 self.restore(coarser, effects, levels);
                 break;
             }

@@ -22,6 +22,8 @@ pub struct SolverDocument {
     #[serde(default)]
     pub tolerance: Option<f64>,
     #[serde(default)]
+    pub path_tolerance: Option<f64>,
+    #[serde(default)]
     pub max_iterations: Option<usize>,
     #[serde(default)]
     pub max_step_angle_deg: Option<f64>,
@@ -76,6 +78,9 @@ impl SolverDocument {
         }
         if let Some(tolerance) = self.tolerance {
             config.tolerance = check_positive("solver.tolerance", tolerance)?;
+        }
+        if let Some(path_tolerance) = self.path_tolerance {
+            config.path_tolerance = Some(check_positive("solver.path_tolerance", path_tolerance)?);
         }
         if let Some(max_iterations) = self.max_iterations {
             config.max_iterations = check_at_least_one("solver.max_iterations", max_iterations)?;

@@ -269,6 +269,19 @@ fn final_refinements_override() {
 }
 
 #[test]
+fn path_tolerance_override() {
+    let solver = |v: Value| with("/solver", v);
+    fails(&solver(json!({"path_tolerance": 0.0})), "solver.path_tolerance", "must be > 0");
+    let config = |v: Value| Simulation::from_json(&solver(v)).expect("valid").solver;
+    let balanced = SolverConfig::preset("balanced").expect("preset");
+    assert_eq!(config(json!({})).path_tolerance(), balanced.path_tolerance());
+    assert_eq!(config(json!({"path_tolerance": 1e-7})).path_tolerance(), 1e-7);
+    // The answer's tolerance alone leaves the path's as the preset has it.
+    let tighter = config(json!({"tolerance": 1e-9}));
+    assert_eq!((tighter.tolerance, tighter.path_tolerance()), (1e-9, balanced.path_tolerance()));
+}
+
+#[test]
 fn output_rules() {
     fails(&with("/output", json!({"points": 0})), "output.points", "must be ≥ 1 (got 0)");
     let sim = Simulation::from_json(&with("/output", json!({"every_step": true}))).expect("ok");
