@@ -84,7 +84,8 @@ impl Path<'_> {
 
     /// Halves every element up to `final_refinements` times and solves the current loads again
     /// on each finer mesh to `tolerance`, by Newton from the state interpolated from the coarser
-    /// one. A halving whose Newton fails keeps the last good mesh and state. Without halvings, a
+    /// one. A halving whose Newton fails keeps the last good mesh and state; one that leaves the
+    /// state within `tolerance` is the last. Without halvings, a
     /// path solved more loosely than `tolerance` is solved on to it. Returns how many halvings
     /// took and, when any did, the mesh as it was (for [`Path::restore`]).
     pub(super) fn halve_uniformly(
@@ -116,13 +117,18 @@ impl Path<'_> {
             // discretisation error of the interpolated state, and Newton keeps a state that is
             // stable only marginally where descent could leave it.
             let mut trial = interpolated.clone();
-            if self.newton(&mut trial, &interpolated, false, tolerance).is_none() {
+            let Some(converged) = self.newton(&mut trial, &interpolated, false, tolerance) else {
                 self.restore(coarser, effects, levels);
                 break;
-            }
+            };
             *theta = trial;
             halvings += 1;
             original.get_or_insert(coarser);
+            if converged.iterations == 1 {
+                // The interpolated state already met the tolerance: the answer did not change
+                // with the mesh (a straight preload, say), and a finer one would not change it.
+                break;
+            }
         }
         Ok((halvings, original))
     }
