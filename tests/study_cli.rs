@@ -32,6 +32,9 @@ fn quick_study_prints_every_method_and_writes_the_plot() {
     for preset in ["| fast |", "| balanced |", "| accurate |"] {
         assert!(text.contains(preset), "missing preset {preset}:\n{text}");
     }
+    // What the presets' rows do not show, the path's tolerance and the final refinements.
+    let balanced = "balanced: path at Newton tolerance 1e-4, answer on the mesh halved 2 times";
+    assert!(text.contains(balanced), "{text}");
     // Three methods × two resolutions × two tolerances per scene, all solved.
     let rows = text.lines().filter(|l| l.starts_with("| fem-p")).count();
     assert_eq!(rows, 2 * 12, "{text}");

@@ -11,6 +11,7 @@ use std::path::PathBuf;
 
 use beamopt::design::accuracy_study::{study, subject_from_document, AccuracyReport};
 use beamopt::model::accuracy::{Plan, Row, Subject, SubjectStudy};
+use beamopt::model::config::SolverConfig;
 
 #[derive(clap::Subcommand)]
 pub enum Command {
@@ -96,6 +97,7 @@ fn markdown(report: &AccuracyReport, plan: &Plan, svg_path: &str) -> String {
         write_study(&mut s, study);
     }
     let _ = writeln!(s, "## Presets (measured)\n");
+    let _ = writeln!(s, "{}\n", preset_settings());
     let _ = writeln!(
         s,
         "| scene | preset | method | elements | tolerance | tip error / L | f_shape rel. error \
@@ -118,6 +120,25 @@ fn markdown(report: &AccuracyReport, plan: &Plan, svg_path: &str) -> String {
     }
     let _ = writeln!(s, "\nPlot: {svg_path}. Study run time: {:.1} s.", report.elapsed_s);
     s
+}
+
+/// What the presets' rows do not show: the path's tolerance and the final refinements.
+fn preset_settings() -> String {
+    let described: Vec<String> = SolverConfig::PRESETS
+        .iter()
+        .filter_map(|&name| SolverConfig::preset(name).map(|c| (name, c)))
+        .map(|(name, c)| {
+            format!(
+                "{name}: path at Newton tolerance {:e}, answer on the mesh halved {} times",
+                c.path_tolerance(),
+                c.final_refinements
+            )
+        })
+        .collect();
+    format!(
+        "`elements` is the path's initial mesh and `tolerance` the answer's ({}).",
+        described.join("; ")
+    )
 }
 
 fn write_study(s: &mut String, study: &SubjectStudy) {
