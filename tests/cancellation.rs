@@ -16,10 +16,16 @@ use serde_json::json;
 
 use common::example_document;
 
-/// The case study at a resolution that takes seconds to solve: a cancel 50 ms in lands inside it.
+/// The case study at a resolution and in steps that take seconds to solve: a cancel 50 ms in
+/// lands inside it.
 fn slow_case_study() -> Simulation {
     let mut document = example_document("m-shape-design.json");
     document["solver"] = json!({"preset": "accurate", "elements": 10000, "time_limit_ms": 600000});
+    document["scene"]["sequence"] = json!([
+        {"ramp": ["tip_force"], "steps": 1},
+        {"ramp": ["magnetic_field"], "steps": 1000},
+        {"ramp": ["electric_field"], "steps": 1000}
+    ]);
     Simulation::from_json(&document).expect("a valid document")
 }
 

@@ -64,7 +64,12 @@ fn json_output_parses_and_has_one_row_per_cell() {
         assert!(rows.iter().any(|r| r["pareto"] == true));
         assert!(rows.iter().all(|r| r["measured"]["errors"]["tip"].is_number()));
     }
-    assert_eq!(report["presets"].as_array().map(Vec::len), Some(6));
+    let presets = report["presets"].as_array().expect("presets");
+    assert_eq!(presets.len(), 6);
+    // Each preset says how its answer is solved, which its row's columns do not show.
+    let balanced = presets.iter().find(|p| p["preset"] == "balanced").expect("balanced");
+    assert_eq!(balanced["final_refinements"], 2);
+    assert_eq!(balanced["path_tolerance"], 1e-4);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -29,6 +29,10 @@ pub struct AccuracyReport {
 pub struct PresetRow {
     pub subject: String,
     pub preset: &'static str,
+    /// What `row` does not show: the path's Newton tolerance (`row.tolerance` is the answer's)
+    /// and how often the answer's mesh is the path's halved.
+    pub path_tolerance: f64,
+    pub final_refinements: usize,
     pub row: Row,
 }
 
@@ -59,7 +63,13 @@ pub fn study(
         for name in SolverConfig::PRESETS {
             let Some(preset) = SolverConfig::preset(name) else { continue };
             let row = accuracy::measure_preset(subject, &preset, &study.reference, plan.timing);
-            presets.push(PresetRow { subject: subject.name.clone(), preset: name, row });
+            presets.push(PresetRow {
+                subject: subject.name.clone(),
+                preset: name,
+                path_tolerance: preset.path_tolerance(),
+                final_refinements: preset.final_refinements,
+                row,
+            });
         }
         for (preset, tip_bound) in PRESET_BOUNDS {
             suggestions.push(Suggestion {

@@ -297,9 +297,9 @@ impl<'c> Path<'c> {
         Ok(self.finish(theta, preload_tip, closed_form)?.with_preload_state(preload_state))
     }
 
-    /// The preloaded state (the end of the tip force's stage) and its tip. With
-    /// `final_refinements` it is solved again on the finer meshes the final state gets, so that
-    /// the work's displacement is as accurate as the final state; the path goes on on its own mesh.
+    /// The preloaded state (the end of the tip force's stage) and its tip, solved as the final
+    /// state is (to `tolerance`, on the finer meshes of `final_refinements`), so that the work's
+    /// displacement is as accurate as the final state; the path goes on on its own mesh.
     fn capture_preload(
         &mut self,
         beam: &Beam,
@@ -312,7 +312,9 @@ impl<'c> Path<'c> {
         // Before any stage has set loads the beam is straight, exact on every mesh; so is a
         // closed-form solution.
         let loads_set = self.loads.eigen_curvature.len() == self.mesh.elements.len();
-        if closed_form || !loads_set || self.config.final_refinements == 0 {
+        let answer_is_the_path = self.config.final_refinements == 0
+            && self.config.path_tolerance() <= self.config.tolerance;
+        if closed_form || !loads_set || answer_is_the_path {
             return Ok((self.tip_position(theta), self.preload_state(theta)));
         }
         let mut refined = theta.to_vec();

@@ -85,9 +85,9 @@ impl Path<'_> {
     /// Halves every element up to `final_refinements` times and solves the current loads again
     /// on each finer mesh to `tolerance`, by Newton from the state interpolated from the coarser
     /// one. A halving whose Newton fails keeps the last good mesh and state; one that leaves the
-    /// state within `tolerance` is the last. Without halvings, a
-    /// path solved more loosely than `tolerance` is solved on to it. Returns how many halvings
-    /// took and, when any did, the mesh as it was (for [`Path::restore`]).
+    /// state within `tolerance` is the last. Without halvings, a path solved more loosely than
+    /// `tolerance` is solved on to it. Returns how many halvings took and, when any did, the mesh
+    /// as it was (for [`Path::restore`]).
     pub(super) fn halve_uniformly(
         &mut self,
         beam: &Beam,
