@@ -67,9 +67,10 @@ pub struct SolverConfig {
     /// state re-solved (unresolved boundary layers at soft hinges). 0 disables refinement.
     #[serde(default)]
     pub refine_tolerance: f64,
-    /// Uniform refinements of the final state: each halves every element and solves the final
-    /// loads again from the interpolated state. The path (which decides the branch) runs on the
-    /// coarser mesh; only the final state, which is all the objectives read, gets the finer one.
+    /// Uniform refinements of the answer: each halves every element and solves the final state
+    /// (and the preloaded one the work is measured from) again from the interpolated state. The
+    /// path, which decides the branch, runs on the coarser mesh; the objectives read only those
+    /// two states.
     #[serde(default)]
     pub final_refinements: usize,
     /// Keep a record of every converged increment (`output.every_step`).

@@ -80,12 +80,12 @@ fn follow_from(
     // element per segment holds the exact solution.
     let mesh =
         if closed_form { Mesh::new(1, 0, &lengths, &density, beam.clamp_angle) } else { fine };
-    let path = Path::new(mesh, sections, config, started);
+    let path = Path::new(beam, scene, mesh, sections, config, started);
     let effects = {
         let context = path.context();
         effects::effects_of(beam, scene, &context)?
     };
-    path.run(beam, scene, effects, closed_form)
+    path.run(effects, closed_form)
 }
 
 /// Grading of the initial mesh towards flexible segments. Measured on case-study designs (P3, 16
@@ -105,6 +105,9 @@ const MAX_ANGLE: f64 = 1e6;
 
 /// The discrete problem and the state of the path.
 struct Path<'c> {
+    /// What is solved; the effects are built again from them whenever the mesh changes.
+    beam: &'c Beam,
+    scene: &'c Scene,
     mesh: Mesh,
     sections: Vec<Section>,
     quadrature_points: Vec<f64>,
@@ -146,8 +149,17 @@ struct Converged {
 }
 
 impl<'c> Path<'c> {
-    fn new(mesh: Mesh, sections: Vec<Section>, config: &'c SolverConfig, started: Instant) -> Self {
+    fn new(
+        beam: &'c Beam,
+        scene: &'c Scene,
+        mesh: Mesh,
+        sections: Vec<Section>,
+        config: &'c SolverConfig,
+        started: Instant,
+    ) -> Self {
         let mut path = Self {
+            beam,
+            scene,
             moment_scale: 0.0,
             stiffness_scale: 0.0,
             assembly: mesh.new_assembly(),
@@ -198,11 +210,10 @@ impl<'c> Path<'c> {
 
     fn run(
         mut self,
-        beam: &Beam,
-        scene: &Scene,
         mut effects: Vec<Box<dyn Effect>>,
         closed_form: bool,
     ) -> Result<Solution, SolveError> {
+        let scene = self.scene;
         let n = self.mesh.node_count();
         let mut theta = vec![self.mesh.clamp_angle; n];
         self.max_increments = scene
@@ -225,14 +236,8 @@ impl<'c> Path<'c> {
             if active.is_empty() {
                 // A stage whose inputs change nothing is skipped.
                 if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
-                    let (tip, state) = self.capture_preload(
-                        beam,
-                        scene,
-                        &mut effects,
-                        &levels,
-                        &theta,
-                        closed_form,
-                    )?;
+                    let (tip, state) =
+                        self.capture_preload(&mut effects, &levels, &theta, closed_form)?;
                     (preload_tip, preload_state) = (Some(tip), Some(state));
                 }
                 continue;
@@ -264,7 +269,7 @@ impl<'c> Path<'c> {
                     &mut theta,
                 )?;
                 if self.config.refine_tolerance > 0.0 {
-                    self.refine(beam, scene, &mut effects, &levels, &mut theta)?;
+                    self.refine(&mut effects, &levels, &mut theta)?;
                     if self.discretisation_error > self.config.refine_tolerance {
                         return Err(SolveError {
                             kind: SolveErrorKind::Unresolved,
@@ -285,13 +290,12 @@ impl<'c> Path<'c> {
             }
             if stage.ramp.contains(&Input::TipForce) && preload_tip.is_none() {
                 let (tip, state) =
-                    self.capture_preload(beam, scene, &mut effects, &levels, &theta, closed_form)?;
+                    self.capture_preload(&mut effects, &levels, &theta, closed_form)?;
                 (preload_tip, preload_state) = (Some(tip), Some(state));
             }
         }
         if !closed_form {
-            let (halvings, _) =
-                self.halve_uniformly(beam, scene, &mut effects, &levels, &mut theta)?;
+            let (halvings, _) = self.halve_uniformly(&mut effects, &levels, &mut theta)?;
             self.refinements += halvings;
         }
         Ok(self.finish(theta, preload_tip, closed_form)?.with_preload_state(preload_state))
@@ -302,8 +306,6 @@ impl<'c> Path<'c> {
     /// displacement is as accurate as the final state; the path goes on on its own mesh.
     fn capture_preload(
         &mut self,
-        beam: &Beam,
-        scene: &Scene,
         effects: &mut Vec<Box<dyn Effect>>,
         levels: &[f64; 5],
         theta: &[f64],
@@ -318,7 +320,7 @@ impl<'c> Path<'c> {
             return Ok((self.tip_position(theta), self.preload_state(theta)));
         }
         let mut refined = theta.to_vec();
-        let (_, path_mesh) = self.halve_uniformly(beam, scene, effects, levels, &mut refined)?;
+        let (_, path_mesh) = self.halve_uniformly(effects, levels, &mut refined)?;
         let captured = (self.tip_position(&refined), self.preload_state(&refined));
         if let Some(path_mesh) = path_mesh {
             self.restore(path_mesh, effects, levels);

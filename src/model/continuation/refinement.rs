@@ -3,11 +3,9 @@
 //! is solved again, until the estimate meets `refine_tolerance`.
 
 use super::Path;
-use crate::model::beam::Beam;
 use crate::model::effects::{self, Effect};
 use crate::model::error::SolveError;
 use crate::model::fem::Mesh;
-use crate::model::scene::Scene;
 
 /// Most refinement rounds at the end of one stage.
 const MAX_REFINEMENTS: usize = 12;
@@ -51,8 +49,6 @@ impl Path<'_> {
     /// its size cap, or Newton no longer converges (the last good mesh is kept).
     pub(super) fn refine(
         &mut self,
-        beam: &Beam,
-        scene: &Scene,
         effects: &mut Vec<Box<dyn Effect>>,
         levels: &[f64; 5],
         theta: &mut Vec<f64>,
@@ -66,16 +62,13 @@ impl Path<'_> {
                 return Ok(());
             }
             let mesh = self.mesh.split(&flagged);
-            let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
-            let coarser = self.install(mesh, beam, scene, effects, levels)?;
             // Energy descent rather than Newton: on an unresolved layer the refined answer can
             // be far from the interpolated one, and descent stays in its basin.
-            let mut trial = interpolated;
-            if self.minimise(&mut trial).is_none() {
-                self.restore(coarser, effects, levels);
+            let descended =
+                self.solve_on(mesh, effects, levels, theta, |path, trial, _| path.minimise(trial))?;
+            if descended.is_none() {
                 return Ok(());
             }
-            *theta = trial;
             self.refinements += 1;
         }
         self.discretisation_error = self.moment_jumps(theta).0;
@@ -90,8 +83,6 @@ impl Path<'_> {
     /// as it was (for [`Path::restore`]).
     pub(super) fn halve_uniformly(
         &mut self,
-        beam: &Beam,
-        scene: &Scene,
         effects: &mut Vec<Box<dyn Effect>>,
         levels: &[f64; 5],
         theta: &mut Vec<f64>,
@@ -111,17 +102,14 @@ impl Path<'_> {
                 break;
             }
             let mesh = self.mesh.split(&all);
-            let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
-            let coarser = self.install(mesh, beam, scene, effects, levels)?;
             // Newton rather than descent: the halved mesh's answer lies within the coarser mesh's
             // discretisation error of the interpolated state, and Newton keeps a state that is
             // stable only marginally where descent could leave it.
-            let mut trial = interpolated.clone();
-            let Some(converged) = self.newton(&mut trial, &interpolated, false, tolerance) else {
-                self.restore(coarser, effects, levels);
-                break;
-            };
-            *theta = trial;
+            let solved =
+                self.solve_on(mesh, effects, levels, theta, |path, trial, interpolated| {
+                    path.newton(trial, interpolated, false, tolerance)
+                })?;
+            let Some((coarser, converged)) = solved else { break };
             halvings += 1;
             original.get_or_insert(coarser);
             if converged.iterations == 1 {
@@ -133,20 +121,45 @@ impl Path<'_> {
         Ok((halvings, original))
     }
 
-    /// Puts `mesh` in place of the current one, with the effects and loads at `levels` built on
-    /// it; returns what it replaced.
-    pub(super) fn install(
+    /// Puts `mesh` (a refinement of the current one) in place and solves the current loads on it
+    /// with `solve`, from `theta` interpolated onto it (`solve` gets the trial state and the
+    /// interpolated one). On success `theta` is the solved state and the replaced mesh is
+    /// returned with what `solve` returned; otherwise the current mesh is put back.
+    fn solve_on<T>(
         &mut self,
         mesh: Mesh,
-        beam: &Beam,
-        scene: &Scene,
+        effects: &mut Vec<Box<dyn Effect>>,
+        levels: &[f64; 5],
+        theta: &mut Vec<f64>,
+        solve: impl FnOnce(&mut Self, &mut [f64], &[f64]) -> Option<T>,
+    ) -> Result<Option<(Installed, T)>, SolveError> {
+        let interpolated = self.mesh.angles_at(theta, &mesh.node_positions());
+        let coarser = self.install(mesh, effects, levels)?;
+        let mut trial = interpolated.clone();
+        match solve(self, &mut trial, &interpolated) {
+            Some(outcome) => {
+                *theta = trial;
+                Ok(Some((coarser, outcome)))
+            }
+            None => {
+                self.restore(coarser, effects, levels);
+                Ok(None)
+            }
+        }
+    }
+
+    /// Puts `mesh` in place of the current one, with the effects and loads at `levels` built on
+    /// it; returns what it replaced.
+    fn install(
+        &mut self,
+        mesh: Mesh,
         effects: &mut Vec<Box<dyn Effect>>,
         levels: &[f64; 5],
     ) -> Result<Installed, SolveError> {
         let mesh = std::mem::replace(&mut self.mesh, mesh);
         let replaced = Installed { mesh, effects: std::mem::take(effects) };
         self.install_mesh();
-        *effects = effects::effects_of(beam, scene, &self.context())?;
+        *effects = effects::effects_of(self.beam, self.scene, &self.context())?;
         self.set_loads(effects, levels);
         Ok(replaced)
     }

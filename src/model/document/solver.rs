@@ -104,7 +104,13 @@ impl SolverDocument {
                 check_non_negative("solver.refine_tolerance", refine_tolerance)?;
         }
         if let Some(final_refinements) = self.final_refinements {
-            check_at_most("solver.final_refinements", final_refinements, MAX_FINAL_REFINEMENTS)?;
+            // A rule of the document, not one of the service's limits.
+            if final_refinements > MAX_FINAL_REFINEMENTS {
+                return Err(InputError::new(
+                    "solver.final_refinements",
+                    format!("must be ≤ {MAX_FINAL_REFINEMENTS} (got {final_refinements})"),
+                ));
+            }
             config.final_refinements = final_refinements;
         }
         Ok(config)
