@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 mod bench;
 mod bench_solver;
 mod checkpoint_writer;
+mod choose;
 mod input;
 mod optimize;
 mod output;
@@ -39,6 +40,8 @@ enum Command {
     Optimize(optimize::Args),
     /// Evaluate a parameter sweep (Cartesian product of axes).
     Sweep(sweep::Args),
+    /// Rank the front of a result by priorities (weights, bounds) or trade-off: a short list.
+    Choose(choose::Args),
     /// Studies of the solver (accuracy against time).
     #[command(subcommand)]
     Study(study::Command),
@@ -56,6 +59,7 @@ pub fn run() -> ExitCode {
         Command::Simulate(args) => simulate::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Choose(args) => choose::run(args),
         Command::Study(cmd) => study::run(cmd),
         Command::Bench(cmd) => bench::run(cmd),
     };

@@ -11,7 +11,7 @@ use beamopt::design::algorithm::Overrides;
 use beamopt::design::run::{
     check_budget, parse_checkpoint, result_document, PreparedRun, ResultDocument,
 };
-use beamopt::design::{figures, sensitivities, verify, DesignProblem};
+use beamopt::design::{csv, figures, sensitivities, verify, DesignProblem};
 use beamopt::limits::Limits;
 use beamopt::optim::{Checkpoint, Control, Generation, Nsga2Config, Run};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -51,6 +51,10 @@ pub struct Args {
     /// Write front.svg (pairwise projections) and shapes.svg (the best design of each objective).
     #[arg(long)]
     pub svg: bool,
+    /// Write front.csv (objectives, variables, tip of every front design) and generations.csv
+    /// (the hypervolume history).
+    #[arg(long)]
+    pub csv: bool,
     /// Simulate every front design again at the accurate preset and flag those another design
     /// would then dominate.
     #[arg(long)]
@@ -98,7 +102,7 @@ pub fn run(args: Args) -> Result<(), String> {
         }
         (None, None) => None,
     };
-    let out = output_dir(out_dir.as_deref(), args.svg)?;
+    let out = output_dir(out_dir.as_deref(), args.svg || args.csv)?;
     if let Some(dir) = &out {
         check_writable(dir)?;
     }
@@ -157,6 +161,13 @@ pub fn run(args: Args) -> Result<(), String> {
         if args.svg {
             write_file(&dir.join("front.svg"), &front_svg(&document))?;
             write_file(&dir.join("shapes.svg"), &shapes_svg(&problem, &document)?)?;
+        }
+        if args.csv {
+            write_file(&dir.join("front.csv"), &front_csv(&document)?)?;
+            write_file(
+                &dir.join("generations.csv"),
+                &csv::hypervolume_list(&document.hypervolume),
+            )?;
         }
     }
     if interrupted.is_cancelled() {
@@ -254,6 +265,17 @@ fn progress_message(g: &Generation, kinds: &[String]) -> String {
         parts.push(format!("{kind} {best:.3e}"));
     }
     parts.join(" · ")
+}
+
+/// The front as CSV, `k` the design's index in the result's front.
+fn front_csv(document: &ResultDocument) -> Result<String, String> {
+    let mut designs = Vec::with_capacity(document.front.len());
+    for (k, design) in document.front.iter().enumerate() {
+        let mut value = serde_json::to_value(design).map_err(|e| e.to_string())?;
+        value["k"] = k.into();
+        designs.push(value);
+    }
+    Ok(csv::front(&document.objectives, &designs))
 }
 
 fn front_svg(document: &ResultDocument) -> String {

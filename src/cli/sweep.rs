@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use beamopt::design::{figures, Sweep, SweepResult};
+use beamopt::design::{csv, figures, Sweep, SweepResult};
 use beamopt::limits::Limits;
 
 use super::output::outln;
@@ -22,6 +22,9 @@ pub struct Args {
     /// Write front.svg (f_shape against f_cost) and shapes.svg (the three best designs by the first objective).
     #[arg(long)]
     pub svg: bool,
+    /// Write designs.csv: every design's axis values, objectives, tip and failure.
+    #[arg(long)]
+    pub csv: bool,
     /// Axis whose values colour the front (default: the first axis).
     #[arg(long, value_name = "AXIS")]
     pub color_by: Option<String>,
@@ -41,7 +44,7 @@ pub fn run(args: Args) -> Result<(), String> {
             return Err(format!("--color-by: no axis named {name:?} (axes: {})", names.join(", ")));
         }
     }
-    let out = output_dir(args.out.as_deref(), args.svg)?;
+    let out = output_dir(args.out.as_deref(), args.svg || args.csv)?;
     if let Some(dir) = &out {
         let probe = dir.join(".beamopt-write-check");
         std::fs::write(&probe, b"")
@@ -58,6 +61,10 @@ pub fn run(args: Args) -> Result<(), String> {
                 &figures::sweep_front(&result, args.color_by.as_deref())?,
             )?;
             write_file(&dir.join("shapes.svg"), &figures::sweep_shapes(&sweep, &result, 3)?)?;
+        }
+        if args.csv {
+            let document = serde_json::to_value(&result).map_err(|e| e.to_string())?;
+            write_file(&dir.join("designs.csv"), &csv::sweep(&document))?;
         }
     }
     if args.json {
@@ -105,9 +112,10 @@ pub(super) fn with_threads<T: Send>(
     }
 }
 
-/// The directory to write into: `--out`, or the current directory when only `--svg` is given.
-pub(super) fn output_dir(out: Option<&Path>, svg: bool) -> Result<Option<PathBuf>, String> {
-    let dir = match (out, svg) {
+/// The directory to write into: `--out`, or the current directory when only files (`--svg`,
+/// `--csv`) are asked for.
+pub(super) fn output_dir(out: Option<&Path>, files: bool) -> Result<Option<PathBuf>, String> {
+    let dir = match (out, files) {
         (Some(dir), _) => dir.to_path_buf(),
         (None, true) => PathBuf::from("."),
         (None, false) => return Ok(None),

@@ -7,6 +7,8 @@
 
 pub mod accuracy_study;
 pub mod algorithm;
+pub mod choose;
+pub mod csv;
 mod documents;
 pub mod error;
 pub mod figures;

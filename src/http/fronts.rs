@@ -4,7 +4,7 @@
 use std::sync::Arc;
 
 use axum::extract::State;
-use axum::http::header;
+use axum::http::{header, HeaderMap};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
 use serde::{Deserialize, Serialize};
@@ -16,10 +16,12 @@ use uuid::Uuid;
 
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
+use super::exports;
 use super::jobs::find_job;
 use super::params::{DesignIndex, JobId, QueryParams};
 use super::AppState;
-use crate::design::figures;
+use crate::design::choose::{self, Method, Priorities, PriorityText};
+use crate::design::{csv, figures};
 use crate::jobs::designs::JobDesigns;
 use crate::jobs::{on_rayon, Layout};
 use crate::store::{GenerationRecord, JobKind};
@@ -27,6 +29,7 @@ use crate::store::{GenerationRecord, JobKind};
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(get_front))
+        .routes(routes!(get_front_csv))
         .routes(routes!(get_front_svg))
         .routes(routes!(get_design))
         .routes(routes!(get_design_document))
@@ -41,6 +44,21 @@ pub(super) struct FrontQuery {
     generation: Option<u64>,
     /// `shape` adds each design's deformed shape.
     include: Option<String>,
+    /// Rank the designs, best first: `asf` (weights through the augmented achievement
+    /// scalarising function on objectives normalised by the front's ideal and nadir),
+    /// `pseudo-weights` (pseudo-weights nearest the weights) or `knee` (high trade-off first).
+    /// Without it the front is as stored.
+    rank: Option<String>,
+    /// With `rank=asf` or `pseudo-weights`: `objective:weight,…`, e.g.
+    /// `shape:0.6,cost:0.2,work:0.2` (default: equal weights; an objective not named weighs 0).
+    weights: Option<String>,
+    /// With `rank`: upper bounds, `objective:value,…` (e.g. `cost:1.0`).
+    max: Option<String>,
+    /// With `rank`: lower bounds, `objective:value,…`.
+    min: Option<String>,
+    /// With `rank`: the best `top` designs only.
+    #[param(minimum = 1)]
+    top: Option<usize>,
 }
 
 #[derive(Deserialize, IntoParams)]
@@ -59,9 +77,20 @@ pub(super) struct Front {
     /// Objective kinds, in order.
     objectives: Vec<String>,
     hypervolume: f64,
-    /// Ordered by the first objective: `k` is stable for a stored generation.
+    /// Ordered by the first objective: `k` is stable for a stored generation. With `rank`: the
+    /// designs within the bounds, best first, each also with `rank` (1 for the best), `score`
+    /// (the ranking's measure: ASF value or pseudo-weight distance, lower is better; trade-off
+    /// for `knee`, higher is better, `null` for infinite), `normalized` and `pseudo_weights` (by
+    /// objective) and `tradeoff` (against its nearest neighbours on the front; `null` if none
+    /// is better in any objective).
     #[schema(value_type = Vec<Object>)]
     designs: Vec<Value>,
+    /// With `rank`: `{"method", "weights", "ideal", "nadir", "bounds", "considered",
+    /// "within_bounds", "emptied_by"}`; `emptied_by` names the bound that left no design
+    /// (`{"bound", "remaining_before", "closest", "message"}`), or is `null`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Object>)]
+    ranking: Option<Value>,
 }
 
 /// A job's stored front: its layout, the generation, and the job's problem.
@@ -101,14 +130,18 @@ async fn stored_front(
     Ok(StoredFront { layout, record, designs })
 }
 
-/// The latest stored front, or an earlier generation's.
+/// The latest stored front, or an earlier generation's; ranked by priorities with `rank`.
 #[utoipa::path(get, path = "/v1/jobs/{id}/front", tag = "fronts", params(("id" = Uuid, Path), FrontQuery),
     responses(
-        (status = 200, body = Front),
+        (status = 200, description = "The front; as CSV with `Accept: text/csv` (see `front.csv`)", content(
+            (Front = "application/json"),
+            (String = "text/csv"),
+        )),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, description = "No such job or generation", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Not an optimisation", body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A weight, bound or ranking that cannot be used", body = Problem, content_type = "application/problem+json"),
     ),
     security((), ("bearer" = []))
 )]
@@ -116,8 +149,49 @@ async fn get_front(
     State(state): State<AppState>,
     tenant: Tenant,
     JobId(id): JobId,
+    headers: HeaderMap,
     QueryParams(query): QueryParams<FrontQuery>,
-) -> Result<Json<Front>, ApiError> {
+) -> Result<Response, ApiError> {
+    let front = front_document(&state, &tenant, id, query).await?;
+    Ok(if exports::wants_csv(&headers) {
+        exports::csv_response(csv::front(&front.objectives, &front.designs))
+    } else {
+        Json(front).into_response()
+    })
+}
+
+/// The front as CSV: one row per design (ranked first with `rank`), one column per objective,
+/// per variable (a simplex group as its entries, `lengths[0]`, …) and per tip coordinate;
+/// numbers in full precision. The same parameters as the front.
+#[utoipa::path(get, path = "/v1/jobs/{id}/front.csv", tag = "fronts", params(("id" = Uuid, Path), FrontQuery),
+    responses(
+        (status = 200, content_type = "text/csv", body = String),
+        (status = 400, body = Problem, content_type = "application/problem+json"),
+        (status = 401, body = Problem, content_type = "application/problem+json"),
+        (status = 404, body = Problem, content_type = "application/problem+json"),
+        (status = 409, body = Problem, content_type = "application/problem+json"),
+        (status = 422, description = "A weight, bound or ranking that cannot be used", body = Problem, content_type = "application/problem+json"),
+    ),
+    security((), ("bearer" = []))
+)]
+async fn get_front_csv(
+    State(state): State<AppState>,
+    tenant: Tenant,
+    JobId(id): JobId,
+    QueryParams(query): QueryParams<FrontQuery>,
+) -> Result<Response, ApiError> {
+    let front = front_document(&state, &tenant, id, query).await?;
+    Ok(exports::csv_response(csv::front(&front.objectives, &front.designs)))
+}
+
+/// The front document: the stored generation's designs with their tips (and shapes), ranked by
+/// the query's priorities when it has `rank`.
+async fn front_document(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+    query: FrontQuery,
+) -> Result<Front, ApiError> {
     let with_shape = match query.include.as_deref() {
         None | Some("") => false,
         Some("shape") => true,
@@ -128,10 +202,41 @@ async fn get_front(
             ))
         }
     };
-    let front = stored_front(&state, &tenant, id, query.generation).await?;
+    if query.rank.is_none() {
+        let ranking_only = [
+            ("weights", query.weights.is_some()),
+            ("max", query.max.is_some()),
+            ("min", query.min.is_some()),
+            ("top", query.top.is_some()),
+        ];
+        if let Some((parameter, _)) = ranking_only.iter().find(|(_, given)| *given) {
+            return Err(ApiError::invalid(
+                *parameter,
+                format!("needs `rank` ({})", Method::NAMES.join(", ")),
+            ));
+        }
+    }
+    let front = stored_front(state, tenant, id, query.generation).await?;
+    let kinds = front.layout.objectives.clone();
+    let priorities = match &query.rank {
+        None => None,
+        Some(rank) => Some(
+            Priorities::parse(
+                &PriorityText {
+                    rank,
+                    weights: query.weights.as_deref(),
+                    max: query.max.as_deref(),
+                    min: query.min.as_deref(),
+                    top: query.top,
+                },
+                &kinds,
+            )
+            .map_err(|e| ApiError::invalid(e.parameter, e.message))?,
+        ),
+    };
     let points = front.record.front.rows.iter().map(|r| r.x.clone()).collect();
     let reports = front.designs.reports(points).await.map_err(ApiError::Internal)?;
-    let designs = front
+    let mut designs: Vec<Value> = front
         .record
         .front
         .rows
@@ -147,13 +252,26 @@ async fn get_front(
             design
         })
         .collect();
-    Ok(Json(Front {
+    let mut ranking = None;
+    if let Some(priorities) = priorities {
+        let objectives: Vec<Vec<f64>> =
+            front.record.front.rows.iter().map(|r| r.objectives.clone()).collect();
+        // Knee points compare every design with every other: CPU work, off the runtime.
+        let ranked = on_rayon(None, move || choose::rank(&objectives, &priorities))
+            .await
+            .map_err(ApiError::Internal)?
+            .map_err(|e| ApiError::Internal(format!("job {id}: stored front: {e}")))?;
+        designs = ranked.annotate(&kinds, &designs);
+        ranking = Some(ranked.summary(&kinds));
+    }
+    Ok(Front {
         generation: front.record.generation,
         evaluations: front.record.evaluations,
-        objectives: front.layout.objectives.clone(),
+        objectives: kinds,
         hypervolume: front.record.hypervolume,
         designs,
-    }))
+        ranking,
+    })
 }
 
 fn svg(body: String) -> Response {

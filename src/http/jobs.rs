@@ -253,7 +253,10 @@ async fn get_document(
 /// Hypervolume history: one entry per stored generation.
 #[utoipa::path(get, path = "/v1/jobs/{id}/generations", tag = "jobs", params(("id" = Uuid, Path)),
     responses(
-        (status = 200, body = Vec<GenerationSummary>),
+        (status = 200, description = "One entry per stored generation; as CSV with `Accept: text/csv` (see `generations.csv`)", content(
+            (Vec<GenerationSummary> = "application/json"),
+            (String = "text/csv"),
+        )),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, body = Problem, content_type = "application/problem+json"),
@@ -264,9 +267,13 @@ async fn get_generations(
     State(state): State<AppState>,
     tenant: Tenant,
     JobId(id): JobId,
-) -> Result<Json<Vec<GenerationSummary>>, ApiError> {
+    headers: HeaderMap,
+) -> Result<Response, ApiError> {
+    if super::exports::wants_csv(&headers) {
+        return super::exports::generations_csv(&state, &tenant, id).await;
+    }
     find_job(&state, &tenant, id).await?;
-    Ok(Json(state.store.generations(id).await?))
+    Ok(Json(state.store.generations(id).await?).into_response())
 }
 
 /// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep
@@ -286,7 +293,16 @@ async fn get_result(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
-    let job = find_job(&state, &tenant, id).await?;
+    stored_result(&state, &tenant, id).await.map(Json)
+}
+
+/// The final result of a finished job; a conflict before it finished or if it left none.
+pub(super) async fn stored_result(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+) -> Result<Value, ApiError> {
+    let job = find_job(state, tenant, id).await?;
     if !job.status.is_finished() {
         return Err(ApiError::Conflict(format!(
             "job {id} is {}: no result yet",
@@ -294,7 +310,7 @@ async fn get_result(
         )));
     }
     match state.store.result(&tenant.0, id).await? {
-        Some(result) => Ok(Json(result)),
+        Some(result) => Ok(result),
         None => Err(ApiError::Conflict(format!(
             "job {id} {} without a result{}",
             job.status.as_str(),

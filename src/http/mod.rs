@@ -22,6 +22,7 @@ pub mod body;
 pub mod dashboard;
 pub mod error;
 mod events;
+mod exports;
 mod fronts;
 mod health;
 mod jobs;
@@ -98,6 +99,7 @@ fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(jobs::router().layer(timeout()))
         .merge(fronts::router().layer(timeout()))
+        .merge(exports::router().layer(timeout()))
         .merge(simulations::router().layer(timeout()))
         .merge(health::router().layer(timeout()))
         .merge(events::router())
