@@ -45,6 +45,12 @@ fn compressive_tip_force_buckles_onto_the_stable_elastica() {
     // Located by halving to just past the critical load, F/F_cr = 1 at fraction 1/ratio.
     let f = bifurcations[0].fraction;
     assert!(f >= 1.0 / ratio && f - 1.0 / ratio < 1e-3, "fraction {f}");
+    // Seen on a mesh twice as fine too; the straight column it left was just past critical:
+    // its softest mode's stiffness ratio, 1 − F/F_cr, is slightly negative.
+    let event = bifurcations[0];
+    assert!(!event.near_critical, "{event:?}");
+    let stiffness_ratio = event.stiffness_ratio.expect("a loss of stability has a ratio");
+    assert!(stiffness_ratio < 0.0 && stiffness_ratio > -1e-3, "{event:?}");
     assert!(solution.diagnostics.stable);
     assert!((solution.tip().angle_deg.abs() - 90.0).abs() < 1e-3, "{}", solution.tip().angle_deg);
 }
@@ -93,6 +99,13 @@ fn buckled_beam_pushed_sideways_snaps_through() {
     let snaps: Vec<_> = solution.events.iter().filter(|e| e.kind == EventKind::Snap).collect();
     assert_eq!(snaps.len(), 1, "{:?}", solution.events);
     assert_eq!(snaps[0].stage, 1);
+    // The fold at 55.426 % of the push (an independent collocation solver's reference).
+    assert!((snaps[0].fraction - 0.55426).abs() < 2e-4, "{:?}", snaps[0]);
+    // Checked on a mesh twice as fine; the last stable state before the fold was close to
+    // critical.
+    assert!(!snaps[0].near_critical, "{:?}", snaps[0]);
+    let margin = snaps[0].stiffness_ratio.expect("a limit point has the ratio before it");
+    assert!(margin.abs() < 0.1, "{:?}", snaps[0]);
     assert!(solution.diagnostics.stable);
     assert!(solution.tip().z * side < 0.0, "snapped to the other side");
     assert!(solution.diagnostics.max_residual < 1e-8);

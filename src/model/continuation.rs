@@ -5,7 +5,9 @@
 //! nodal angle would move by more than `max_step_angle` (a jump to a far branch), or when the
 //! converged state is unstable: halving locates the critical load. A failed increment whose
 //! linearised answer lay far beyond reach is cut by several halvings at once, and a subdivided one
-//! grows back faster after easy increments. After `max_halvings` the solver leaves the unstable
+//! grows back faster after easy increments. Once `max_halvings` are used up and the increment is
+//! down to their resolution, the critical point is solved again on the mesh halved ([`critical`]):
+//! where that mesh passes stably the path goes on, on it; otherwise the solver leaves the unstable
 //! branch along the critical mode, or (no nearby equilibrium: a limit point) minimises the energy
 //! at that load, and reports a bifurcation or a snap. The correctors are in [`newton`]; mesh
 //! refinement at the end of each stage in [`refinement`].
@@ -24,8 +26,11 @@ use crate::model::solution::{
 };
 use crate::model::stability;
 
+mod critical;
 mod newton;
 mod refinement;
+
+use critical::Verdict;
 
 /// Hard cap on accepted plus rejected increments of one simulation, beyond the steps the stages
 /// ask for.
@@ -263,7 +268,7 @@ impl<'c> Path<'c> {
                 self.follow_stage(
                     stage_index,
                     steps,
-                    &effects,
+                    &mut effects,
                     &mut levels,
                     &level_at,
                     &mut theta,
@@ -353,12 +358,22 @@ impl<'c> Path<'c> {
         &mut self,
         stage: usize,
         steps: usize,
-        effects: &[Box<dyn Effect>],
+        effects: &mut Vec<Box<dyn Effect>>,
         levels: &mut [f64; 5],
         level_at: &dyn Fn(f64, &mut [f64; 5]),
         theta: &mut Vec<f64>,
     ) -> Result<(), SolveError> {
         let nominal = 1.0 / steps as f64;
+        // The smallest increment the halvings reach from a full one. A critical point is located
+        // once the halvings are used up *and* the increment is down to it: halvings counted over
+        // several increments (a path that takes less than a full increment all along, as a fast
+        // curl does) locate nothing, and a "jump" across a larger increment closes when it is
+        // halved further.
+        let max_halvings = self.config.max_halvings;
+        let resolution = nominal * 0.5f64.powi(max_halvings.min(1000) as i32);
+        let may_halve = |halvings: usize, increment: f64| {
+            halvings < max_halvings || increment > resolution * (1.0 + 1e-9)
+        };
         let mut fraction = 0.0;
         let mut increment = nominal;
         let mut halvings = 0;
@@ -414,29 +429,61 @@ impl<'c> Path<'c> {
                     increment =
                         (increment * self.growth(converged.iterations, step_angle)).min(nominal);
                 }
-                Some(_) if halvings < self.config.max_halvings => {
+                Some(_) if may_halve(halvings, increment) => {
                     // Converged onto an unstable branch: halve to locate the critical load.
                     halvings += 1;
                     self.subdivisions += 1;
                     increment *= 0.5;
                 }
                 Some(converged) => {
-                    self.leave_unstable_branch(&mut trial, stage, fraction, target, theta)?;
+                    let verdict = self.check_critical(effects, levels, theta)?;
+                    if let Verdict::Passed = verdict {
+                        // The path mesh's loss of stability, not the beam's.
+                        self.passed_on_finer_mesh(stage, target, theta, &mut trial);
+                        (predictor, fraction) = (Predictor::default(), target);
+                        increment = (2.0 * increment).min(nominal);
+                        continue;
+                    }
+                    let undecided = matches!(verdict, Verdict::Undecided);
+                    let kind = self.leave_unstable_branch(
+                        &mut trial, stage, fraction, target, theta, undecided,
+                    )?;
                     std::mem::swap(theta, &mut trial);
                     predictor = Predictor::default();
                     fraction = target;
                     self.record(stage, fraction, theta, false, converged.iterations);
                     halvings = 0;
-                    increment = nominal;
+                    // Just past a bifurcation the new branch is still close to the unstable one
+                    // (a supercritical branch grows as the root of the excess load): a full
+                    // increment's Newton could fall back onto the old branch. The increments grow
+                    // back from here instead.
+                    if kind == EventKind::Snap {
+                        increment = nominal;
+                    }
                 }
-                None if halvings < self.config.max_halvings => {
-                    let cuts = self.cuts_after_failure(self.config.max_halvings - halvings);
+                None if may_halve(halvings, increment) => {
+                    let allowed = self
+                        .config
+                        .max_halvings
+                        .saturating_sub(halvings)
+                        .max((increment / resolution).log2().round() as usize);
+                    let cuts = self.cuts_after_failure(allowed);
                     halvings += cuts;
                     self.subdivisions += cuts;
                     increment *= 0.5f64.powi(cuts as i32);
                 }
                 None => {
-                    // Limit point: no equilibrium near the last state at this load.
+                    let verdict = self.check_critical(effects, levels, theta)?;
+                    if let Verdict::Passed = verdict {
+                        // The path mesh's limit point, not the beam's.
+                        self.passed_on_finer_mesh(stage, target, theta, &mut trial);
+                        (predictor, fraction) = (Predictor::default(), target);
+                        increment = (2.0 * increment).min(nominal);
+                        continue;
+                    }
+                    // Limit point: no equilibrium near the last state at this load, on the path
+                    // mesh nor on the finer one (or the finer one could not be built).
+                    let (margin, _, _) = self.softest_mode(theta);
                     trial.copy_from_slice(theta);
                     let iterations = self.minimise(&mut trial).ok_or_else(|| {
                         fail(
@@ -452,19 +499,27 @@ impl<'c> Path<'c> {
                     if jump > self.config.max_step_angle {
                         let before = self.tip_position(theta);
                         let after = self.tip_position(&trial);
+                        let near_critical = matches!(verdict, Verdict::Undecided);
                         self.events.push(Event {
                             kind: EventKind::Snap,
                             stage,
                             fraction: target,
                             detail: format!(
-                                "no equilibrium near the previous state past fraction {:.6}: \
+                                "no equilibrium near the previous state past fraction {:.6}{}: \
                                  snapped to a stable state (largest rotation {:.1}°, tip moved by \
-                                 {:.3e} m)",
+                                 {:.3e} m; stiffness ratio {margin:.3e} before)",
                                 fraction,
+                                if near_critical {
+                                    " on the path's mesh (a finer one was beyond the node cap)"
+                                } else {
+                                    ", on the path's mesh and on one twice as fine"
+                                },
                                 jump.to_degrees(),
                                 ((after[0] - before[0]).powi(2) + (after[1] - before[1]).powi(2))
                                     .sqrt()
                             ),
+                            stiffness_ratio: Some(margin),
+                            near_critical,
                         });
                     }
                     std::mem::swap(theta, &mut trial);
@@ -515,9 +570,9 @@ impl<'c> Path<'c> {
         previous_fraction: f64,
         fraction: f64,
         previous: &[f64],
-    ) -> Result<(), SolveError> {
-        self.mesh.assemble(theta, &self.stiffness, &self.loads, false, &mut self.assembly);
-        let (lambda, mode) = stability::lowest_eigenpair(&self.assembly.hessian);
+        near_critical: bool,
+    ) -> Result<EventKind, SolveError> {
+        let (ratio, mode, lambda) = self.softest_mode(theta);
         let peak = mode.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for (t, v) in theta[1..].iter_mut().zip(&mode) {
             *t += MODE_PERTURBATION * v / peak;
@@ -542,13 +597,34 @@ impl<'c> Path<'c> {
             fraction,
             detail: format!(
                 "the equilibrium lost stability between fractions {previous_fraction:.6} and \
-                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}); left along the \
-                 critical mode for the stable branch: largest rotation {:.1}°, tip moved by \
-                 {moved:.3e} m",
+                 {fraction:.6} (lowest tangent-stiffness eigenvalue {lambda:.3e}, stiffness ratio \
+                 {ratio:.3e}; {}); left along the critical mode for the stable branch: largest \
+                 rotation {:.1}°, tip moved by {moved:.3e} m",
+                if near_critical {
+                    "seen on the path's mesh only: a finer one was beyond the node cap"
+                } else {
+                    "also on a mesh twice as fine"
+                },
                 jump.to_degrees()
             ),
+            stiffness_ratio: Some(ratio),
+            near_critical,
         });
-        Ok(())
+        Ok(kind)
+    }
+
+    /// After [`Path::check_critical`] passed: `theta` is the state at `fraction` on the finer
+    /// mesh, now the path's; `trial` is resized to it.
+    fn passed_on_finer_mesh(
+        &mut self,
+        stage: usize,
+        fraction: f64,
+        theta: &[f64],
+        trial: &mut Vec<f64>,
+    ) {
+        trial.clear();
+        trial.extend_from_slice(theta);
+        self.record(stage, fraction, theta, false, 0);
     }
 
     fn tip_position(&self, theta: &[f64]) -> [f64; 2] {

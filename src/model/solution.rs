@@ -24,14 +24,27 @@ pub struct Event {
     /// Fraction of the stage's ramp at which it happened.
     pub fraction: f64,
     pub detail: String,
+    /// The scale-free stability measure vᵀHv / vᵀKv of the tangent's softest mode v where the
+    /// path lost stability (K the bending stiffness alone; 1: the loads do not soften the beam
+    /// along v, 0: critical): at the unstable state that was left (negative), or at the last
+    /// stable state before a limit point (small and positive).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stiffness_ratio: Option<f64>,
+    /// True when the solver could not decide at the path's resolution: the critical point was
+    /// seen on the path's mesh but could not be checked on one twice as fine (the node cap).
+    /// Every other event was seen on both.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub near_critical: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum EventKind {
-    /// The branch followed became unstable; the solver moved to the stable buckled branch.
+    /// The branch followed became unstable and the beam moved continuously (within
+    /// `max_step_angle`) onto a stable branch.
     Bifurcation,
-    /// No nearby equilibrium existed (limit point); the beam snapped to another stable state.
+    /// The path passed a limit point (or a subcritical bifurcation): no stable equilibrium near
+    /// the last stable state, at the path's resolution, and the beam jumped to a distant one.
     Snap,
 }
 

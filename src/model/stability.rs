@@ -2,6 +2,7 @@
 //! variation of the energy), by Sturm bisection on LDLᵀ inertia and inverse iteration.
 
 use crate::model::banded::{Ldlt, SymmetricBanded};
+use crate::model::fem::Mesh;
 
 /// Most bisection steps of [`lowest_eigenvalue`]: 200 halve any finite interval to round-off.
 const MAX_BISECTIONS: usize = 200;
@@ -84,6 +85,32 @@ pub fn generic_start(n: usize, sine: impl Fn(f64) -> f64) -> Vec<f64> {
 /// NaN eigenvalue compares.
 pub fn lowest_eigenvalue_above(a: &SymmetricBanded, bound: f64) -> bool {
     a.count_below(bound, &mut Ldlt::empty()) == Some(0)
+}
+
+/// The scale-free stability measure of a mode v of the tangent stiffness H: `vᵀHv / vᵀKv`, K
+/// the bending stiffness alone. A ratio of energies, so a property of the state rather than of
+/// the mesh or of the units: 1 where the loads do not soften the beam along v, 0 at a critical
+/// state, negative past one. `loaded` is vᵀHv (for an eigenpair, the eigenvalue: |v| = 1).
+pub fn stiffness_ratio(mesh: &Mesh, stiffness: &[f64], mode: &[f64], loaded: f64) -> f64 {
+    loaded / bending_energy(mesh, stiffness, mode)
+}
+
+/// vᵀ K v of the bending stiffness alone, `∫ EI (v')² ds`, element by element, for a mode `v` of
+/// the free nodes (the clamp's value is zero), with the assembly's quadrature rule.
+pub fn bending_energy(mesh: &Mesh, stiffness: &[f64], mode: &[f64]) -> f64 {
+    let (_, weights, _, slopes) = mesh.reference_rule();
+    let np = weights.len();
+    let p = np - 1;
+    let node = |n: usize| if n == 0 { 0.0 } else { mode[n - 1] };
+    let mut total = 0.0;
+    for (e, el) in mesh.elements.iter().enumerate() {
+        for (q, w) in weights.iter().enumerate() {
+            let slope: f64 =
+                (0..np).map(|k| slopes[q * np + k] * node(e * p + k)).sum::<f64>() / el.length;
+            total += w * el.length * stiffness[e] * slope * slope;
+        }
+    }
+    total
 }
 
 /// Lowest eigenvalue by bisection on the count of eigenvalues below a shift.

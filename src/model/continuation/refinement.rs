@@ -10,7 +10,7 @@ use crate::model::fem::Mesh;
 /// Most refinement rounds at the end of one stage.
 const MAX_REFINEMENTS: usize = 12;
 /// Refinement stops growing the mesh beyond this many nodes.
-const MAX_REFINED_NODES: usize = 8193;
+pub(super) const MAX_REFINED_NODES: usize = 8193;
 
 /// A mesh and the effects built on it, taken out by [`Path::install`].
 pub(super) struct Installed {
@@ -125,7 +125,7 @@ impl Path<'_> {
     /// with `solve`, from `theta` interpolated onto it (`solve` gets the trial state and the
     /// interpolated one). On success `theta` is the solved state and the replaced mesh is
     /// returned with what `solve` returned; otherwise the current mesh is put back.
-    fn solve_on<T>(
+    pub(super) fn solve_on<T>(
         &mut self,
         mesh: Mesh,
         effects: &mut Vec<Box<dyn Effect>>,

@@ -8,7 +8,6 @@
 
 use serde::Serialize;
 
-use super::basis::ElementBasis;
 use super::state::State;
 use crate::model::banded::Ldlt;
 use crate::model::beam::Beam;
@@ -60,7 +59,7 @@ pub(super) fn conditioning(
     let stable = state.factor.negative_pivots() == 0;
     // vᵀHv comes with the mode (the factor is of H itself, unshifted); H is over the free nodes.
     let (mode, loaded) = softest_mode(&state.factor, state.theta.len() - 1);
-    let stiffness_ratio = loaded / bending_energy(state, &mode);
+    let stiffness_ratio = stability::stiffness_ratio(state.mesh, &state.stiffness, &mode, loaded);
     let last_stage = last_loading_stage(beam, scene);
     let last_event = solution.events.last().map(|event| LastEvent {
         kind: event.kind,
@@ -76,31 +75,6 @@ pub(super) fn conditioning(
         || stiffness_ratio < NEARLY_SINGULAR_RATIO
         || near_event;
     Conditioning { stiffness_ratio, stable, last_event, nearly_singular }
-}
-
-/// vᵀ K v of the bending stiffness alone, `∫ EI (v')² ds`, element by element (the clamp's value
-/// is zero in a mode of the free nodes).
-fn bending_energy(state: &State, mode: &[f64]) -> f64 {
-    match state.mesh.degree {
-        1 => bending_energy_fixed::<2>(state, mode),
-        2 => bending_energy_fixed::<3>(state, mode),
-        _ => bending_energy_fixed::<4>(state, mode),
-    }
-}
-
-fn bending_energy_fixed<const NP: usize>(state: &State, mode: &[f64]) -> f64 {
-    let basis = ElementBasis::<NP>::of(state.mesh);
-    let p = NP - 1;
-    let node = |n: usize| if n == 0 { 0.0 } else { mode[n - 1] };
-    let mut total = 0.0;
-    for (e, el) in state.mesh.elements.iter().enumerate() {
-        for (q, w) in basis.weights.iter().enumerate() {
-            let slope: f64 =
-                (0..NP).map(|k| basis.slopes[q][k] * node(e * p + k)).sum::<f64>() / el.length;
-            total += w * el.length * state.stiffness[e] * slope * slope;
-        }
-    }
-    total
 }
 
 /// The last stage that ramps a load which is on (non-zero and acting on some material).
