@@ -1,7 +1,8 @@
 //! The web dashboard: a small single-page application served by the same binary as the API.
 //!
-//! Every page (`/`, `/jobs/{id}`, `/jobs/{id}/designs/{k}`, `/compare`) is the same app shell; the
-//! scripts read the address and draw the page, so any page can be loaded directly or bookmarked.
+//! Every page (`/`, `/jobs/{id}`, `/jobs/{id}/designs/{k}`, `/compare`, `/compare/jobs`) is the
+//! same app shell; the scripts read the address and draw the page, so any page can be loaded
+//! directly or bookmarked.
 //! The scripts, the style sheet, the plotting library (Plotly, vendored from npm, see
 //! `dashboard/vendor/VENDORED.md`) and the bundled example documents are compiled into the binary:
 //! the dashboard needs nothing from the internet.
@@ -46,6 +47,14 @@ static ASSETS: &[Asset] = &[
     asset!("page-job.js", JS, "dashboard/page-job.js"),
     asset!("page-design.js", JS, "dashboard/page-design.js"),
     asset!("page-compare.js", JS, "dashboard/page-compare.js"),
+    asset!("page-compare-jobs.js", JS, "dashboard/page-compare-jobs.js"),
+    asset!("view-optimisation.js", JS, "dashboard/view-optimisation.js"),
+    asset!("live.js", JS, "dashboard/live.js"),
+    asset!("front-table.js", JS, "dashboard/front-table.js"),
+    asset!("plot-parallel.js", JS, "dashboard/plot-parallel.js"),
+    asset!("priorities.js", JS, "dashboard/priorities.js"),
+    asset!("exports.js", JS, "dashboard/exports.js"),
+    asset!("hypervolume.js", JS, "dashboard/hypervolume.js"),
     asset!("favicon.svg", "image/svg+xml", "dashboard/favicon.svg"),
     asset!("plotly.min.js", JS, "dashboard/vendor/plotly.min.js"),
     asset!("plotly.LICENSE", "text/plain; charset=utf-8", "dashboard/vendor/plotly.LICENSE"),
@@ -65,6 +74,7 @@ pub fn router<S: Clone + Send + Sync + 'static>() -> Router<S> {
         .route("/jobs/{id}", get(shell))
         .route("/jobs/{id}/designs/{k}", get(shell))
         .route("/compare", get(shell))
+        .route("/compare/jobs", get(shell))
         .route("/favicon.ico", get(favicon))
         .route("/assets/{*path}", get(asset))
 }
@@ -165,7 +175,7 @@ mod tests {
 
     #[tokio::test]
     async fn every_page_is_the_shell_and_names_versioned_assets() {
-        for path in ["/", "/jobs/3f2a", "/jobs/3f2a/designs/4", "/compare?d=a:1"] {
+        for path in ["/", "/jobs/3f2a", "/jobs/3f2a/designs/4", "/compare?d=a:1", "/compare/jobs?jobs=a,b"] {
             let response = get(path).await;
             assert_eq!(response.status(), StatusCode::OK, "{path}");
             assert_eq!(response.headers()[header::CONTENT_TYPE], "text/html; charset=utf-8");

@@ -4,7 +4,9 @@
 //
 // Submits a small optimisation through the form, watches its generation counter and front grow,
 // opens a design and checks its shape drawing, compares two designs, runs a sweep and looks at
-// its figure, queues an accuracy study, opens every page directly, and checks a narrow screen.
+// its figure, queues an accuracy study, opens every page directly, checks a narrow screen, ranks a
+// front by priorities, downloads CSV, compares two jobs, times a population-10,000 job's page and
+// brushes its parallel coordinates.
 // Fails on any console error, uncaught exception, or request that leaves 127.0.0.1. Screenshots go
 // to SCREENSHOT_DIR (default: ../../target/e2e-screenshots).
 
@@ -22,6 +24,10 @@ const CHROMIUM = process.env.CHROMIUM || '/usr/bin/chromium';
 const GENERATIONS = Number(process.env.E2E_GENERATIONS || 100000);
 const POPULATION = Number(process.env.E2E_POPULATION || 12);
 const ACCURACY_WAIT_MS = Number(process.env.E2E_ACCURACY_WAIT_MS || 120000);
+// The large job of the speed test: a population of 10,000 for a few generations.
+const LARGE_POPULATION = Number(process.env.E2E_LARGE_POPULATION || 10000);
+const LARGE_GENERATIONS = Number(process.env.E2E_LARGE_GENERATIONS || 3);
+const LARGE_WAIT_MS = Number(process.env.E2E_LARGE_WAIT_MS || 900000);
 const LOCAL = new Set(['127.0.0.1', 'localhost', '[::1]']);
 
 let browser;
@@ -430,6 +436,192 @@ test('a running job can be cancelled, and a finished one deleted, from the list'
   assert.equal((await api('GET', `/v1/jobs/${state.sweep}`)).status, 404);
   await page.close();
   assertClean('delete');
+});
+
+// Endpoints that a service may not have yet (CSV exports, ranking): the tests below check what the
+// dashboard does with them when they answer, and that it degrades gracefully when they do not.
+async function serviceHas(jobId) {
+  const csv = await fetch(`${BASE}/v1/jobs/${jobId}/front.csv`);
+  await csv.arrayBuffer();
+  const ranked = await api('GET', `/v1/jobs/${jobId}/front?rank=knee&top=3`);
+  return {
+    csv: csv.status === 200 && /text\/csv/.test(csv.headers.get('content-type') || ''),
+    rank: ranked.status === 200 && ranked.body.designs?.length > 0 && ranked.body.designs.every((d) => d.score !== undefined),
+  };
+}
+
+async function mShape(population, generations, seed) {
+  const example = await (await fetch(`${BASE}/assets/examples/m-shape.json`)).json();
+  example.algorithm.population = population;
+  example.algorithm.generations = generations;
+  if (seed !== undefined) example.algorithm.seed = seed;
+  const { status, body } = await api('POST', '/v1/jobs', example);
+  assert.equal(status, 202, JSON.stringify(body));
+  return body.id;
+}
+
+const FINISHED = new Set(['succeeded', 'failed', 'cancelled']);
+
+test('priorities rank the front and the CSV buttons download (or say the service cannot yet)', async () => {
+  const has = await serviceHas(state.job);
+  console.log(`this service ranks fronts: ${has.rank}; exports CSV: ${has.csv}`);
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${state.job}?generation=${state.generation}`);
+  await page.getByTestId('front-point').first().waitFor();
+  const form = page.getByTestId('priorities');
+  await form.locator('#weight-shape').fill('0.6');
+  await form.locator('#weight-cost').fill('0.2');
+  await form.locator('#weight-work').fill('0.2');
+  await form.locator('#rank-top').fill('3');
+  await form.getByRole('button', { name: 'Rank the front' }).click();
+  if (has.rank) {
+    await page.getByTestId('ranked-design').first().waitFor({ timeout: 10000 });
+    const ranked = await page.getByTestId('ranked-design').count();
+    assert.ok(ranked >= 1 && ranked <= 3, `1 to 3 ranked designs (got ${ranked})`);
+    // The short list is drawn over the front: a second, red trace in each projection.
+    await page.waitForFunction(() => document.querySelector('#front-pair-0')?.data?.length === 2);
+    // The knee points need no weights.
+    await form.locator('#rank-method').selectOption('knee');
+    await form.getByRole('button', { name: 'Rank the front' }).click();
+    await page.waitForFunction(() => document.querySelector('[data-testid=ranked-design]') && !document.querySelector('[data-testid=priorities] button[type=submit]').disabled);
+  } else {
+    await page.getByTestId('ranking-unavailable').waitFor({ timeout: 10000 });
+  }
+  await shot(page, '15-priorities');
+
+  if (has.csv) {
+    const [download] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-front-csv').locator('button').click()]);
+    const lines = fs.readFileSync(await download.path(), 'utf8').trim().split(/\r?\n/);
+    assert.match(lines[0], /shape/);
+    assert.match(lines[0], /lengths\[0\]/);
+    const front = (await api('GET', `/v1/jobs/${state.job}/front?generation=${state.generation}`)).body;
+    assert.equal(lines.length, front.designs.length + 1, 'a header and a line per design');
+    const [history] = await Promise.all([page.waitForEvent('download'), page.getByTestId('download-generations-csv').locator('button').click()]);
+    const rows = fs.readFileSync(await history.path(), 'utf8').trim().split(/\r?\n/);
+    assert.match(rows[0], /hypervolume/);
+    assert.ok(rows.length >= 2, 'the hypervolume history has rows');
+  } else {
+    expectedConsole = [/status of 404/];
+    await page.getByTestId('download-front-csv').locator('button').click();
+    await page.getByTestId('download-front-csv').getByTestId('csv-unavailable').waitFor({ timeout: 10000 });
+    expectedConsole = [];
+  }
+  await page.close();
+  assertClean('priorities and downloads');
+});
+
+test('two jobs of one problem on one plot, hypervolumes on one reference point', async () => {
+  const a = await mShape(12, 4, 1);
+  const b = await mShape(12, 4, 2);
+  await waitForJob(a, (j) => FINISHED.has(j.status));
+  await waitForJob(b, (j) => FINISHED.has(j.status));
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${a}`);
+  await page.getByTestId('front-point').first().waitFor();
+  await page.locator('.other-jobs summary').click();
+  await page.getByTestId('compare-jobs-link').waitFor({ timeout: 20000 });
+  assert.ok(await page.locator(`.other-jobs input[value="${b}"]`).count() === 1, 'the other seed is offered');
+  await page.goto(`${BASE}/compare/jobs?jobs=${a},${b}`);
+  const hv = page.getByTestId('compare-hypervolume');
+  await hv.locator('.main-svg').first().waitFor({ timeout: 30000 });
+  assert.equal(await page.locator('[data-testid=compared-jobs] tbody tr').count(), 2);
+  const lines = await page.evaluate(() => document.querySelector('[data-testid=compare-hypervolume]').data.map((t) => t.y.length));
+  assert.deepEqual(lines.length, 2, 'one hypervolume line per job');
+  assert.ok(lines.every((n) => n >= 2), `each line has its generations: ${lines}`);
+  const values = await page.getByTestId('compared-hypervolume').allTextContents();
+  assert.ok(values.every((v) => Number(v) > 0), `positive hypervolumes on the common reference: ${values}`);
+  await shot(page, '16-compare-jobs');
+  await page.close();
+  assertClean('compare jobs');
+});
+
+test(`a population-${LARGE_POPULATION} job: followed live, then its finished page (timings printed, not asserted)`, async () => {
+  const id = await mShape(LARGE_POPULATION, LARGE_GENERATIONS);
+  state.large = id;
+  const page = await newPage();
+  const cdp = await context.newCDPSession(page);
+  await page.goto(`${BASE}/jobs/${id}`);
+  const submitted = Date.now();
+  const done = await waitForJob(id, (j) => FINISHED.has(j.status), LARGE_WAIT_MS);
+  assert.equal(done.status, 'succeeded');
+  const finished = Date.now();
+  const last = (await api('GET', `/v1/jobs/${id}/generations`)).body.at(-1);
+  await page.waitForFunction((g) => document.querySelector('[data-testid=front-plots]')?.dataset.generation === String(g), last.generation, { timeout: 120000 });
+  const caughtUp = Date.now() - finished;
+  const heapLive = (await cdp.send('Runtime.getHeapUsage')).usedSize;
+  await page.close();
+
+  const fresh = await newPage();
+  const freshCdp = await context.newCDPSession(fresh);
+  const t0 = Date.now();
+  await fresh.goto(`${BASE}/jobs/${id}`);
+  await fresh.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
+  const firstFront = Date.now() - t0;
+  await fresh.waitForFunction((n) => document.querySelector('[data-testid=parallel-coordinates]')?.dataset.lines === String(n), last.front_size, { timeout: 60000 });
+  const withParallel = Date.now() - t0;
+  // The table lists a page of the front, not all of it: the page stays a few screens tall.
+  const rows = await fresh.getByTestId('front-point').count();
+  assert.equal(rows, Math.min(50, last.front_size), 'one page of the table');
+  const height = await fresh.evaluate(() => document.documentElement.scrollHeight);
+  // The slider: each step back draws that generation's front.
+  const slider = fresh.locator('#generation-slider');
+  await slider.focus();
+  const steps = [];
+  for (let i = 0; i < Math.min(3, LARGE_GENERATIONS); i++) {
+    const before = await fresh.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation);
+    const t = Date.now();
+    await fresh.keyboard.press('ArrowLeft');
+    await fresh.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation !== g, before, { timeout: 60000 });
+    steps.push(Date.now() - t);
+  }
+  // And forward again, to fronts read before (the page keeps the last few).
+  const t = Date.now();
+  await fresh.keyboard.press('End');
+  await fresh.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation === String(g), last.generation, { timeout: 60000 });
+  const back = Date.now() - t;
+  await freshCdp.send('HeapProfiler.collectGarbage');
+  const heap = (await freshCdp.send('Runtime.getHeapUsage')).usedSize;
+  console.log([
+    `large job: population ${LARGE_POPULATION}, ${LARGE_GENERATIONS} generations, last front ${last.front_size} designs, ran ${((finished - submitted) / 1000).toFixed(1)} s`,
+    `  running page caught up with the last generation ${caughtUp} ms after the job finished; heap ${(heapLive / 2 ** 20).toFixed(0)} MB`,
+    `  finished page: front drawn ${firstFront} ms after navigation, parallel coordinates ${withParallel} ms; page ${height} px tall`,
+    `  slider one step back: ${steps.join(', ')} ms; to a kept front: ${back} ms; heap after GC ${(heap / 2 ** 20).toFixed(0)} MB`,
+  ].join('\n'));
+  await shot(fresh, '17-large-job');
+  await fresh.close();
+  assertClean('large job');
+});
+
+test('brushing a parallel-coordinates axis filters the table and the front together', async () => {
+  const id = state.large;
+  const size = (await api('GET', `/v1/jobs/${id}/generations`)).body.at(-1).front_size;
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${id}`);
+  const plot = page.getByTestId('parallel-coordinates');
+  await page.waitForFunction((n) => document.querySelector('[data-testid=parallel-coordinates]')?.dataset.lines === String(n), size, { timeout: 60000 });
+  const count = page.getByTestId('design-count');
+  assert.equal(Number(await count.getAttribute('data-shown')), size);
+  // Drag along the first axis (the first objective) over part of its height.
+  const axis = plot.locator('.axis-brush .background').first();
+  const box = await axis.boundingBox();
+  const x = box.x + box.width / 2;
+  await page.mouse.move(x, box.y + box.height * 0.1);
+  await page.mouse.down();
+  await page.mouse.move(x, box.y + box.height * 0.5, { steps: 10 });
+  await page.mouse.up();
+  const t = Date.now();
+  await page.waitForFunction(() => { const c = document.querySelector('[data-testid=design-count]'); return Number(c.dataset.shown) < Number(c.dataset.total); }, null, { timeout: 20000 });
+  const shown = Number(await count.getAttribute('data-shown'));
+  assert.ok(shown < size, `the table shrank: ${shown} of ${size}`);
+  // The 3-D front and the projections show the same designs.
+  await page.waitForFunction((n) => document.querySelector('[data-testid=front-plots]').dataset.points === String(n), shown, { timeout: 20000 });
+  console.log(`brushed: ${shown} of ${size} designs kept; plots and table redrawn ${Date.now() - t} ms after the mouse was let go`);
+  assert.ok(await page.getByTestId('front-point').count() <= Math.min(50, shown));
+  await shot(page, '18-brushed');
+  await page.getByTestId('clear-brushes').click();
+  await page.waitForFunction((n) => document.querySelector('[data-testid=design-count]').dataset.shown === String(n), size);
+  await page.close();
+  assertClean('brushing');
 });
 
 // With `--tokens`, the service answers 401 until the dashboard sends a token: it asks once,

@@ -7,11 +7,13 @@ import * as jobs from './page-jobs.js';
 import * as job from './page-job.js';
 import * as design from './page-design.js';
 import * as compare from './page-compare.js';
+import * as compareJobs from './page-compare-jobs.js';
 
 const ROUTES = [
   [/^\/(?:jobs\/?)?$/, jobs],
   [/^\/jobs\/([^/]+)\/?$/, job],
   [/^\/jobs\/([^/]+)\/designs\/(\d+)\/?$/, design],
+  [/^\/compare\/jobs\/?$/, compareJobs],
   [/^\/compare\/?$/, compare],
 ];
 

@@ -1,14 +1,14 @@
-// `/jobs/{id}`: a job, live from its event stream. An optimisation shows its Pareto front (3-D and
-// the 2-D projections), hypervolume against generation and a slider over the stored generations;
-// a sweep its f_shape–f_cost scatter; an accuracy study its error against time.
+// `/jobs/{id}`: a job, live from its event stream. An optimisation is drawn by
+// view-optimisation.js; a sweep shows its f_shape–f_cost scatter; an accuracy study its error
+// against time.
 
-import {
-  h, append, clear, num, value, time, duration, count, statusBadge, progressBar, errorBox, download, throttle,
-  axisLabel, objectiveKinds, FINISHED, designHref, compareList, setCompareList, compareHref,
-} from './util.js';
+import { h, clear, num, time, duration, statusBadge, progressBar, errorBox, download, axisLabel, FINISHED } from './util.js';
 import { getJson, postJson, request, del, followEvents, jobPath, ApiError } from './api.js';
-import { plotFront, plotHypervolume, plotSweep, plotAccuracy, purge, hasWebGL } from './plots.js';
+import { plotSweep, plotAccuracy, purge } from './plots.js';
 import { beamSvg, legend } from './beam.js';
+import { optimisationView } from './view-optimisation.js';
+import { csvButton } from './exports.js';
+import { liveNote, setLive } from './live.js';
 
 /** Writes `value` at the JSON Pointer `pointer` (RFC 6901) inside `doc`. */
 function setPointer(doc, pointer, value) {
@@ -94,7 +94,7 @@ export async function render(main, [id], query, { navigate }) {
   const view = job.kind === 'sweep' ? sweepView : job.kind === 'accuracy' ? accuracyView : optimisationView;
   const handlers = view(body, job, base, query, { navigate, cleanups });
 
-  const stream = followEvents(`${base}/events`, (type, data) => {
+  const stream = followEvents(handlers.eventsPath || `${base}/events`, (type, data) => {
     if (type === 'status' || type === 'end') {
       const update = data && typeof data === 'object' ? (data.id ? data : { ...job, ...data }) : { ...job, status: String(data) };
       const changed = update.status !== job.status;
@@ -105,255 +105,6 @@ export async function render(main, [id], query, { navigate }) {
   }, { onState: (s, e) => handlers.state?.(s, e) });
   cleanups.push(() => stream.close());
   return () => { for (const c of cleanups) c(); for (const el of main.querySelectorAll('.js-plotly-plot')) purge(el); };
-}
-
-function stat(label, testid, initial = '—') {
-  const dd = h('dd', { 'data-testid': testid }, initial);
-  return { el: h('div', { class: 'stat' }, h('dt', {}, label), dd), dd };
-}
-
-function liveNote() {
-  return h('p', { class: 'live muted', role: 'status', 'aria-live': 'polite' }, 'Connecting to the event stream…');
-}
-
-function setLive(note, state, error) {
-  note.textContent = {
-    open: 'Live: updated as the job runs.',
-    reconnecting: 'The event stream dropped; reconnecting…',
-    ended: 'The job has finished; nothing more to follow.',
-    error: `The event stream could not be read${error ? `: ${error.message}` : ''}.`,
-  }[state] || '';
-}
-
-// ---------------------------------------------------------------------------------------------
-// An optimisation.
-
-function optimisationView(body, job, base, query, { navigate }) {
-  const history = new Map(); // generation -> {generation, evaluations, hypervolume, front_size, elapsed_seconds}
-  const fronts = new Map(); // generation -> designs
-  let kinds = [];
-  let latest = null;
-  let shown = /^\d+$/.test(query.get('generation') || '') ? Number(query.get('generation')) : null;
-  let follow = shown === null;
-  let failures = count(job.progress?.failures);
-
-  const gen = stat('Generation', 'generation', String(job.progress?.generation ?? '—'));
-  const of = h('span', { class: 'muted' });
-  gen.el.append(of);
-  const evals = stat('Evaluations', 'evaluations', String(job.progress?.evaluations ?? '—'));
-  const fails = stat('Failures', 'failures', String(failures));
-  const hv = stat('Hypervolume', 'hypervolume', num(job.progress?.hypervolume));
-  const size = stat('Designs on the front', 'front-size');
-  const note = liveNote();
-
-  const slider = h('input', { type: 'range', id: 'generation-slider', min: 0, max: 0, step: 1, value: 0, disabled: true, 'aria-describedby': 'generation-shown' });
-  const shownLabel = h('output', { id: 'generation-shown', for: 'generation-slider' }, '—');
-  const followBox = h('input', { type: 'checkbox', id: 'follow-latest', checked: follow });
-  const three = h('div', { class: 'plot plot-3d', id: 'front-3d', 'aria-label': 'Pareto front in 3-D: drag to rotate' });
-  const pairs = [0, 1, 2].map((i) => h('div', { class: 'plot plot-2d', id: `front-pair-${i}` }));
-  const hvChart = h('div', { class: 'plot plot-hv', 'data-testid': 'hypervolume-chart', role: 'img', 'aria-label': 'Hypervolume against generation' });
-  const table = h('div', { class: 'table-wrap' });
-  const compareBar = h('div', { class: 'compare-bar' });
-  const waiting = h('p', { class: 'muted', 'data-testid': 'waiting' }, FINISHED.has(job.status) ? 'This job stored no generation.' : 'Waiting for the first generation…');
-  const noWebGL = hasWebGL() ? null : h('p', { class: 'muted' }, 'This browser cannot draw WebGL, so the 3-D view is off; the three projections below show the same front.');
-
-  append(body,
-    h('dl', { class: 'stats' }, gen.el, evals.el, fails.el, hv.el, size.el),
-    note,
-    h('section', { 'aria-labelledby': 'front-title' },
-      h('h2', { id: 'front-title' }, 'Pareto front'),
-      h('div', { class: 'slider-row' },
-        h('label', { for: 'generation-slider' }, 'Generation shown'), slider, shownLabel,
-        h('label', { class: 'inline' }, followBox, ' follow the latest')),
-      h('p', { class: 'help' }, 'Hover a point for its objectives; click it to open the design. Drag the 3-D view to rotate it.'),
-      noWebGL,
-      waiting,
-      h('div', { class: 'front-grid' }, three, ...pairs)),
-    h('section', { 'aria-labelledby': 'hv-title' },
-      h('h2', { id: 'hv-title' }, 'Hypervolume against generation'), hvChart),
-    h('section', { 'aria-labelledby': 'designs-title' },
-      h('h2', { id: 'designs-title' }, 'Designs of the shown front'),
-      compareBar, table),
-  );
-
-  const generations = () => [...history.keys()].sort((a, b) => a - b);
-
-  function openDesign(k) {
-    navigate(designHref(job.id, k, shown));
-  }
-
-  function updateStats() {
-    const last = latest !== null ? history.get(latest) : null;
-    gen.dd.textContent = String(last?.generation ?? job.progress?.generation ?? '—');
-    of.textContent = job.progress?.generations ? ` of ${job.progress.generations}` : '';
-    evals.dd.textContent = String(last?.evaluations ?? job.progress?.evaluations ?? '—');
-    fails.dd.textContent = String(failures);
-    hv.dd.textContent = num(last?.hypervolume ?? job.progress?.hypervolume, 4);
-    size.dd.textContent = last?.front_size !== undefined ? String(last.front_size) : '—';
-  }
-
-  function updateSlider() {
-    const list = generations();
-    slider.disabled = list.length < 2;
-    slider.max = String(Math.max(0, list.length - 1));
-    if (follow && list.length) shown = list.at(-1);
-    const index = Math.max(0, list.indexOf(shown));
-    slider.value = String(index);
-    slider.setAttribute('aria-valuetext', `generation ${shown ?? '—'}`);
-    shownLabel.textContent = shown === null ? '—' : `${shown}${shown === list.at(-1) ? ' (latest)' : ''}`;
-  }
-
-  async function frontOf(g) {
-    if (fronts.has(g)) return fronts.get(g);
-    const front = await getJson(`${base}/front?generation=${encodeURIComponent(g)}`);
-    if (!kinds.length) kinds = objectiveKinds(front);
-    fronts.set(g, front.designs || []);
-    return front.designs || [];
-  }
-
-  let drawing = 0;
-  async function drawFront() {
-    const mine = ++drawing;
-    if (shown === null) return;
-    let designs;
-    try { designs = await frontOf(shown); } catch (e) { clear(table, errorBox(e)); return; }
-    if (mine !== drawing) return;
-    if (!kinds.length && designs.length) kinds = Object.keys(designs[0].objectives || {});
-    plotFront({ three, pairs }, kinds, designs, { onClick: openDesign });
-    drawTable(designs);
-  }
-
-  function drawTable(designs) {
-    const picked = new Set(compareList().filter((d) => d.job === job.id).map((d) => `${d.k}:${d.generation}`));
-    const varNames = [...new Set(designs.flatMap((d) => Object.keys(d.variables || {})))];
-    const rows = designs.map((d) => {
-      const box = h('input', {
-        type: 'checkbox', 'aria-label': `compare design ${d.k}`, checked: picked.has(`${d.k}:${shown}`),
-        onchange: (e) => toggleCompare(d.k, e.target.checked, e.target),
-      });
-      const row = h('tr', { 'data-testid': 'front-point', 'data-k': d.k, class: 'clickable' },
-        h('td', {}, box),
-        h('th', { scope: 'row' }, h('a', { href: designHref(job.id, d.k, shown) }, `design ${d.k}`)),
-        kinds.map((k) => h('td', { class: 'num' }, num(d.objectives?.[k], 4))),
-        h('td', { class: 'vars' }, varNames.map((n) => h('span', { class: 'var' }, `${n} = ${value(d.variables?.[n])}`))));
-      row.addEventListener('click', (e) => {
-        if (e.target.closest('a, input, button, label')) return;
-        openDesign(d.k);
-      });
-      return row;
-    });
-    clear(table, h('table', { class: 'front' },
-      h('caption', { class: 'visually-hidden' }, `Designs of generation ${shown}, by the first objective`),
-      h('thead', {}, h('tr', {}, h('th', { scope: 'col' }, 'Compare'), h('th', { scope: 'col' }, 'Design'),
-        kinds.map((k) => h('th', { scope: 'col', class: 'num' }, axisLabel(k))), h('th', { scope: 'col' }, 'Variables'))),
-      h('tbody', {}, rows)));
-    drawCompareBar();
-  }
-
-  function toggleCompare(k, on, box) {
-    let list = compareList().filter((d) => !(d.job === job.id && d.k === k && d.generation === shown));
-    if (on) {
-      if (list.length >= 4) { box.checked = false; clear(compareBar, h('p', { role: 'alert' }, 'At most four designs can be compared; untick one first.')); return; }
-      list.push({ job: job.id, k, generation: shown });
-    }
-    setCompareList(list);
-    drawCompareBar();
-  }
-
-  function drawCompareBar() {
-    const list = compareList();
-    clear(compareBar, list.length
-      ? [h('span', {}, `${list.length} of 4 designs picked for comparison. `), h('a', { href: compareHref(list), class: 'button' }, 'Compare them')]
-      : h('span', { class: 'muted' }, 'Tick up to four designs to compare them side by side.'));
-  }
-
-  // Numbers update four times a second; the plots (the 3-D one is costly) at most once a second
-  // while generations stream in, and at once when the slider moves.
-  const drawPlots = () => {
-    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
-    drawFront();
-  };
-  const plotsSoon = throttle(drawPlots, 1000);
-  const plotsNow = throttle(drawPlots, 60);
-  const numbers = throttle(() => {
-    waiting.hidden = history.size > 0;
-    updateStats();
-    updateSlider();
-  }, 250);
-  const redraw = ({ now = false } = {}) => {
-    numbers();
-    (now ? plotsNow : plotsSoon)();
-  };
-
-  slider.addEventListener('input', () => {
-    const list = generations();
-    shown = list[Number(slider.value)] ?? shown;
-    follow = shown === list.at(-1) && followBox.checked;
-    if (shown !== list.at(-1)) followBox.checked = false;
-    const url = new URL(location.href);
-    url.searchParams.set('generation', String(shown));
-    window.history.replaceState(null, '', url);
-    redraw({ now: true });
-  });
-  followBox.addEventListener('change', () => {
-    follow = followBox.checked;
-    if (follow) {
-      const url = new URL(location.href);
-      url.searchParams.delete('generation');
-      window.history.replaceState(null, '', url);
-    }
-    redraw({ now: true });
-  });
-
-  function addGeneration(g) {
-    const entry = { ...(history.get(g.generation) || {}), ...g };
-    history.set(g.generation, entry);
-    if (latest === null || g.generation >= latest) latest = g.generation;
-  }
-
-  // The objectives in the document's order (an event's designs name them in no particular order).
-  getJson(`${base}/document`).then((doc) => {
-    const list = Array.isArray(doc?.objectives) ? doc.objectives.map((o) => o?.kind).filter(Boolean) : [];
-    if (list.length) { kinds = list; redraw(); }
-  }, () => {});
-
-  // What is stored already; the event stream then replays and continues it.
-  (async () => {
-    try {
-      const list = await getJson(`${base}/generations`);
-      for (const g of Array.isArray(list) ? list : list.generations || []) addGeneration(g);
-      if (!generations().length) return;
-      redraw();
-    } catch (e) {
-      if (!(e instanceof ApiError && e.status === 404)) clear(table, errorBox(e, { title: 'The generations could not be read' }));
-    }
-  })();
-  updateStats();
-  drawCompareBar();
-
-  return {
-    state: (s, e) => setLive(note, s, e),
-    event(type, data, current) {
-      job = current;
-      if (type === 'generation' && data && typeof data === 'object') {
-        const front = Array.isArray(data.front) ? data.front : null;
-        addGeneration({
-          generation: data.generation, evaluations: data.evaluations, hypervolume: data.hypervolume,
-          ...(front ? { front_size: front.length } : {}),
-          ...(data.elapsed_seconds !== undefined ? { elapsed_seconds: data.elapsed_seconds } : {}),
-        });
-        if (data.failures !== undefined) failures = count(data.failures);
-        if (front) {
-          fronts.set(data.generation, front);
-          if (!kinds.length && Array.isArray(data.objectives)) kinds = data.objectives.map(String);
-        }
-        redraw();
-      } else if (type === 'status' || type === 'end') {
-        if (job.progress?.failures !== undefined) failures = count(job.progress.failures);
-        redraw();
-      }
-    },
-  };
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -412,7 +163,12 @@ function sweepView(body, job, base) {
           h('label', { for: 'color-by' }, 'Colour by '), axisSelect,
           h('label', { class: 'inline' }, logBox, ' logarithmic f_shape axis')),
         h('p', { class: 'help' }, 'Ringed points are non-dominated. Click a point for its objectives.'),
-        plot, detail),
+        plot, detail,
+        h('div', { class: 'buttons' }, csvButton('Download every design (CSV)', [
+          { path: `${base}/result.csv` },
+          { path: `${base}/designs.csv` },
+          { path: `${base}/result`, accept: 'text/csv' },
+        ], `sweep-${String(job.id).slice(0, 8)}.csv`, { testid: 'download-sweep-csv' }))),
       h('section', { 'aria-labelledby': 'nd-title' },
         h('h2', { id: 'nd-title' }, 'Non-dominated designs'),
         h('div', { class: 'table-wrap' }, h('table', {},

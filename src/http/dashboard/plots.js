@@ -67,30 +67,44 @@ function bindClick(el, onClick) {
   });
 }
 
+/** Above this many points the 2-D projections are drawn with WebGL (`scattergl`), not SVG. */
+export const WEBGL_POINTS = 1500;
+
 /**
  * The front: a rotatable 3-D scatter (three objectives) and the 2-D projections of every pair.
- * `els`: `{three, pairs: [el, el, el]}`; `onClick(k)` when a point is clicked.
+ * `els`: `{three, pairs: [el, el, el]}`; `onClick(k)` when a point is clicked; `highlight`: the
+ * ks drawn larger and red on top (a ranked short list). Resolves when every plot is drawn, and
+ * then writes the number of points drawn in `els.three.dataset.points`.
  */
-export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
+export async function plotFront(els, kinds, designs, { onClick, highlight = new Set() } = {}) {
+  const n = designs.length;
+  const column = (kind) => { const c = new Float64Array(n); designs.forEach((d, i) => { c[i] = d.objectives?.[kind]; }); return c; };
+  const columns = Object.fromEntries(kinds.map((kind) => [kind, column(kind)]));
   const ks = designs.map((d) => d.k);
   const text = designs.map((d) => hoverText(kinds, d));
-  const v = (kind) => designs.map((d) => d.objectives?.[kind]);
-  const colors = designs.map((d) => (d.k === selected ? '#d62728' : '#1f77b4'));
-  const sizes = designs.map((d) => (d.k === selected ? 11 : 7));
+  const all = designs.map((_, i) => i);
+  const marked = all.filter((i) => highlight.has(ks[i]));
+  // The front, then the short list over it (a trace drawn later lies on top).
+  const groups = marked.length ? [[all.filter((i) => !highlight.has(ks[i])), false], [marked, true]] : [[all, false]];
+  const traces = (make) => groups.map(([idx, on]) => make(idx, on));
+  const drawn = [];
   if (els.three) {
     if (kinds.length === 3 && hasWebGL()) {
-      react(els.three, [{
-        type: 'scatter3d', mode: 'markers', x: v(kinds[0]), y: v(kinds[1]), z: v(kinds[2]),
-        customdata: ks, text, hovertemplate: '%{text}<extra></extra>',
-        marker: { size: sizes.map((s) => s - 2), color: colors, line: { width: 0.5, color: '#0b3d66' } },
-      }], layout({
+      const data = traces((idx, on) => ({
+        type: 'scatter3d', mode: 'markers',
+        x: idx.map((i) => columns[kinds[0]][i]), y: idx.map((i) => columns[kinds[1]][i]), z: idx.map((i) => columns[kinds[2]][i]),
+        customdata: idx.map((i) => ks[i]), text: idx.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
+        marker: on ? { size: 7, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
+          : { size: n > WEBGL_POINTS ? 2.5 : 5, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
+      }));
+      drawn.push(react(els.three, data, layout({
         scene: {
           xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
           camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
         },
         margin: { l: 0, r: 0, t: 10, b: 0 },
         uirevision: 'front',
-      }));
+      })));
       bindClick(els.three, onClick);
       els.three.hidden = false;
     } else {
@@ -100,24 +114,32 @@ export function plotFront(els, kinds, designs, { onClick, selected } = {}) {
   const pairs = [];
   for (let i = 0; i < kinds.length; i++) for (let j = i + 1; j < kinds.length; j++) pairs.push([kinds[i], kinds[j]]);
   if (kinds.length === 1) pairs.push([null, kinds[0]]);
-  els.pairs.forEach((el, n) => {
-    const pair = pairs[n];
+  const type = n > WEBGL_POINTS && hasWebGL() ? 'scattergl' : 'scatter';
+  els.pairs.forEach((el, p) => {
+    const pair = pairs[p];
     el.hidden = !pair;
     if (!pair) return;
     const [a, b] = pair;
-    const order = designs.map((_, i) => i).sort((p, q) => (a ? v(a)[p] - v(a)[q] : p - q));
-    react(el, [{
-      type: 'scatter', mode: 'markers',
-      x: order.map((i) => (a ? v(a)[i] : ks[i])), y: order.map((i) => v(b)[i]),
-      customdata: order.map((i) => ks[i]), text: order.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
-      marker: { size: order.map((i) => sizes[i]), color: order.map((i) => colors[i]), line: { width: 0.5, color: '#0b3d66' } },
-    }], layout({
+    const xs = a ? columns[a] : Float64Array.from(ks);
+    const data = traces((idx, on) => {
+      const order = [...idx].sort((i, j) => xs[i] - xs[j]);
+      return {
+        type, mode: 'markers',
+        x: order.map((i) => xs[i]), y: order.map((i) => columns[b][i]),
+        customdata: order.map((i) => ks[i]), text: order.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
+        marker: on ? { size: 11, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
+          : { size: n > WEBGL_POINTS ? 4 : 7, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
+      };
+    });
+    drawn.push(react(el, data, layout({
       xaxis: axis(a ? axisLabel(a) : 'design k'), yaxis: axis(axisLabel(b)),
       title: { text: a ? `${shortLabel(b)} against ${shortLabel(a)}` : shortLabel(b), font: { size: 13 } },
-      uirevision: `pair-${n}`,
-    }));
+      uirevision: `pair-${p}`,
+    })));
     bindClick(el, onClick);
   });
+  await Promise.all(drawn);
+  if (els.three) els.three.dataset.points = String(n);
 }
 
 /** `hypervolume ($·J)`: the product of the objectives' units. */
