@@ -175,7 +175,9 @@ mod tests {
 
     #[tokio::test]
     async fn every_page_is_the_shell_and_names_versioned_assets() {
-        for path in ["/", "/jobs/3f2a", "/jobs/3f2a/designs/4", "/compare?d=a:1", "/compare/jobs?jobs=a,b"] {
+        for path in
+            ["/", "/jobs/3f2a", "/jobs/3f2a/designs/4", "/compare?d=a:1", "/compare/jobs?jobs=a,b"]
+        {
             let response = get(path).await;
             assert_eq!(response.status(), StatusCode::OK, "{path}");
             assert_eq!(response.headers()[header::CONTENT_TYPE], "text/html; charset=utf-8");
