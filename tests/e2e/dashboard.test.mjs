@@ -561,7 +561,7 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   const withParallel = Date.now() - t0;
   // The table lists a page of the front, not all of it: the page stays a few screens tall.
   const rows = await fresh.getByTestId('front-point').count();
-  assert.equal(rows, Math.min(50, last.front_size), 'one page of the table');
+  assert.equal(rows, Math.min(25, last.front_size), 'one page of the table');
   const height = await fresh.evaluate(() => document.documentElement.scrollHeight);
   // The slider: each step back draws that generation's front.
   const slider = fresh.locator('#generation-slider');
@@ -602,7 +602,8 @@ test('brushing a parallel-coordinates axis filters the table and the front toget
   const count = page.getByTestId('design-count');
   assert.equal(Number(await count.getAttribute('data-shown')), size);
   // Drag along the first axis (the first objective) over part of its height.
-  const axis = plot.locator('.axis-brush .background').first();
+  const axis = plot.locator('.axis-brush').first();
+  await axis.scrollIntoViewIfNeeded();
   const box = await axis.boundingBox();
   const x = box.x + box.width / 2;
   await page.mouse.move(x, box.y + box.height * 0.1);
@@ -616,7 +617,7 @@ test('brushing a parallel-coordinates axis filters the table and the front toget
   // The 3-D front and the projections show the same designs.
   await page.waitForFunction((n) => document.querySelector('[data-testid=front-plots]').dataset.points === String(n), shown, { timeout: 20000 });
   console.log(`brushed: ${shown} of ${size} designs kept; plots and table redrawn ${Date.now() - t} ms after the mouse was let go`);
-  assert.ok(await page.getByTestId('front-point').count() <= Math.min(50, shown));
+  assert.ok(await page.getByTestId('front-point').count() <= Math.min(25, shown));
   await shot(page, '18-brushed');
   await page.getByTestId('clear-brushes').click();
   await page.waitForFunction((n) => document.querySelector('[data-testid=design-count]').dataset.shown === String(n), size);

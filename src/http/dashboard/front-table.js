@@ -4,7 +4,7 @@
 
 import { h, clear, num, value, axisLabel, compareList, setCompareList, compareHref, designHref } from './util.js';
 
-export const PAGE_SIZE = 50;
+export const PAGE_SIZE = 25;
 
 /**
  * A table in `wrap` with its compare bar in `bar`. `show({designs, kinds, generation, visible})`

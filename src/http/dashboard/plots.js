@@ -73,11 +73,13 @@ export const WEBGL_POINTS = 1500;
 /**
  * The front: a rotatable 3-D scatter (three objectives) and the 2-D projections of every pair.
  * `els`: `{three, pairs: [el, el, el]}`; `onClick(k)` when a point is clicked; `highlight`: the
- * ks drawn larger and red on top (a ranked short list). Resolves when every plot is drawn, and
- * then writes the number of points drawn in `els.three.dataset.points`.
+ * ks drawn larger and red on top (a ranked short list). Writes the number of points drawn in
+ * `dataset.points` of the first projection when the projections are drawn, of the 3-D plot when
+ * it is, and then resolves.
  */
 export async function plotFront(els, kinds, designs, { onClick, highlight = new Set() } = {}) {
   const n = designs.length;
+  performance.mark('front-plots');
   const column = (kind) => { const c = new Float64Array(n); designs.forEach((d, i) => { c[i] = d.objectives?.[kind]; }); return c; };
   const columns = Object.fromEntries(kinds.map((kind) => [kind, column(kind)]));
   const ks = designs.map((d) => d.k);
@@ -88,29 +90,6 @@ export async function plotFront(els, kinds, designs, { onClick, highlight = new 
   const groups = marked.length ? [[all.filter((i) => !highlight.has(ks[i])), false], [marked, true]] : [[all, false]];
   const traces = (make) => groups.map(([idx, on]) => make(idx, on));
   const drawn = [];
-  if (els.three) {
-    if (kinds.length === 3 && hasWebGL()) {
-      const data = traces((idx, on) => ({
-        type: 'scatter3d', mode: 'markers',
-        x: idx.map((i) => columns[kinds[0]][i]), y: idx.map((i) => columns[kinds[1]][i]), z: idx.map((i) => columns[kinds[2]][i]),
-        customdata: idx.map((i) => ks[i]), text: idx.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
-        marker: on ? { size: 7, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
-          : { size: n > WEBGL_POINTS ? 2.5 : 5, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
-      }));
-      drawn.push(react(els.three, data, layout({
-        scene: {
-          xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
-          camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
-        },
-        margin: { l: 0, r: 0, t: 10, b: 0 },
-        uirevision: 'front',
-      })));
-      bindClick(els.three, onClick);
-      els.three.hidden = false;
-    } else {
-      els.three.hidden = true;
-    }
-  }
   const pairs = [];
   for (let i = 0; i < kinds.length; i++) for (let j = i + 1; j < kinds.length; j++) pairs.push([kinds[i], kinds[j]]);
   if (kinds.length === 1) pairs.push([null, kinds[0]]);
@@ -138,7 +117,37 @@ export async function plotFront(els, kinds, designs, { onClick, highlight = new 
     })));
     bindClick(el, onClick);
   });
+  // The projections first: the 3-D scatter is the slowest to draw.
   await Promise.all(drawn);
+  els.pairs[0].dataset.points = String(n);
+  performance.measure(`front projections (${n} points)`, 'front-plots');
+  await new Promise((resolve) => requestAnimationFrame(resolve));
+  performance.mark('front-3d');
+  if (els.three) {
+    if (kinds.length === 3 && hasWebGL()) {
+      const data = traces((idx, on) => ({
+        type: 'scatter3d', mode: 'markers',
+        x: idx.map((i) => columns[kinds[0]][i]), y: idx.map((i) => columns[kinds[1]][i]), z: idx.map((i) => columns[kinds[2]][i]),
+        customdata: idx.map((i) => ks[i]), text: idx.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
+        marker: on ? { size: 7, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
+          : { size: n > WEBGL_POINTS ? 2.5 : 5, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
+      }));
+      drawn.push(react(els.three, data, layout({
+        scene: {
+          xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
+          camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
+        },
+        margin: { l: 0, r: 0, t: 10, b: 0 },
+        uirevision: 'front',
+      })));
+      bindClick(els.three, onClick);
+      els.three.hidden = false;
+    } else {
+      els.three.hidden = true;
+    }
+  }
+  await Promise.all(drawn);
+  performance.measure(`front in 3-D (${n} points)`, 'front-3d');
   if (els.three) els.three.dataset.points = String(n);
 }
 

@@ -56,7 +56,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
   const compareBar = h('div', { class: 'compare-bar' });
   const frontError = h('div', {});
   const waiting = h('p', { class: 'muted', 'data-testid': 'waiting' }, FINISHED.has(job.status) ? 'This job stored no generation.' : 'Waiting for the first generation…');
-  const noWebGL = hasWebGL() ? null : h('p', { class: 'muted' }, 'This browser cannot draw WebGL, so the 3-D view and the parallel coordinates are off; the three projections below show the same front.');
+  const noWebGL = hasWebGL() ? null : h('p', { class: 'muted' }, 'This browser cannot draw WebGL, so the 3-D view is off; the three projections below show the same front.');
   const prioritiesEl = h('div', {});
   const otherJobs = h('details', { class: 'other-jobs' }, h('summary', {}, 'Compare with other jobs of this problem'));
 
@@ -84,7 +84,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
       waiting,
       frontError,
       grid),
-    h('section', { 'aria-labelledby': 'parallel-title', hidden: !hasWebGL() },
+    h('section', { 'aria-labelledby': 'parallel-title' },
       h('h2', { id: 'parallel-title' }, 'Objectives and variables in parallel'),
       h('div', { class: 'controls' }, h('label', { for: 'parallel-colour' }, 'Colour by '), colourBy, ' ', clearBrushes),
       h('p', { class: 'help' }, 'One axis per objective and per variable. Drag along an axis to keep only the designs in that range (again on another axis to narrow it further, click the axis outside the range to drop it): the plots above and the table below follow. The ranked short list is drawn in red on top.'),
@@ -108,7 +108,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
   const parallel = parallelPlot(parallelEl, {
     onFilter: (v) => { visible = v; filteredSoon(); },
   });
-  clearBrushes.addEventListener('click', () => { parallel.clear(); drawParallel(); });
+  clearBrushes.addEventListener('click', () => parallel.clear());
   colourBy.addEventListener('change', () => drawParallel());
 
   const priorities = prioritiesForm(prioritiesEl, {
@@ -155,12 +155,17 @@ export function optimisationView(body, job, base, query, { navigate }) {
     while (fronts.size > FRONTS_KEPT) fronts.delete(fronts.keys().next().value);
   }
 
-  async function frontOf(g, signal) {
-    if (fronts.has(g)) { const designs = fronts.get(g); keepFront(g, designs); return designs; }
-    const front = await getJson(`${base}/front?generation=${encodeURIComponent(g)}`, { signal });
-    if (!kinds.length) setKinds(objectiveKinds(front));
-    keepFront(g, front.designs || []);
-    return front.designs || [];
+  const reading = new Map(); // generation -> the promise of its front, while it is read
+  function frontOf(g, signal) {
+    if (fronts.has(g)) { const designs = fronts.get(g); keepFront(g, designs); return Promise.resolve(designs); }
+    if (!reading.has(g)) {
+      reading.set(g, getJson(`${base}/front?generation=${encodeURIComponent(g)}`, { signal }).then((front) => {
+        if (!kinds.length) setKinds(objectiveKinds(front));
+        keepFront(g, front.designs || []);
+        return front.designs || [];
+      }).finally(() => reading.delete(g)));
+    }
+    return reading.get(g);
   }
 
   // One front request at a time; only the latest wish is drawn next.
@@ -178,7 +183,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
     const g = shown;
     inFlight = { generation: g, controller: new AbortController() };
     try {
+      performance.mark('front-read');
       const designs = await frontOf(g, inFlight.controller.signal);
+      performance.measure(`front read (generation ${g})`, 'front-read');
       if (!kinds.length && designs.length) setKinds(Object.keys(designs[0].objectives || {}));
       if (g === shown && (current.generation !== g || current.designs !== designs)) {
         current = { generation: g, designs };
@@ -196,8 +203,10 @@ export function optimisationView(body, job, base, query, { navigate }) {
   /** Parallel coordinates, then (with its brushes applied) the front's plots and table. */
   async function drawParallel() {
     if (!current.designs.length && current.generation === null) return;
-    if (hasWebGL() && current.designs.length) {
-      visible = await parallel.draw(current.designs, kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight() });
+    if (current.designs.length) {
+      performance.mark('parallel');
+      visible = parallel.draw(current.designs, kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight() });
+      performance.measure(`parallel coordinates (${current.designs.length} lines)`, 'parallel');
     } else {
       visible = null;
     }
@@ -206,8 +215,14 @@ export function optimisationView(body, job, base, query, { navigate }) {
 
   async function drawFiltered() {
     const { designs, generation } = current;
-    const subset = visible ? visible.map((i) => designs[i]) : designs;
+    // The short list is drawn whether or not it passes the brushes.
+    const marked = highlight();
+    const subset = visible
+      ? [...visible.map((i) => designs[i]), ...designs.filter((d, i) => marked.has(d.k) && !visible.includes(i))]
+      : designs;
+    performance.mark('table');
     table.show({ designs, kinds, generation, visible });
+    performance.measure('design table', 'table');
     await plotFront({ three, pairs }, kinds, subset, { onClick: openDesign, highlight: highlight() });
     grid.dataset.generation = String(generation);
     grid.dataset.points = String(subset.length);
@@ -264,6 +279,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
     const list = Array.isArray(doc?.objectives) ? doc.objectives.map((o) => o?.kind).filter(Boolean) : [];
     if (list.length) { setKinds(list); redraw(); }
   }, () => {});
+
+  // The latest front is read at once, while the generations and the event stream are.
+  if (follow && job.progress?.generation) frontOf(job.progress.generation).catch(() => {});
 
   // What is stored already; the event stream then replays and continues it.
   (async () => {
