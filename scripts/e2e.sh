@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The dashboard's end-to-end test: builds the release binary, starts `beamopt serve` on a free
 # port with a fresh SQLite database, drives the dashboard in headless Chromium
-# (tests/e2e/dashboard.test.mjs, playwright-core from npm), and stops the server.
+# (tests/e2e/dashboard.test.mjs, playwright-core from npm), and stops the server. The dashboard's
+# pure modules are unit-tested first (tests/e2e/dashboard-units.test.mjs, no browser).
 # Screenshots go to target/e2e-screenshots/, the server's log to target/e2e-screenshots/server.log.
 #
 # On a fresh machine it installs what it needs: Debian's chromium (apt-get) when /usr/bin/chromium
@@ -93,6 +94,6 @@ fi
 echo "e2e: testing $BASE_URL" >&2
 export SCREENSHOT_DIR="$shots"
 status=0
-(cd tests/e2e && node --test --test-reporter=spec dashboard.test.mjs) || status=$?
+(cd tests/e2e && node --test --test-reporter=spec dashboard-units.test.mjs dashboard.test.mjs) || status=$?
 echo "e2e: screenshots in $shots" >&2
 exit "$status"

@@ -145,15 +145,21 @@ export function followEvents(path, onEvent, { onState } = {}) {
   async function readStream(stream) {
     const reader = stream.pipeThrough(new TextDecoderStream()).getReader();
     let buffer = '';
+    let scanned = 0; // no line break before this offset of `buffer`: a megabyte line is scanned once
     let event = { type: 'message', data: [], id: null };
+    const lineBreak = /\r\n|\r|\n/g;
     for (;;) {
       const { value, done } = await reader.read();
       if (done) return;
       buffer += value;
-      let newline;
-      while ((newline = buffer.search(/\r\n|\r|\n/)) >= 0) {
-        const line = buffer.slice(0, newline);
-        buffer = buffer.slice(newline + (buffer.startsWith('\r\n', newline) ? 2 : 1));
+      for (;;) {
+        lineBreak.lastIndex = scanned;
+        const found = lineBreak.exec(buffer);
+        // A lone '\r' at the end may be the first half of '\r\n': wait for the next chunk.
+        if (!found || (found[0] === '\r' && found.index === buffer.length - 1)) { scanned = Math.max(0, buffer.length - 1); break; }
+        const line = buffer.slice(0, found.index);
+        buffer = buffer.slice(found.index + found[0].length);
+        scanned = 0;
         if (line === '') {
           if (event.data.length) dispatch(event);
           event = { type: 'message', data: [], id: null };
