@@ -377,6 +377,7 @@ test('every page works when loaded directly', async () => {
     [`/jobs/${state.sweep}`, null],
     [`/jobs/${state.accuracy}`, null],
     ['/compare', 'Compare designs'],
+    ['/compare/jobs', 'Compare jobs'],
   ];
   for (const [url, heading] of pages) {
     const page = await newPage();

@@ -192,6 +192,12 @@ export function optimisationView(body, job, base, query, { navigate }) {
         clear(frontError);
         await drawParallel();
       }
+      // On the slider, the generations either side are read ahead, so the next step draws at once.
+      if (!follow) {
+        const list = generations();
+        const at = list.indexOf(g);
+        for (const next of [list[at - 1], list[at + 1]]) if (next !== undefined && !reading.has(next)) frontOf(next).catch(() => {});
+      }
     } catch (e) {
       if (e.name !== 'AbortError') clear(frontError, errorBox(e, { title: `The front of generation ${g} could not be read` }));
     } finally {
