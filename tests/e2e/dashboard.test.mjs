@@ -109,6 +109,18 @@ before(async () => {
     return route.continue();
   });
   context.on('weberror', (e) => note('web error', e.error().message));
+  // E2E_ASSETS_DIR=../../src/http/dashboard serves the dashboard's files from that folder instead
+  // of from the binary, to try changed scripts without rebuilding it (never set by scripts/e2e.sh).
+  if (process.env.E2E_ASSETS_DIR) {
+    const dir = path.resolve(process.env.E2E_ASSETS_DIR);
+    await context.route(`${BASE}/assets/**`, (route) => {
+      const name = new URL(route.request().url()).pathname.replace(/^\/assets\/(v[0-9a-f]{12}\/)?/, '');
+      const file = [path.join(dir, name), path.join(dir, 'vendor', name)].find((f) => fs.existsSync(f) && fs.statSync(f).isFile());
+      if (!file || name.includes('..')) return route.fallback();
+      const type = { js: 'text/javascript', css: 'text/css', svg: 'image/svg+xml' }[name.split('.').pop()];
+      return route.fulfill({ body: fs.readFileSync(file), contentType: type });
+    });
+  }
 });
 
 after(async () => {
