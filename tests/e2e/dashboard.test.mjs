@@ -26,7 +26,7 @@ const POPULATION = Number(process.env.E2E_POPULATION || 12);
 const ACCURACY_WAIT_MS = Number(process.env.E2E_ACCURACY_WAIT_MS || 120000);
 // The large job of the speed test: a population of 10,000 for a few generations.
 const LARGE_POPULATION = Number(process.env.E2E_LARGE_POPULATION || 10000);
-const LARGE_GENERATIONS = Number(process.env.E2E_LARGE_GENERATIONS || 3);
+const LARGE_GENERATIONS = Number(process.env.E2E_LARGE_GENERATIONS || 6);
 const LARGE_WAIT_MS = Number(process.env.E2E_LARGE_WAIT_MS || 900000);
 const LOCAL = new Set(['127.0.0.1', 'localhost', '[::1]']);
 
@@ -580,7 +580,8 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   const slider = fresh.locator('#generation-slider');
   await slider.focus();
   const steps = [];
-  for (let i = 0; i < Math.min(3, LARGE_GENERATIONS); i++) {
+  const stored = (await api('GET', `/v1/jobs/${id}/generations`)).body.length;
+  for (let i = 0; i < Math.min(3, stored - 1); i++) {
     const before = await fresh.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation);
     const t = Date.now();
     await fresh.keyboard.press('ArrowLeft');

@@ -12,7 +12,7 @@ import { request, ApiError } from './api.js';
 export function csvButton(label, sources, name, { testid } = {}) {
   const note = h('span', { class: 'muted', role: 'status' });
   const button = h('button', {
-    type: 'button', class: 'quiet', 'data-testid': testid,
+    type: 'button', class: 'quiet',
     onclick: async () => {
       button.disabled = true;
       note.replaceChildren();
@@ -38,5 +38,5 @@ export function csvButton(label, sources, name, { testid } = {}) {
       }
     },
   }, label);
-  return h('span', { class: 'download' }, button, note);
+  return h('span', { class: 'download', 'data-testid': testid }, button, note);
 }
