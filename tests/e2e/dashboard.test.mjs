@@ -572,6 +572,16 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   const firstFront = Date.now() - t0;
   await fresh.waitForFunction((n) => document.querySelector('[data-testid=parallel-coordinates]')?.dataset.lines === String(n), last.front_size, { timeout: 60000 });
   const withParallel = Date.now() - t0;
+  // Where the time went: the page's own marks (reading the front, drawing each plot), the
+  // scripts' start (DOMContentLoaded comes after the deferred plotting library has run), and the
+  // service's answer to the same request read from here.
+  const marks = await fresh.evaluate(() => [
+    `scripts started ${performance.getEntriesByType('navigation')[0].domContentLoadedEventEnd.toFixed(0)} ms`,
+    ...performance.getEntriesByType('measure').map((m) => `${m.name} ${m.duration.toFixed(0)} ms (from ${m.startTime.toFixed(0)} ms)`),
+  ]);
+  const read = Date.now();
+  await api('GET', `/v1/jobs/${id}/front?generation=${last.generation}`);
+  const readTime = Date.now() - read;
   // The table lists a page of the front, not all of it: the page stays a few screens tall.
   const rows = await fresh.getByTestId('front-point').count();
   assert.equal(rows, Math.min(25, last.front_size), 'one page of the table');
@@ -600,6 +610,7 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
     `  running page caught up with the last generation ${caughtUp} ms after the job finished; heap ${(heapLive / 2 ** 20).toFixed(0)} MB`,
     `  finished page: front drawn ${firstFront} ms after navigation, parallel coordinates ${withParallel} ms; page ${height} px tall`,
     `  slider one step back: ${steps.join(', ')} ms; to a kept front: ${back} ms; heap after GC ${(heap / 2 ** 20).toFixed(0)} MB`,
+    `  GET front from the test itself: ${readTime} ms; in the page: ${marks.join('; ')}`,
   ].join('\n'));
   await shot(fresh, '17-large-job');
   await fresh.close();
