@@ -68,7 +68,7 @@ function bindClick(el, onClick) {
 }
 
 /** Above this many points the 2-D projections are drawn with WebGL (`scattergl`), not SVG. */
-export const WEBGL_POINTS = 1500;
+export const WEBGL_POINTS = 400;
 
 /**
  * The front: a rotatable 3-D scatter (three objectives) and the 2-D projections of every pair.

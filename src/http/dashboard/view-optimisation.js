@@ -32,6 +32,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
   let current = { generation: null, designs: [] }; // the front drawn
   let visible = null; // indices into current.designs inside every brush (null: all)
   let shortList = { generation: null, ks: new Set() };
+  let streamEnded = false;
 
   const gen = stat('Generation', 'generation', String(job.progress?.generation ?? '—'));
   const of = h('span', { class: 'muted' });
@@ -173,6 +174,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
   let again = false;
   async function drawFront() {
     if (shown === null) return;
+    // While the stream replays a job's stored generations, the latest is known already (and its
+    // front being read): drawing each older one on the way would only delay it.
+    if (follow && !streamEnded && job.progress?.generation > shown) return;
     if (inFlight) {
       // Following a running job, the drawing in progress is finished first (aborting it each
       // generation could starve it); a slider moved elsewhere does not wait for it.
@@ -330,6 +334,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
         }
         redraw();
       } else if (type === 'status' || type === 'end') {
+        if (type === 'end') streamEnded = true;
         if (job.progress?.failures !== undefined) failures = count(job.progress.failures);
         redraw();
       }
