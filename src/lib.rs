@@ -12,6 +12,9 @@
 //! Dependencies point one way: `design → optim, model`. `model` and `optim` know nothing of each
 //! other, of HTTP, async or databases; both use the leaf modules [`limits`], [`cancel`] and
 //! [`pareto`]. The command-line front end lives in the binary (`src/cli`).
+//!
+//! The job service stacks on top: [`http`] → [`jobs`] → [`store`]; [`service`] assembles them
+//! (store, workers, the API on a listener) into one `run(config, listener, shutdown)`.
 
 pub mod cancel;
 pub mod design;
@@ -21,4 +24,5 @@ pub mod limits;
 pub mod model;
 pub mod optim;
 pub mod pareto;
+pub mod service;
 pub mod store;

@@ -5,6 +5,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod backup;
 mod bench;
 mod bench_solver;
 mod checkpoint_writer;
@@ -33,6 +34,8 @@ enum Command {
     Serve(serve::ServeArgs),
     /// A worker that runs queued jobs from a shared database and serves no HTTP.
     Worker(serve::WorkerCommandArgs),
+    /// Copy a SQLite database into a new file, also while it is being served.
+    Backup(backup::Args),
     /// Simulate one design: prints the result document.
     Simulate(simulate::Args),
     /// Optimise a problem document with NSGA-II.
@@ -53,6 +56,7 @@ pub fn run() -> ExitCode {
     let outcome = match cli.command {
         Command::Serve(args) => serve::serve(args),
         Command::Worker(args) => serve::worker(args),
+        Command::Backup(args) => backup::run(args),
         Command::Simulate(args) => simulate::run(args),
         Command::Optimize(args) => optimize::run(args),
         Command::Sweep(args) => sweep::run(args),

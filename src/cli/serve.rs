@@ -1,18 +1,19 @@
 //! `beamopt serve`: the API node (and, by default, one worker using every core), and
 //! `beamopt worker`: a worker that serves no HTTP. Both stop cleanly on SIGTERM or Ctrl-C:
-//! running jobs go back to the queue with their last checkpoint.
+//! running jobs go back to the queue with their last checkpoint. The service itself is the
+//! library's (`beamopt::service`); this file turns flags into its configuration.
 
 use std::net::SocketAddr;
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::time::Duration;
 
-use beamopt::http::{self, AppState, ServiceLimits, Tokens};
+use beamopt::http::{ServiceLimits, Tokens};
 use beamopt::jobs::submit::JobLimits;
 use beamopt::jobs::worker::default_name;
 use beamopt::jobs::{Worker, WorkerConfig};
 use beamopt::limits::Limits;
-use beamopt::store::{self, Store};
+use beamopt::service::{self, Config, ConnectionLimits, Service};
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
@@ -46,6 +47,20 @@ pub struct ServeArgs {
     /// Queued jobs a tenant may have at once.
     #[arg(long, env = "BEAMOPT_MAX_QUEUED", default_value_t = 1_000)]
     pub max_queued_per_tenant: usize,
+    /// Seconds for a request's head to arrive; a keep-alive connection idle this long is closed.
+    #[arg(
+        long,
+        env = "BEAMOPT_HEADER_READ_TIMEOUT",
+        default_value_t = 10.0,
+        value_name = "SECONDS"
+    )]
+    pub header_read_timeout: f64,
+    /// Seconds for a request's body to arrive after its head (408 beyond).
+    #[arg(long, env = "BEAMOPT_BODY_READ_TIMEOUT", default_value_t = 30.0, value_name = "SECONDS")]
+    pub body_read_timeout: f64,
+    /// Open client connections at once; more wait for one to close (keep it below `ulimit -n`).
+    #[arg(long, env = "BEAMOPT_MAX_CONNECTIONS", default_value_t = 512)]
+    pub max_connections: usize,
 }
 
 #[derive(clap::Args)]
@@ -84,12 +99,13 @@ pub fn serve(args: ServeArgs) -> Result<(), String> {
 pub fn worker(args: WorkerCommandArgs) -> Result<(), String> {
     runtime()?.block_on(async {
         init_tracing();
-        let store = open_store(&args.database.database_url).await?;
+        let store = service::open_store(&args.database.database_url).await?;
         let shutdown = CancellationToken::new();
         tokio::spawn(stop_on_signal(shutdown.clone()));
-        let config = worker_config(&args.worker, 0)?;
-        let worker = Worker::new(store, config, Arc::new(Notify::new()))?;
+        let config = worker_config(&args.worker)?;
+        let worker = Worker::new(store.clone(), config, Arc::new(Notify::new()))?;
         worker.run(shutdown).await;
+        store.close().await;
         Ok(())
     })
 }
@@ -109,19 +125,7 @@ fn init_tracing() {
         tracing_subscriber::fmt().with_env_filter(filter).with_writer(std::io::stderr).try_init();
 }
 
-async fn open_store(url: &str) -> Result<Arc<dyn Store>, String> {
-    let store = store::open(url).await?;
-    let orphans = store.reclaim_orphans().await.map_err(|e| e.to_string())?;
-    if orphans > 0 {
-        tracing::info!(
-            orphans,
-            "jobs left running by a previous process resume from their checkpoints"
-        );
-    }
-    Ok(store)
-}
-
-fn worker_config(args: &WorkerArgs, n: usize) -> Result<WorkerConfig, String> {
+fn worker_config(args: &WorkerArgs) -> Result<WorkerConfig, String> {
     if !(args.lease_seconds.is_finite() && args.lease_seconds >= 0.3) {
         return Err(format!("--lease-seconds: must be at least 0.3 (got {})", args.lease_seconds));
     }
@@ -129,7 +133,7 @@ fn worker_config(args: &WorkerArgs, n: usize) -> Result<WorkerConfig, String> {
         return Err("--max-attempts: must be at least 1".into());
     }
     Ok(WorkerConfig {
-        name: default_name(n),
+        name: default_name(0),
         threads: Some(
             args.threads.unwrap_or_else(|| {
                 std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
@@ -140,8 +144,8 @@ fn worker_config(args: &WorkerArgs, n: usize) -> Result<WorkerConfig, String> {
     })
 }
 
-async fn serve_async(args: ServeArgs) -> Result<(), String> {
-    init_tracing();
+/// The service's configuration from the flags.
+fn config(args: &ServeArgs) -> Result<Config, String> {
     let tokens = match &args.tokens {
         None => None,
         Some(path) => {
@@ -156,58 +160,51 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
             args.bind
         ));
     }
-    let metrics = metrics_exporter_prometheus::PrometheusBuilder::new()
-        .set_buckets_for_metric(
-            metrics_exporter_prometheus::Matcher::Full(
-                "beamopt_http_request_duration_seconds".into(),
-            ),
-            &[0.0005, 0.001, 0.002, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0],
-        )
-        .map_err(|e| format!("metrics: {e}"))?
-        .install_recorder()
-        .map_err(|e| format!("metrics: {e}"))?;
-    let store = open_store(&args.database.database_url).await?;
+    if args.max_connections == 0 {
+        return Err("--max-connections: must be at least 1".into());
+    }
+    let positive = |flag: &str, seconds: f64| {
+        if seconds.is_finite() && seconds > 0.0 {
+            Ok(Duration::from_secs_f64(seconds))
+        } else {
+            Err(format!("{flag}: must be a positive number of seconds (got {seconds})"))
+        }
+    };
+    Ok(Config {
+        database_url: args.database.database_url.clone(),
+        workers: args.workers,
+        worker: worker_config(&args.worker)?,
+        tokens,
+        limits: ServiceLimits {
+            jobs: JobLimits {
+                documents: Limits { input_bytes: args.max_body_bytes, ..Limits::default() },
+                queued_per_tenant: args.max_queued_per_tenant,
+                max_attempts: args.worker.max_attempts,
+            },
+            simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
+            body_read: positive("--body-read-timeout", args.body_read_timeout)?,
+        },
+        connections: ConnectionLimits {
+            header_read: positive("--header-read-timeout", args.header_read_timeout)?,
+            max_connections: args.max_connections,
+        },
+    })
+}
+
+async fn serve_async(args: ServeArgs) -> Result<(), String> {
+    init_tracing();
+    let config = config(&args)?;
+    let service = Service::open(config).await.map_err(|e| e.to_string())?;
     let listener = tokio::net::TcpListener::bind(args.bind)
         .await
         .map_err(|e| format!("--bind {}: {e}", args.bind))?;
-    let limits = ServiceLimits {
-        jobs: JobLimits {
-            documents: Limits { input_bytes: args.max_body_bytes, ..Limits::default() },
-            queued_per_tenant: args.max_queued_per_tenant,
-            max_attempts: args.worker.max_attempts,
-        },
-        simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
-    };
     let shutdown = CancellationToken::new();
-    let wake = Arc::new(Notify::new());
-    let state = AppState {
-        store: store.clone(),
-        tokens,
-        limits: Arc::new(limits),
-        designs: Arc::default(),
-        wake_workers: wake.clone(),
-        shutdown: shutdown.clone(),
-        metrics: Some(metrics),
-    };
-    let mut workers = Vec::new();
-    for n in 0..args.workers {
-        let worker = Worker::new(store.clone(), worker_config(&args.worker, n)?, wake.clone())?;
-        workers.push(tokio::spawn(worker.run(shutdown.clone())));
-    }
     tokio::spawn(stop_on_signal(shutdown.clone()));
     let address = listener.local_addr().map_err(|e| e.to_string())?;
     // The address on stdout, for scripts and tests that bind port 0.
     println!("listening on http://{address}");
     tracing::info!(%address, workers = args.workers, database = %redact(&args.database.database_url), "serving");
-    let server = axum::serve(listener, http::app(state))
-        .with_graceful_shutdown(shutdown.clone().cancelled_owned());
-    server.await.map_err(|e| format!("serving: {e}"))?;
-    for worker in workers {
-        // Each finishes its generation and hands its job back; never wait forever.
-        if tokio::time::timeout(Duration::from_secs(20), worker).await.is_err() {
-            tracing::warn!("a worker did not stop in time");
-        }
-    }
+    service.run(listener, shutdown).await.map_err(|e| e.to_string())?;
     tracing::info!("stopped");
     Ok(())
 }

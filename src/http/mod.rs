@@ -19,6 +19,7 @@ use utoipa_axum::router::OpenApiRouter;
 
 pub mod auth;
 pub mod body;
+mod body_deadline;
 pub mod dashboard;
 pub mod error;
 mod events;
@@ -40,11 +41,17 @@ pub struct ServiceLimits {
     pub jobs: JobLimits,
     /// Time limit of `POST /v1/simulations`.
     pub simulation_time: Duration,
+    /// How long a request's body may take to arrive once its head has (408 beyond).
+    pub body_read: Duration,
 }
 
 impl Default for ServiceLimits {
     fn default() -> Self {
-        Self { jobs: JobLimits::default(), simulation_time: Duration::from_secs(10) }
+        Self {
+            jobs: JobLimits::default(),
+            simulation_time: Duration::from_secs(10),
+            body_read: Duration::from_secs(30),
+        }
     }
 }
 
@@ -120,6 +127,10 @@ pub fn app(state: AppState) -> Router {
         .merge(dashboard::router())
         .layer(axum::middleware::from_fn_with_state(state.clone(), health::track_requests))
         .layer(axum::extract::DefaultBodyLimit::max(body_limit))
+        .layer(axum::middleware::from_fn_with_state(
+            state.limits.body_read,
+            body_deadline::read_within,
+        ))
         .layer(RequestBodyLimitLayer::new(body_limit))
         .layer(axum::middleware::from_fn(error::problem_responses))
         // Gzip when asked for; never on event streams (tower-http's default predicate).

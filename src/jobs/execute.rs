@@ -1,6 +1,7 @@
 //! Running one claimed attempt of a job. The computation runs on rayon; its per-generation (or
 //! per-batch) callback hands records to this async side through a bounded channel, which stores
-//! them, fenced by the lease. A heartbeat renews the lease meanwhile. Whatever stops the run —
+//! them, fenced by the lease (the per-generation work is in `observers`). A heartbeat guard
+//! renews the lease meanwhile. Whatever stops the run —
 //! a client's cancel, shutdown, a lost lease — is raised in one flag that the callback reads at
 //! the next generation boundary.
 
@@ -14,17 +15,15 @@ use tokio::sync::{broadcast, mpsc};
 use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
+use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, Progress};
 use super::panic_message;
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
 use crate::design::algorithm::Overrides;
 use crate::design::run::{parse_checkpoint, result_document, PreparedRun};
 use crate::design::{Sweep, SweepProgress};
-use crate::optim::{Control, Generation, Run};
-use crate::store::{
-    Ack, Claimed, FrontMatrix, FrontRow, GenerationRecord, JobKind, Lease, Outcome, Store,
-    StoreError, ANY_JOB,
-};
+use crate::optim::Run;
+use crate::store::{Ack, Claimed, JobKind, Lease, Outcome, Store, StoreError, ANY_JOB};
 
 pub(super) struct Context {
     pub store: Arc<dyn Store>,
@@ -76,13 +75,6 @@ impl StopFlag {
     }
 }
 
-/// What the computation sends to the async side.
-enum Message {
-    Generation { record: GenerationRecord, checkpoint: Value, progress: Value },
-    Progress(Value),
-    Finished(Result<Value, String>),
-}
-
 /// Runs the attempt to its end and records the outcome.
 pub(super) async fn run(context: &Context, claimed: Claimed) {
     let lease = claimed.lease.clone();
@@ -97,14 +89,14 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
         finish(context, &lease, Outcome::Failed { error }).await;
         return;
     }
-    let heartbeat = tokio::spawn(heartbeat(
+    let heartbeat = Heartbeat::start(
         context.store.clone(),
         lease.clone(),
         context.lease_duration,
         stop.clone(),
-    ));
+    );
     let finished = record(context, &lease, &stop, receive).await;
-    heartbeat.abort();
+    drop(heartbeat);
     let outcome = match (stop.get(), finished) {
         (Stop::Lost, _) => {
             tracing::warn!(job = %lease.job, attempt = lease.attempt, "lease lost; the attempt's results are dropped");
@@ -224,22 +216,36 @@ fn acknowledge(written: Result<Ack, StoreError>, stop: &StopFlag, lease: &Lease)
     }
 }
 
-async fn heartbeat(store: Arc<dyn Store>, lease: Lease, duration: Duration, stop: StopFlag) {
-    let mut interval = tokio::time::interval(duration / 3);
-    interval.tick().await;
-    loop {
-        interval.tick().await;
-        match store.renew(&lease, duration).await {
-            Ok(ack) if ack.cancel_requested => stop.raise(Stop::Cancelled),
-            Ok(_) => {}
-            Err(StoreError::Fenced) => {
-                stop.raise(Stop::Lost);
-                return;
+/// The lease's heartbeat: renews it every third of its duration and hears a cancel or a lost
+/// lease meanwhile. It stops when the guard is dropped, however the attempt ends.
+struct Heartbeat(tokio::task::JoinHandle<()>);
+
+impl Heartbeat {
+    fn start(store: Arc<dyn Store>, lease: Lease, duration: Duration, stop: StopFlag) -> Self {
+        Self(tokio::spawn(async move {
+            let mut interval = tokio::time::interval(duration / 3);
+            interval.tick().await;
+            loop {
+                interval.tick().await;
+                match store.renew(&lease, duration).await {
+                    Ok(ack) if ack.cancel_requested => stop.raise(Stop::Cancelled),
+                    Ok(_) => {}
+                    Err(StoreError::Fenced) => {
+                        stop.raise(Stop::Lost);
+                        return;
+                    }
+                    Err(error) => {
+                        tracing::warn!(job = %lease.job, %error, "lease renewal failed; retrying")
+                    }
+                }
             }
-            Err(error) => {
-                tracing::warn!(job = %lease.job, %error, "lease renewal failed; retrying")
-            }
-        }
+        }))
+    }
+}
+
+impl Drop for Heartbeat {
+    fn drop(&mut self) {
+        self.0.abort();
     }
 }
 
@@ -302,54 +308,19 @@ fn spawn_optimization(
     spawn_computation(context, send, move |send| {
         let PreparedRun { problem, config } =
             PreparedRun::from_json(&document, &Overrides::default())?;
-        let generations = config.termination.generations;
         let started = Instant::now();
-        // Evaluations at the first generation this attempt saw, and at the last one (a fresh
-        // run evaluated its initial population itself).
-        let mut seen: Option<(usize, usize)> = if fresh { Some((0, 0)) } else { None };
-        let on_generation = |g: &Generation| {
-            let state = g.checkpoint();
-            let rows = g
-                .front
-                .iter()
-                .filter(|i| i.failure.is_none())
-                .map(|i| FrontRow { x: i.x.clone(), objectives: i.objectives.clone() })
-                .collect();
-            let record = GenerationRecord {
-                generation: g.generation as u64,
-                evaluations: g.evaluations as u64,
-                hypervolume: g.hypervolume,
-                elapsed_seconds: g.elapsed.as_secs_f64(),
-                front: FrontMatrix::new(rows),
-            };
-            let progress = json!({
-                "generation": g.generation,
-                "generations": generations,
-                "evaluations": g.evaluations,
-                "failures": state.failed_evaluations,
-                "hypervolume": g.hypervolume,
-            });
-            let (first, last) = seen.unwrap_or((g.evaluations, g.evaluations));
-            seen = Some((first, g.evaluations));
-            metrics::counter!("beamopt_evaluations_total").increment((g.evaluations - last) as u64);
-            let seconds = started.elapsed().as_secs_f64();
-            if seconds > 0.0 {
-                metrics::gauge!("beamopt_evaluations_per_second")
-                    .set((g.evaluations - first) as f64 / seconds);
-            }
-            let checkpoint = serde_json::to_value(&state).unwrap_or(Value::Null);
-            let _ = send.blocking_send(Message::Generation { record, checkpoint, progress });
-            if stop.get() == Stop::Running {
-                Control::Continue
-            } else {
-                Control::Stop
-            }
+        let running = stop.clone();
+        let mut observers = GenerationObservers {
+            progress: Progress { generations: config.termination.generations },
+            metrics: EvaluationMetrics::new(fresh),
+            outbox: Outbox(send.clone()),
+            keep_going: Box::new(move || running.get() == Stop::Running),
         };
         let run = match checkpoint {
             Some(state) => Run::from_checkpoint(&problem, state, config.termination.clone())?,
             None => Run::new(&problem, &config)?,
         };
-        let run = run.with_cancel(stop.token()).observe(on_generation);
+        let run = run.with_cancel(stop.token()).observe(|g| observers.on_generation(g));
         if stop.get() == Stop::Lost || stop.get() == Stop::Shutdown {
             return Ok(Value::Null); // not recorded: the job resumes from its checkpoint
         }

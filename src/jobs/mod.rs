@@ -10,6 +10,7 @@ pub mod submit;
 pub mod worker;
 
 mod execute;
+mod observers;
 
 pub use layout::Layout;
 pub use worker::{Worker, WorkerConfig};

@@ -18,6 +18,7 @@ use uuid::Uuid;
 mod front;
 pub mod postgres;
 pub mod sqlite;
+pub mod sqlite_file;
 
 pub use front::{FrontMatrix, FrontRow};
 
@@ -310,6 +311,9 @@ pub trait Store: Send + Sync + 'static {
         Ok(0)
     }
     async fn ready(&self) -> StoreResult<()>;
+    /// Ends the store's connections at shutdown (SQLite: the write-ahead log is checkpointed into
+    /// the database file and removed).
+    async fn close(&self) {}
     async fn counts(&self) -> StoreResult<Counts>;
     /// Wakes on every stored change of a job (its id), to push events without polling.
     ///

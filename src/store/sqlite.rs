@@ -17,6 +17,7 @@ use sqlx::{Row, Sqlite, Transaction};
 use tokio::sync::broadcast;
 use uuid::Uuid;
 
+use super::sqlite_file::{self, SqliteFile};
 use super::{
     Ack, AttemptRecord, Change, Claimed, Counts, Created, FrontMatrix, GenerationRecord,
     GenerationSummary, Job, JobKind, JobQuery, JobStatus, Lease, NewJob, Outcome, Store,
@@ -26,6 +27,7 @@ use super::{
 pub struct SqliteStore {
     pool: SqlitePool,
     changes: broadcast::Sender<Uuid>,
+    file: SqliteFile,
 }
 
 const JOB_COLUMNS: &str = "id, tenant, kind, status, label, created_at, started_at, finished_at, \
@@ -48,14 +50,16 @@ impl SqliteStore {
             .synchronous(SqliteSynchronous::Normal)
             .busy_timeout(Duration::from_secs(10))
             .foreign_keys(true);
+        let mut file = SqliteFile::prepare(path, &options).await?;
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .connect_with(options)
             .await
             .map_err(|e| describe(&e))?;
         sqlx::migrate!("./migrations/sqlite").run(&pool).await.map_err(|e| describe(&e))?;
+        file.watch(pool.clone());
         let (changes, _) = broadcast::channel(1024);
-        Ok(Self { pool, changes })
+        Ok(Self { pool, changes, file })
     }
 
     async fn write(&self) -> StoreResult<Transaction<'static, Sqlite>> {
@@ -645,7 +649,12 @@ impl Store for SqliteStore {
         if applied == 0 {
             return Err(StoreError::Database("no migration applied".into()));
         }
+        sqlite_file::probe_writes(&self.pool).await?;
         Ok(())
+    }
+
+    async fn close(&self) {
+        self.file.close(&self.pool).await;
     }
 
     async fn counts(&self) -> StoreResult<Counts> {
