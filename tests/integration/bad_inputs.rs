@@ -8,19 +8,19 @@ use std::time::{Duration, Instant};
 
 use serde_json::{json, Value};
 
-mod common;
-use common::{example_document as example, stderr_of as stderr};
+use crate::support::common;
+use common::{example_document as example, stderr_of as stderr, temp_dir};
 
 /// Runs `beamopt ARGS -` with `document` on stdin; the output and the wall-clock time.
-fn run(args: &[&str], document: &Value) -> (Output, Duration) {
+fn timed(args: &[&str], document: &Value) -> (Output, Duration) {
     let started = Instant::now();
-    let output = common::run_beamopt(&[args, &["-"]].concat(), &document.to_string());
+    let output = common::run(&[args, &["-"]].concat(), document);
     (output, started.elapsed())
 }
 
 /// The command fails, within `ceiling`, with `field: ...` containing `message` on stderr.
 fn fails(args: &[&str], document: &Value, field: &str, message: &str) {
-    let (output, elapsed) = run(args, document);
+    let (output, elapsed) = timed(args, document);
     let err = stderr(&output);
     assert!(!output.status.success(), "{args:?} succeeded; stderr: {err}");
     assert_eq!(output.status.code(), Some(1), "{err}");
@@ -39,19 +39,11 @@ fn with(mut doc: Value, pointer: &str, value: Value) -> Value {
     doc
 }
 
+/// The small problem on the fast preset.
 fn small_problem() -> Value {
-    let mut doc = example("m-shape.json");
+    let mut doc = common::small_problem(8, 2);
     doc["base"]["solver"] = json!({"preset": "fast"});
-    doc["algorithm"]["initial"] = json!([]);
-    doc["algorithm"]["population"] = json!(8);
-    doc["algorithm"]["generations"] = json!(2);
     doc
-}
-
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("beamopt-bad-{name}-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    dir
 }
 
 const HUGE: u64 = u64::MAX;
@@ -178,7 +170,7 @@ fn a_sweep_over_its_size_or_with_a_bad_value_is_refused_before_it_runs() {
     fails(&["sweep"], &sweep, "axes", "at most 1000000 designs (got 5010005");
     let mut sweep = example("parameter-study.json");
     sweep["axes"][1]["values"][3] = json!(-0.2);
-    let (output, _) = run(&["sweep"], &sweep);
+    let (output, _) = timed(&["sweep"], &sweep);
     let err = stderr(&output);
     assert!(!output.status.success());
     assert!(err.contains("error: axes[1] (") && err.contains("must be ≥ 0 (got -0.2)"), "{err}");
@@ -219,7 +211,7 @@ fn degenerate_and_huge_designs_end_within_the_time_limit() {
         ),
     ];
     for doc in cases {
-        let (output, elapsed) = run(&["simulate"], &doc);
+        let (output, elapsed) = timed(&["simulate"], &doc);
         let err = stderr(&output);
         assert!(!err.contains("panicked"), "{err}");
         assert!(elapsed < Duration::from_secs(20), "took {elapsed:?}: {err}");
@@ -263,7 +255,7 @@ fn an_unwritable_out_fails_before_the_run() {
     let out = file.join("sub");
     let mut problem = small_problem();
     problem["algorithm"]["generations"] = json!(100_000);
-    let (output, elapsed) = run(&["optimize", "--out", out.to_str().unwrap()], &problem);
+    let (output, elapsed) = timed(&["optimize", "--out", out.to_str().unwrap()], &problem);
     let err = stderr(&output);
     assert!(!output.status.success());
     assert!(err.contains("error: --out "), "{err}");
@@ -275,7 +267,7 @@ fn an_unwritable_out_fails_before_the_run() {
 fn a_checkpoint_of_another_problem_is_refused() {
     let dir = temp_dir("mismatch");
     let out = dir.to_str().unwrap();
-    let (output, _) = run(&["optimize", "--out", out], &small_problem());
+    let (output, _) = timed(&["optimize", "--out", out], &small_problem());
     assert!(output.status.success(), "{}", stderr(&output));
     let checkpoint = dir.join("checkpoint.json");
     let mut other = small_problem();
@@ -284,7 +276,7 @@ fn a_checkpoint_of_another_problem_is_refused() {
     fails(&args, &other, "checkpoint.problem", "the checkpoint belongs to another problem");
     // The same problem with more generations resumes, and without --out it writes beside the
     // checkpoint.
-    let (output, _) = run(&args, &small_problem());
+    let (output, _) = timed(&args, &small_problem());
     assert!(output.status.success(), "{}", stderr(&output));
     let result: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("result.json")).unwrap()).unwrap();

@@ -1,5 +1,5 @@
-//! Shared builders and reference solutions for the solver tests.
-#![allow(dead_code)]
+//! Shared builders and reference solutions for the solver tests, and the command line's
+//! helpers: running the binary, example documents, scratch directories.
 
 use beamopt::model::beam::{Beam, Layer, Magnetization, Segment};
 use beamopt::model::config::{Method, SolverConfig};
@@ -126,4 +126,32 @@ pub fn stderr_of(output: &std::process::Output) -> String {
 pub fn example_document(name: &str) -> serde_json::Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     serde_json::from_str(&std::fs::read_to_string(path).expect("example")).expect("JSON")
+}
+
+/// `beamopt ARGS` with `document` on standard input.
+pub fn run(args: &[&str], document: &serde_json::Value) -> std::process::Output {
+    run_beamopt(args, &document.to_string())
+}
+
+/// A fresh, empty directory of its own under the system's temporary directory.
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!(
+        "beamopt-test-{name}-{}-{}",
+        std::process::id(),
+        uuid::Uuid::new_v4().simple()
+    ));
+    std::fs::create_dir_all(&dir).expect("a scratch directory");
+    dir
+}
+
+/// The M-shape problem made small: `population` designs for `generations` generations, at most
+/// half of them the example's initial designs.
+pub fn small_problem(population: u64, generations: u64) -> serde_json::Value {
+    let mut document = example_document("m-shape.json");
+    document["algorithm"]["population"] = population.into();
+    document["algorithm"]["generations"] = generations.into();
+    if let Some(initial) = document["algorithm"]["initial"].as_array_mut() {
+        initial.truncate(population as usize / 2);
+    }
+    document
 }

@@ -1,7 +1,7 @@
 //! Hard cases stay numerically stable: buckling past a bifurcation, snapping past a limit point,
 //! curling through more than 2π, and the case study's stiff contrast.
 
-mod common;
+use crate::support::common;
 
 use std::f64::consts::PI;
 

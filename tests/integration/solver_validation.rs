@@ -1,7 +1,7 @@
 //! The solver against exact solutions: circular arcs, Timoshenko's bimetal, the Bisshopp–Drucker
 //! elastica (tip load and its magnetic twin), and the measured order of every discretisation.
 
-mod common;
+use crate::support::common;
 
 use beamopt::model::beam::{Beam, Segment};
 use beamopt::model::config::Method;

@@ -5,7 +5,6 @@
 //! test's own). When it cannot be reached, a test that asked for a database writes to the
 //! terminal that it did NOT run, and why, and passes; with `BEAMOPT_REQUIRE_POSTGRES=1` (CI) it
 //! fails instead.
-#![allow(dead_code)]
 
 use std::io::Write;
 use std::time::Duration;

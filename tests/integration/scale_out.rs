@@ -15,8 +15,8 @@ use beamopt::store::{self, AttemptRecord, JobStatus, Store};
 use serde_json::{json, Value};
 use uuid::Uuid;
 
-mod common;
-mod pgtest;
+use crate::support::common;
+use crate::support::pgtest;
 use pgtest::TestDatabase;
 
 /// A child process, SIGKILLed when dropped; its standard error goes to a file.

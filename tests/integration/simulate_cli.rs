@@ -5,7 +5,7 @@ use std::process::Output;
 
 use serde_json::{json, Value};
 
-mod common;
+use crate::support::common;
 
 fn beamopt(args: &[&str], stdin: Option<&str>) -> Output {
     common::run_beamopt(args, stdin.unwrap_or(""))

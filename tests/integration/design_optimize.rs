@@ -2,20 +2,17 @@
 //! 3 generations, stop-and-resume against an uninterrupted run, and the error paths of problem
 //! documents.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 
 use serde_json::{json, Value};
 
-mod common;
-use common::{example_document as example, stderr_of as stderr};
+use crate::support::common;
+use common::{run, stderr_of as stderr, temp_dir};
 
-fn run(args: &[&str], stdin_document: &Value) -> Output {
-    common::run_beamopt(args, &stdin_document.to_string())
-}
-
+/// The small problem on the fast preset, one initial design.
 fn small_problem() -> Value {
-    let mut doc = example("m-shape.json");
+    let mut doc = common::small_problem(8, 4);
     doc["base"]["solver"] = json!({"preset": "fast"});
     doc["algorithm"]["initial"] = json!([doc["algorithm"]["initial"][0]]);
     doc
@@ -24,12 +21,6 @@ fn small_problem() -> Value {
 fn json_of(output: &Output) -> Value {
     assert!(output.status.success(), "{}", stderr(output));
     serde_json::from_slice(&output.stdout).unwrap()
-}
-
-fn temp_dir(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("beamopt-{name}-{}", std::process::id()));
-    std::fs::remove_dir_all(&dir).ok();
-    dir
 }
 
 fn read_json(path: &Path) -> Value {

@@ -2,7 +2,7 @@
 //! finite, stable equilibrium whose moment balance is checked here independently of the solver
 //! (integral form of model.md, evaluated on the returned shape), or a typed error.
 
-mod common;
+use crate::support::common;
 
 use std::f64::consts::PI;
 

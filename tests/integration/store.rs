@@ -18,7 +18,7 @@ use serde_json::{json, Value};
 use sqlx::Connection;
 use uuid::Uuid;
 
-mod pgtest;
+use crate::support::pgtest;
 use pgtest::{admin_url, TestDatabase};
 
 /// A lease that outlives every test.

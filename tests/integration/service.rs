@@ -1,9 +1,11 @@
-//! The service end to end: the real binary on its own SQLite database, driven over HTTP.
+//! The service end to end on its own SQLite database, driven over HTTP: in-process, and as the
+//! real binary where signals, kill -9 or its output are the point.
 
-mod server;
+use crate::support::server;
 
 use std::time::Duration;
 
+use crate::support::common::{example_document, small_problem, temp_dir};
 use serde_json::{json, Value};
 use server::*;
 
@@ -18,8 +20,8 @@ async fn submit(server: &Server, document: &Value) -> String {
 #[tokio::test(flavor = "multi_thread")]
 async fn a_job_gives_the_front_of_the_command_line_bit_for_bit() {
     let dir = temp_dir("front");
-    let server = Server::start(&dir, &[]);
-    let document = small_problem("m-shape.json", 16, 6);
+    let server = Server::in_process(&dir, |_| {});
+    let document = small_problem(16, 6);
     let id = submit(&server, &document).await;
     let job = wait_for(&server, &id, LONG, finished).await;
     assert_eq!(job["status"], "succeeded", "{job}");
@@ -52,7 +54,7 @@ async fn a_job_gives_the_front_of_the_command_line_bit_for_bit() {
 #[tokio::test(flavor = "multi_thread")]
 async fn a_job_killed_mid_run_resumes_from_its_checkpoint_with_the_same_front() {
     let dir = temp_dir("kill");
-    let document = small_problem("m-shape.json", 16, 300);
+    let document = small_problem(16, 300);
     let server = Server::start(&dir, &["--threads", "1"]);
     let id = submit(&server, &document).await;
     let seen =
@@ -81,7 +83,7 @@ async fn sigterm_hands_the_running_job_back_and_exits_zero() {
     // Long enough to be running still when it is cancelled after the restart: the readers' two
     // seconds alone can take a few hundred generations (400 in all once finished before the
     // cancel, in a CI run).
-    let document = small_problem("m-shape.json", 16, 3000);
+    let document = small_problem(16, 3000);
     let server = Server::start(&dir, &["--threads", "1"]);
     let id = submit(&server, &document).await;
     wait_for(&server, &id, LONG, |j| j["progress"]["generation"].as_u64() >= Some(2)).await;
@@ -185,7 +187,10 @@ async fn problem_of(response: reqwest::Response) -> (u16, Value) {
 #[tokio::test(flavor = "multi_thread")]
 async fn every_error_class_is_problem_json_with_its_status() {
     let dir = temp_dir("errors");
-    let server = Server::start(&dir, &["--max-body-bytes", "200000", "--workers", "0"]);
+    let server = Server::in_process(&dir, |config| {
+        config.limits.jobs.documents.input_bytes = 200_000;
+        config.workers = 0;
+    });
     let c = client();
     let jobs = server.url("/v1/jobs");
 
@@ -240,12 +245,12 @@ async fn every_error_class_is_problem_json_with_its_status() {
     assert_eq!(p["errors"][0]["field"], "limit", "{p}");
 
     // Invalid documents: 422 naming the field, as the CLI does.
-    let mut bad = small_problem("m-shape.json", 16, 4);
+    let mut bad = small_problem(16, 4);
     bad["base"]["beam"]["segments"][3]["layers"][1]["thickness"] = json!(-3e-5);
     let (status, p) = problem_of(c.post(&jobs).json(&bad).send().await.unwrap()).await;
     assert_eq!(status, 422, "{p}");
     assert_eq!(p["errors"][0]["field"], "base.beam.segments[3].layers[1].thickness", "{p}");
-    let over = small_problem("m-shape.json", 20_000, 4);
+    let over = small_problem(20_000, 4);
     let (status, p) = problem_of(c.post(&jobs).json(&over).send().await.unwrap()).await;
     assert_eq!(status, 422);
     assert_eq!(p["errors"][0]["field"], "algorithm.population", "{p}");
@@ -255,7 +260,7 @@ async fn every_error_class_is_problem_json_with_its_status() {
     assert_eq!(status, 422, "{p}");
 
     // A simulation over its time limit.
-    let mut heavy = common_document("m-shape-design.json");
+    let mut heavy = example_document("m-shape-design.json");
     heavy["solver"] = json!({"preset": "accurate", "time_limit_ms": 1, "elements": 4000});
     let (status, p) =
         problem_of(c.post(server.url("/v1/simulations")).json(&heavy).send().await.unwrap()).await;
@@ -271,7 +276,7 @@ async fn every_error_class_is_problem_json_with_its_status() {
     );
 
     // State conflicts on a queued job (no workers here).
-    let id = submit(&server, &small_problem("m-shape.json", 16, 4)).await;
+    let id = submit(&server, &small_problem(16, 4)).await;
     let (status, _) =
         problem_of(c.delete(server.url(&format!("/v1/jobs/{id}"))).send().await.unwrap()).await;
     assert_eq!(status, 409);
@@ -294,11 +299,6 @@ async fn every_error_class_is_problem_json_with_its_status() {
     assert_eq!(status, 404);
 }
 
-fn common_document(name: &str) -> Value {
-    let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
 #[tokio::test(flavor = "multi_thread")]
 async fn tokens_separate_tenants_and_idempotency_keys_repeat_safely() {
     let dir = temp_dir("tenants");
@@ -307,7 +307,7 @@ async fn tokens_separate_tenants_and_idempotency_keys_repeat_safely() {
     let server = Server::start(&dir, &["--tokens", tokens.to_str().unwrap(), "--workers", "0"]);
     let c = client();
     let jobs = server.url("/v1/jobs");
-    let document = small_problem("m-shape.json", 16, 4);
+    let document = small_problem(16, 4);
 
     let response = c.post(&jobs).json(&document).send().await.unwrap();
     assert_eq!(response.headers()["www-authenticate"], "Bearer");
@@ -382,8 +382,8 @@ async fn tokens_separate_tenants_and_idempotency_keys_repeat_safely() {
 #[tokio::test(flavor = "multi_thread")]
 async fn events_replay_every_generation_once_and_resume_after_last_event_id() {
     let dir = temp_dir("events");
-    let server = Server::start(&dir, &[]);
-    let id = submit(&server, &small_problem("m-shape.json", 12, 5)).await;
+    let server = Server::in_process(&dir, |_| {});
+    let id = submit(&server, &small_problem(12, 5)).await;
     wait_for(&server, &id, LONG, finished).await;
     let events_url = server.url(&format!("/v1/jobs/{id}/events"));
 
@@ -402,7 +402,7 @@ async fn events_replay_every_generation_once_and_resume_after_last_event_id() {
     assert_eq!(generations, ["4", "5"]);
 
     // Seeding a new job from this one's final front.
-    let mut seeded = small_problem("m-shape.json", 12, 2);
+    let mut seeded = small_problem(12, 2);
     seeded["algorithm"]["initial"] = json!({"job": id});
     let (status, job) = post_json(&server.url("/v1/jobs"), &seeded).await;
     assert_eq!(status, 202, "{job}");
@@ -435,8 +435,8 @@ async fn read_events(request: reqwest::RequestBuilder) -> Vec<(String, String, S
 #[tokio::test(flavor = "multi_thread")]
 async fn designs_simulations_sweeps_and_pictures() {
     let dir = temp_dir("designs");
-    let server = Server::start(&dir, &[]);
-    let design = common_document("m-shape-design.json");
+    let server = Server::in_process(&dir, |_| {});
+    let design = example_document("m-shape-design.json");
     let (status, simulated) = post_json(&server.url("/v1/simulations"), &design).await;
     assert_eq!(status, 200, "{simulated}");
     let cli = std::process::Command::new(env!("CARGO_BIN_EXE_beamopt"))
@@ -447,7 +447,7 @@ async fn designs_simulations_sweeps_and_pictures() {
     assert_eq!(simulated["tip"], cli["tip"]);
     assert_eq!(simulated["objectives"], cli["objectives"]);
 
-    let id = submit(&server, &small_problem("m-shape.json", 12, 3)).await;
+    let id = submit(&server, &small_problem(12, 3)).await;
     wait_for(&server, &id, LONG, finished).await;
     let (status, full) = get_json(&server.url(&format!("/v1/jobs/{id}/designs/0"))).await;
     assert_eq!(status, 200, "{full}");
@@ -471,7 +471,7 @@ async fn designs_simulations_sweeps_and_pictures() {
     let (status, _) = get_json(&server.url(&format!("/v1/jobs/{id}/designs/999"))).await;
     assert_eq!(status, 404);
 
-    let mut sweep = common_document("parameter-study.json");
+    let mut sweep = example_document("parameter-study.json");
     for axis in sweep["axes"].as_array_mut().unwrap() {
         for key in ["values", "labels"] {
             if let Some(list) = axis.get_mut(key).and_then(Value::as_array_mut) {

@@ -1,7 +1,7 @@
 //! A raised cancellation token stops a solve at the solver's own limit checks (inside Newton,
 //! not at the end of the path), and a design problem's evaluation with it.
 
-mod common;
+use crate::support::common;
 
 use std::thread;
 use std::time::Duration;

@@ -1,16 +1,10 @@
 //! `beamopt sweep` end to end: the real binary on a 2×2 grid cut from the parameter-study
 //! example, and the error paths of sweep documents.
 
-use std::process::Output;
-
 use serde_json::{json, Value};
 
-mod common;
-use common::{example_document as example, stderr_of as stderr};
-
-fn run(args: &[&str], stdin_document: &Value) -> Output {
-    common::run_beamopt(args, &stdin_document.to_string())
-}
+use crate::support::common;
+use common::{example_document as example, run, stderr_of as stderr};
 
 /// The parameter study cut to M ∈ {0.1, 0.6} × Υ ∈ {1, 1/3}.
 fn small_sweep() -> Value {
