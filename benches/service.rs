@@ -1,5 +1,6 @@
 //! The service's figures, measured side by side in one run (not a criterion benchmark: each
-//! figure is one scenario against the real release binary). Prints a markdown table.
+//! figure is one scenario against the service, started in-process from this optimised build;
+//! the command line's figure runs the release binary). Prints a markdown table.
 //!
 //!     cargo build --release && cargo bench --bench service
 //!
@@ -10,8 +11,7 @@
 //! 4. POST /v1/simulations of examples/m-shape-design.json, sequentially: p50, p99.
 //! 5. Database size of a population-100 × 200-generation job.
 
-use std::io::{BufRead, BufReader};
-use std::process::{Child, Command, Stdio};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 use futures_util::StreamExt;
@@ -29,31 +29,29 @@ fn example(name: &str) -> Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
+/// The service in-process (`beamopt::service::run`, this bench's optimised build) on port 0;
+/// stopped when dropped.
 struct Server {
-    child: Child,
     base: String,
+    shutdown: tokio_util::sync::CancellationToken,
 }
 
 impl Server {
-    fn start(database: &str) -> Self {
-        let mut child = Command::new(bin())
-            .args(["serve", "--bind", "127.0.0.1:0", "--database-url", database])
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::piped())
-            .stderr(Stdio::inherit())
-            .spawn()
-            .expect("build the release binary first: cargo build --release");
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap()).read_line(&mut line).unwrap();
-        let base = line.trim().strip_prefix("listening on ").unwrap().to_string();
-        Self { child, base }
+    async fn start(database: &str) -> Self {
+        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+        let base = format!("http://{}", listener.local_addr().unwrap());
+        let service = beamopt::service::Service::open(beamopt::service::Config::new(database))
+            .await
+            .expect("the service starts");
+        let shutdown = tokio_util::sync::CancellationToken::new();
+        tokio::spawn(service.run(listener, shutdown.clone()));
+        Self { base, shutdown }
     }
 }
 
 impl Drop for Server {
     fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
+        self.shutdown.cancel();
     }
 }
 
@@ -98,7 +96,7 @@ async fn main() {
     let dir = std::env::temp_dir().join(format!("beamopt-bench-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let database = format!("sqlite://{}", dir.join("bench.db").display());
-    let server = Server::start(&database);
+    let server = Server::start(&database).await;
     let base = server.base.clone();
     let client = reqwest::Client::new();
     let mut rows: Vec<(String, String)> = Vec::new();

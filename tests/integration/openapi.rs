@@ -1,6 +1,6 @@
 //! `openapi/openapi.json` is the OpenAPI document the service builds from its handlers; this
 //! test keeps the committed copy equal to it. `BEAMOPT_UPDATE_OPENAPI=1 cargo test --test
-//! openapi` rewrites it after an API change.
+//! integration openapi` rewrites it after an API change.
 
 #[test]
 fn committed_openapi_document_matches_the_handlers() {
@@ -12,7 +12,7 @@ fn committed_openapi_document_matches_the_handlers() {
     let committed = std::fs::read_to_string(path).unwrap_or_default();
     assert!(
         committed == built,
-        "openapi/openapi.json is stale: run BEAMOPT_UPDATE_OPENAPI=1 cargo test --test openapi"
+        "openapi/openapi.json is stale: run BEAMOPT_UPDATE_OPENAPI=1 cargo test --test integration openapi"
     );
     let document: serde_json::Value = serde_json::from_str(&built).unwrap();
     assert!(document["openapi"].as_str().unwrap().starts_with("3.1"));
