@@ -6,6 +6,7 @@ mod support;
 
 mod bad_inputs;
 mod cancellation;
+mod choose;
 mod connections;
 mod design_optimize;
 mod design_sweep;
@@ -23,3 +24,4 @@ mod simulate_cli;
 mod solver_validation;
 mod store;
 mod study_cli;
+mod true_events;

@@ -1,7 +1,8 @@
 //! Choosing a design and exporting: `beamopt choose` and `optimize --csv` on a result file, and
 //! the service's ranked fronts and CSV exports, both on a small M-shape run.
 
-mod server;
+use crate::support::common::{small_problem, temp_dir};
+use crate::support::server;
 
 use std::path::Path;
 use std::process::{Command, Output};
@@ -21,7 +22,7 @@ fn beamopt(args: &[&str]) -> Output {
 /// Runs a small M-shape optimisation into `dir` with `--csv`; its result document.
 fn optimize_into(dir: &Path) -> Value {
     let problem = dir.join("problem.json");
-    std::fs::write(&problem, small_problem("m-shape.json", 16, 6).to_string()).unwrap();
+    std::fs::write(&problem, small_problem(16, 6).to_string()).unwrap();
     let out = dir.join("run");
     let output =
         beamopt(&["optimize", problem.to_str().unwrap(), "--out", out.to_str().unwrap(), "--csv"]);
@@ -190,9 +191,9 @@ async fn get_text(url: &str, accept: Option<&str>) -> (u16, String, String) {
 #[tokio::test(flavor = "multi_thread")]
 async fn the_service_ranks_fronts_and_exports_csv() {
     let dir = temp_dir("choose-http");
-    let server = Server::start(&dir, &[]);
+    let server = Server::in_process(&dir, |_| {});
     let (status, job) =
-        post_json(&server.url("/v1/jobs"), &small_problem("m-shape.json", 16, 6)).await;
+        post_json(&server.url("/v1/jobs"), &small_problem(16, 6)).await;
     assert_eq!(status, 202, "{job}");
     let id = job["id"].as_str().unwrap().to_string();
     let job = wait_for(&server, &id, LONG, finished).await;
