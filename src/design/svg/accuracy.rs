@@ -3,7 +3,7 @@
 //! at each resolution, a black ring on the Pareto-optimal rows.
 
 use super::scatter::Scale;
-use super::writer::Svg;
+use super::writer::{flow, text_width, wrap, Svg};
 use crate::model::accuracy::{Row, SubjectStudy};
 use crate::model::config::Method;
 
@@ -15,14 +15,15 @@ const MARGIN_LEFT: f64 = 70.0;
 const MARGIN_RIGHT: f64 = 20.0;
 const MARGIN_TOP: f64 = 40.0;
 const MARGIN_BOTTOM: f64 = 50.0;
-const LEGEND_HEIGHT: f64 = 60.0;
+const LEGEND_SIZE: f64 = 12.0;
+const LEGEND_LINE_H: f64 = 24.0;
+const NOTE_LINE_H: f64 = 16.0;
+const NOTE: &str = "lines: best tolerance per resolution; errors below 1e-16 drawn at 1e-16";
 const GRID: &str = "#ddd";
 
 /// The SVG document of `studies`.
 pub fn render(studies: &[SubjectStudy]) -> String {
     let panels = studies.len().max(1) as f64;
-    let width = PANEL_WIDTH * panels;
-    let mut svg = Svg::new(width, PANEL_HEIGHT + LEGEND_HEIGHT);
     let tolerances: Vec<f64> = {
         let mut t: Vec<f64> =
             studies.iter().flat_map(|st| st.rows.iter().map(|r| r.tolerance)).collect();
@@ -30,10 +31,15 @@ pub fn render(studies: &[SubjectStudy]) -> String {
         t.dedup();
         t
     };
+    let legend = Legend::new(&tolerances);
+    let titles_w = studies.iter().map(|st| text_width(&st.name, 13.0) + 2.0 * MARGIN_RIGHT);
+    let width = (titles_w.fold(PANEL_WIDTH, f64::max) * panels).max(legend.min_width());
+    let panel_width = width / panels;
+    let mut svg = Svg::new(width, PANEL_HEIGHT + legend.height(width));
     let tolerance_index = |tol: f64| tolerances.iter().position(|&t| t == tol).unwrap_or(0);
     for (k, study) in studies.iter().enumerate() {
-        let left = k as f64 * PANEL_WIDTH + MARGIN_LEFT;
-        let right = (k + 1) as f64 * PANEL_WIDTH - MARGIN_RIGHT;
+        let left = k as f64 * panel_width + MARGIN_LEFT;
+        let right = (k + 1) as f64 * panel_width - MARGIN_RIGHT;
         let (top, bottom) = (MARGIN_TOP, PANEL_HEIGHT - MARGIN_BOTTOM);
         let points: Vec<(f64, f64)> = study.rows.iter().filter_map(Row::point).collect();
         let x_axis = Scale::decades(points.iter().map(|p| p.1), left, right);
@@ -74,35 +80,104 @@ pub fn render(studies: &[SubjectStudy]) -> String {
             }
         }
     }
-    legend(&mut svg, &tolerances);
+    legend.draw(&mut svg, width);
     svg.finish()
 }
 
-/// Methods, the Pareto ring, then the tolerances' markers.
-fn legend(svg: &mut Svg, tolerances: &[f64]) {
-    let y = PANEL_HEIGHT + 10.0;
-    let mut x = MARGIN_LEFT;
-    for method in Method::ALL {
-        svg.line([x, y], [x + 24.0, y], colour(method), 3.0);
-        svg.text([x + 30.0, y + 4.0], method.name(), 12.0, "start", 0.0);
-        x += 100.0;
+/// Methods and the Pareto ring on the first lines, the tolerances' markers on the next, the note
+/// under them; each group flowed into as many lines as the width needs.
+struct Legend {
+    /// Per group, each entry's swatch and label.
+    groups: [Vec<(Swatch, String)>; 2],
+}
+
+#[derive(Clone, Copy)]
+enum Swatch {
+    Method(Method),
+    Pareto,
+    Tolerance(usize),
+}
+
+const SWATCH_W: f64 = 24.0;
+const SWATCH_GAP: f64 = 6.0;
+const ENTRY_GAP: f64 = 18.0;
+
+impl Legend {
+    fn new(tolerances: &[f64]) -> Self {
+        let mut methods: Vec<(Swatch, String)> =
+            Method::ALL.iter().map(|&m| (Swatch::Method(m), m.name().to_string())).collect();
+        methods.push((Swatch::Pareto, "Pareto-optimal".to_string()));
+        let tolerances = tolerances
+            .iter()
+            .enumerate()
+            .map(|(i, tol)| (Swatch::Tolerance(i), format!("tolerance {tol:e}")))
+            .collect();
+        Self { groups: [methods, tolerances] }
     }
-    svg.ring([x + 8.0, y], 8.0, "black", "");
-    svg.text([x + 22.0, y + 4.0], "Pareto-optimal", 12.0, "start", 0.0);
-    let y = y + 24.0;
-    let mut x = MARGIN_LEFT;
-    for (i, tol) in tolerances.iter().enumerate() {
-        marker(svg, i, [x + 8.0, y], "#555");
-        svg.text([x + 20.0, y + 4.0], &format!("tolerance {tol:e}"), 12.0, "start", 0.0);
-        x += 130.0;
+
+    fn widths(group: &[(Swatch, String)]) -> Vec<f64> {
+        group
+            .iter()
+            .map(|(_, label)| SWATCH_W + SWATCH_GAP + text_width(label, LEGEND_SIZE))
+            .collect()
     }
-    svg.text(
-        [MARGIN_LEFT, y + 22.0],
-        "lines: best tolerance per resolution; errors below 1e-16 drawn at 1e-16",
-        12.0,
-        "start",
-        0.0,
-    );
+
+    /// The narrowest canvas on which every entry fits on a line.
+    fn min_width(&self) -> f64 {
+        self.groups.iter().flat_map(|g| Self::widths(g)).fold(0.0, f64::max)
+            + MARGIN_LEFT
+            + MARGIN_RIGHT
+    }
+
+    /// Each entry's place as `(x, line)`, lines counted over both groups, and the note's lines.
+    fn layout(&self, width: f64) -> (Vec<Vec<(f64, usize)>>, Vec<String>) {
+        let mut first_line = 0;
+        let placed = self
+            .groups
+            .iter()
+            .map(|group| {
+                let lines =
+                    flow(&Self::widths(group), MARGIN_LEFT, width - MARGIN_RIGHT, ENTRY_GAP);
+                let lines: Vec<(f64, usize)> =
+                    lines.into_iter().map(|(x, line)| (x, first_line + line)).collect();
+                first_line = lines.last().map_or(first_line, |p| p.1 + 1);
+                lines
+            })
+            .collect();
+        (placed, wrap(NOTE, LEGEND_SIZE, width - MARGIN_LEFT - MARGIN_RIGHT))
+    }
+
+    fn lines(placed: &[Vec<(f64, usize)>]) -> usize {
+        placed.iter().flatten().map(|p| p.1 + 1).max().unwrap_or(0)
+    }
+
+    fn height(&self, width: f64) -> f64 {
+        let (placed, note) = self.layout(width);
+        10.0 + Self::lines(&placed) as f64 * LEGEND_LINE_H + note.len() as f64 * NOTE_LINE_H
+    }
+
+    fn draw(&self, svg: &mut Svg, width: f64) {
+        let (placed, note) = self.layout(width);
+        let line_y = |line: usize| PANEL_HEIGHT + 10.0 + line as f64 * LEGEND_LINE_H;
+        for (group, places) in self.groups.iter().zip(&placed) {
+            for ((swatch, label), &(x, line)) in group.iter().zip(places) {
+                let y = line_y(line);
+                match *swatch {
+                    Swatch::Method(method) => {
+                        svg.line([x, y], [x + SWATCH_W, y], colour(method), 3.0)
+                    }
+                    Swatch::Pareto => svg.ring([x + 8.0, y], 8.0, "black", ""),
+                    Swatch::Tolerance(i) => marker(svg, i, [x + 8.0, y], "#555"),
+                }
+                svg.text([x + SWATCH_W + SWATCH_GAP, y + 4.0], label, LEGEND_SIZE, "start", 0.0);
+            }
+        }
+        let note_top = line_y(Self::lines(&placed)) - 2.0;
+        for (k, line) in note.iter().enumerate() {
+            let y = note_top + k as f64 * NOTE_LINE_H;
+            svg.text([MARGIN_LEFT, y], line, LEGEND_SIZE, "start", 0.0);
+        }
+    }
 }
 
 fn colour(method: Method) -> &'static str {

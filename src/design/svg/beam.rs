@@ -6,7 +6,7 @@
 use serde_json::Value;
 
 use super::target::target_polyline;
-use super::writer::{shade, Svg};
+use super::writer::{flow, shade, text_width, wrap, Svg};
 
 /// One design to draw: its complete simulation document and its computed shape.
 pub struct BeamPicture<'a> {
@@ -16,21 +16,42 @@ pub struct BeamPicture<'a> {
     pub shape: &'a [[f64; 2]],
 }
 
+/// The smallest cell; cells widen to hold their titles and captions.
 const CELL_W: f64 = 360.0;
 const CELL_H: f64 = 260.0;
 const PER_ROW: usize = 3;
 /// Remanence drawn at full red (the case study's upper bound).
 const FULL_RED_REMANENCE: f64 = 0.6;
+/// Space kept between text and the canvas's edges.
+const PAD: f64 = 16.0;
+const TITLE_SIZE: f64 = 15.0;
+const CELL_TITLE_SIZE: f64 = 13.0;
+const CAPTION_SIZE: f64 = 11.0;
+const LEGEND_SIZE: f64 = 11.0;
+/// The top strip holding the figure's title.
+const HEADER_H: f64 = 30.0;
 
-/// Renders the pictures in rows of three under `title`. All cells share one scale, so the shapes
-/// can be compared.
+/// Renders the pictures in rows of three under `title`, the legend under them. All cells share
+/// one scale, so the shapes can be compared. A cell's title that repeats the figure's (one design
+/// drawn alone) is not printed twice.
 pub fn render(pictures: &[BeamPicture], title: &str) -> String {
     let rows = pictures.len().div_ceil(PER_ROW).max(1);
     let columns = pictures.len().clamp(1, PER_ROW);
-    let width = columns as f64 * CELL_W;
-    let mut svg = Svg::new(width.max(LEGEND_MIN_W), rows as f64 * CELL_H + 30.0 + LEGEND_H);
-    svg.text([width / 2.0, 20.0], title, 15.0, "middle", 0.0);
-    draw_legend(&mut svg, rows as f64 * CELL_H + 30.0);
+    let cell_w = pictures
+        .iter()
+        .map(|p| {
+            (text_width(&p.title, CELL_TITLE_SIZE).max(text_width(&p.caption, CAPTION_SIZE)))
+                + 2.0 * PAD
+        })
+        .fold(CELL_W, f64::max);
+    let cells_w = columns as f64 * cell_w;
+    let legend = Legend::new();
+    let width = cells_w.max(text_width(title, TITLE_SIZE) + 2.0 * PAD).max(legend.min_width());
+    let legend_top = HEADER_H + rows as f64 * CELL_H;
+    let legend_h = legend.height(width);
+    let mut svg = Svg::new(width, legend_top + legend_h);
+    svg.text([width / 2.0, 20.0], title, TITLE_SIZE, "middle", 0.0);
+    legend.draw(&mut svg, legend_top, width);
     let length = pictures.iter().map(|p| beam_length(p.document)).fold(0.0, f64::max);
     if length <= 0.0 {
         return svg.finish();
@@ -53,28 +74,35 @@ pub fn render(pictures: &[BeamPicture], title: &str) -> String {
     let (span_x, span_z) =
         (bounds[1] - bounds[0] + 2.0 * margin, bounds[3] - bounds[2] + 2.0 * margin);
     let scale = ((CELL_W - 40.0) / span_x).min((CELL_H - 70.0) / span_z);
+    // Cells centred when the title or the legend made the canvas wider than they are.
+    let cells_left = (width - cells_w) / 2.0;
     for (i, picture) in pictures.iter().enumerate() {
         let (row, col) = (i / PER_ROW, i % PER_ROW);
-        let top = 30.0 + row as f64 * CELL_H;
-        let centre = [col as f64 * CELL_W + CELL_W / 2.0, top + 30.0 + (CELL_H - 70.0) / 2.0];
+        let (left, top) = (cells_left + col as f64 * cell_w, HEADER_H + row as f64 * CELL_H);
+        let centre = [left + cell_w / 2.0, top + 30.0 + (CELL_H - 70.0) / 2.0];
         let middle = [(bounds[0] + bounds[1]) / 2.0, (bounds[2] + bounds[3]) / 2.0];
         let origin = [centre[0] - middle[0] * scale, centre[1] + middle[1] * scale];
         draw_picture(&mut svg, picture, origin, scale, length);
-        draw_axes(&mut svg, [col as f64 * CELL_W, top], origin, scale, length);
-        svg.text([centre[0], top + 16.0], &picture.title, 13.0, "middle", 0.0);
-        svg.text([centre[0], top + CELL_H - 10.0], &picture.caption, 11.0, "middle", 0.0);
+        draw_axes(&mut svg, [left, top], cell_w, origin, scale, length);
+        if picture.title != title {
+            svg.text([centre[0], top + 16.0], &picture.title, CELL_TITLE_SIZE, "middle", 0.0);
+        }
+        svg.text([centre[0], top + CELL_H - 10.0], &picture.caption, CAPTION_SIZE, "middle", 0.0);
     }
     svg.finish()
 }
 
-/// Height of the legend strip under the cells, and the smallest width that holds it.
-const LEGEND_H: f64 = 54.0;
-const LEGEND_MIN_W: f64 = 560.0;
-
 /// The clamp's axes in a cell: x and z through the clamp, with a scale bar of a round length in
 /// mm (about a quarter of the beam), so that shapes read in real units.
-fn draw_axes(svg: &mut Svg, cell: [f64; 2], origin: [f64; 2], scale: f64, length: f64) {
-    let (left, right) = (cell[0] + 12.0, cell[0] + CELL_W - 12.0);
+fn draw_axes(
+    svg: &mut Svg,
+    cell: [f64; 2],
+    cell_w: f64,
+    origin: [f64; 2],
+    scale: f64,
+    length: f64,
+) {
+    let (left, right) = (cell[0] + 12.0, cell[0] + cell_w - 12.0);
     let (top, bottom) = (cell[1] + 26.0, cell[1] + CELL_H - 34.0);
     if (left..right).contains(&origin[0]) {
         svg.line([origin[0], top], [origin[0], bottom], "#ddd", 0.8);
@@ -110,29 +138,74 @@ fn short_mm(mm: f64) -> String {
     }
 }
 
-/// What the colours mean, and that thickness is not to scale.
-fn draw_legend(svg: &mut Svg, top: f64) {
-    let y = top + 16.0;
-    let mut x = 16.0;
-    let entries = [
-        ("rgb(60,110,200)".to_string(), "passive layer".to_string()),
-        ("rgb(60,170,60)".to_string(), "electro-active layer".to_string()),
-        (shade([200, 20, 20], 0.15), "magnetised, weak remanence".to_string()),
-        (shade([200, 20, 20], 1.0), format!("magnetised, remanence ≥ {FULL_RED_REMANENCE} T")),
-    ];
-    for (color, label) in entries {
-        svg.line([x, y], [x + 22.0, y], &color, 6.0);
-        svg.text([x + 28.0, y + 4.0], &label, 11.0, "start", 0.0);
-        x += 36.0 + 6.5 * label.chars().count() as f64;
+/// What the colours and the dashes mean, and that thickness is not to scale: swatches flowed
+/// into as many lines as the canvas's width needs, the note wrapped under them.
+struct Legend {
+    /// Each swatch's colour (`None`: the target's dashes) and label.
+    entries: Vec<(Option<String>, String)>,
+}
+
+const SWATCH_W: f64 = 22.0;
+const SWATCH_GAP: f64 = 6.0;
+const ENTRY_GAP: f64 = 14.0;
+const LEGEND_LINE_H: f64 = 20.0;
+const NOTE_LINE_H: f64 = 15.0;
+const NOTE: &str = "Layer thicknesses are exaggerated (not to scale); lengths are to scale.";
+
+impl Legend {
+    fn new() -> Self {
+        let swatch = |color: String, label: &str| (Some(color), label.to_string());
+        Self {
+            entries: vec![
+                swatch("rgb(60,110,200)".into(), "passive layer"),
+                swatch("rgb(60,170,60)".into(), "electro-active layer"),
+                swatch(shade([200, 20, 20], 0.15), "magnetised, weak remanence"),
+                swatch(
+                    shade([200, 20, 20], 1.0),
+                    &format!("magnetised, remanence ≥ {FULL_RED_REMANENCE} T"),
+                ),
+                (None, "target".to_string()),
+            ],
+        }
     }
-    svg.polyline(&[[16.0, y + 22.0], [38.0, y + 22.0]], "black", 1.5, "5 3");
-    svg.text(
-        [44.0, y + 26.0],
-        "target. Layer thicknesses are exaggerated (not to scale); lengths are to scale.",
-        11.0,
-        "start",
-        0.0,
-    );
+
+    fn entry_widths(&self) -> Vec<f64> {
+        let label_w = |label: &str| SWATCH_W + SWATCH_GAP + text_width(label, LEGEND_SIZE);
+        self.entries.iter().map(|(_, label)| label_w(label)).collect()
+    }
+
+    /// The narrowest canvas on which every entry fits on a line.
+    fn min_width(&self) -> f64 {
+        self.entry_widths().into_iter().fold(0.0, f64::max) + 2.0 * PAD
+    }
+
+    fn layout(&self, width: f64) -> (Vec<(f64, usize)>, Vec<String>) {
+        let placed = flow(&self.entry_widths(), PAD, width - PAD, ENTRY_GAP);
+        (placed, wrap(NOTE, LEGEND_SIZE, width - 2.0 * PAD))
+    }
+
+    fn height(&self, width: f64) -> f64 {
+        let (placed, note) = self.layout(width);
+        let lines = placed.last().map_or(0, |p| p.1 + 1);
+        lines as f64 * LEGEND_LINE_H + note.len() as f64 * NOTE_LINE_H + 12.0
+    }
+
+    fn draw(&self, svg: &mut Svg, top: f64, width: f64) {
+        let (placed, note) = self.layout(width);
+        for ((color, label), (x, line)) in self.entries.iter().zip(&placed) {
+            let y = top + 10.0 + *line as f64 * LEGEND_LINE_H;
+            match color {
+                Some(color) => svg.line([*x, y], [x + SWATCH_W, y], color, 6.0),
+                None => svg.polyline(&[[*x, y], [x + SWATCH_W, y]], "black", 1.5, "5 3"),
+            }
+            svg.text([x + SWATCH_W + SWATCH_GAP, y + 4.0], label, LEGEND_SIZE, "start", 0.0);
+        }
+        let lines = placed.last().map_or(0, |p| p.1 + 1);
+        let note_top = top + 10.0 + lines as f64 * LEGEND_LINE_H;
+        for (k, line) in note.iter().enumerate() {
+            svg.text([PAD, note_top + k as f64 * NOTE_LINE_H], line, LEGEND_SIZE, "start", 0.0);
+        }
+    }
 }
 
 fn beam_length(document: &Value) -> f64 {

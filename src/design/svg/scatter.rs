@@ -2,7 +2,7 @@
 //! series in categorical colours and a legend. An axis whose values are all positive and span more
 //! than two decades is drawn on a log scale (shape errors range from 0.01 to 100).
 
-use super::writer::Svg;
+use super::writer::{text_width, Svg};
 
 /// Points of one colour.
 pub struct Series {
@@ -21,61 +21,110 @@ pub struct Panel {
     pub series: Vec<Series>,
 }
 
-const PANEL_W: f64 = 380.0;
+/// The plotting area of a panel; each panel adds margins as wide as its tick labels need.
+const PLOT_W: f64 = 290.0;
 const PANEL_H: f64 = 320.0;
-const MARGIN_L: f64 = 70.0;
 const MARGIN_B: f64 = 50.0;
 const MARGIN_T: f64 = 40.0;
-const LEGEND_W: f64 = 150.0;
+const TITLE_SIZE: f64 = 15.0;
+const LABEL_SIZE: f64 = 13.0;
+const TICK_SIZE: f64 = 11.0;
+const LEGEND_SIZE: f64 = 12.0;
+const LEGEND_LINE_H: f64 = 20.0;
+/// Space kept between text and the canvas's edges.
+const PAD: f64 = 10.0;
 
-/// Renders `panels` in a row under `title`.
+/// Renders `panels` in a row under `title`, the legend (when any panel has several series) to the
+/// right. The canvas is as wide as the panels, the title and the legend's labels need, and as
+/// tall as the panels or the legend.
 pub fn render(panels: &[Panel], title: &str) -> String {
-    let legend_needed = panels.iter().any(|p| p.series.len() > 1);
-    let width = panels.len() as f64 * PANEL_W + if legend_needed { LEGEND_W } else { 0.0 };
-    let mut svg = Svg::new(width, PANEL_H + 30.0);
-    svg.text([width / 2.0, 20.0], title, 15.0, "middle", 0.0);
-    for (i, panel) in panels.iter().enumerate() {
-        draw_panel(&mut svg, panel, i as f64 * PANEL_W);
+    let frames: Vec<Frame> = {
+        let mut left = 0.0;
+        panels
+            .iter()
+            .map(|panel| {
+                let frame = Frame::new(panel, left);
+                left += frame.width;
+                frame
+            })
+            .collect()
+    };
+    let panels_w: f64 = frames.iter().map(|f| f.width).sum();
+    let legend: &[Series] = match panels.iter().any(|p| p.series.len() > 1) {
+        true => &panels[0].series,
+        false => &[],
+    };
+    let legend_w = legend
+        .iter()
+        .map(|s| 16.0 + text_width(&s.label, LEGEND_SIZE) + 2.0 * PAD)
+        .fold(0.0, f64::max);
+    let width = (panels_w + legend_w).max(text_width(title, TITLE_SIZE) + 2.0 * PAD);
+    let legend_bottom = MARGIN_T + 20.0 + LEGEND_LINE_H * legend.len() as f64;
+    let mut svg = Svg::new(width, (PANEL_H + 30.0).max(legend_bottom));
+    svg.text([width / 2.0, 20.0], title, TITLE_SIZE, "middle", 0.0);
+    for (panel, frame) in panels.iter().zip(frames) {
+        draw_panel(&mut svg, panel, frame);
     }
-    if legend_needed {
-        let x = panels.len() as f64 * PANEL_W + 10.0;
-        for (k, series) in panels[0].series.iter().enumerate() {
-            let y = MARGIN_T + 20.0 + 20.0 * k as f64;
-            if series.ring {
-                svg.ring([x + 6.0, y - 4.0], 5.0, &series.color, "");
-            } else {
-                svg.circle([x + 6.0, y - 4.0], 5.0, &series.color, "");
-            }
-            svg.text([x + 16.0, y], &series.label, 12.0, "start", 0.0);
+    let x = panels_w + PAD;
+    for (k, series) in legend.iter().enumerate() {
+        let y = MARGIN_T + 20.0 + LEGEND_LINE_H * k as f64;
+        if series.ring {
+            svg.ring([x + 6.0, y - 4.0], 5.0, &series.color, "");
+        } else {
+            svg.circle([x + 6.0, y - 4.0], 5.0, &series.color, "");
         }
+        svg.text([x + 16.0, y], &series.label, LEGEND_SIZE, "start", 0.0);
     }
     svg.finish()
 }
 
-fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
-    let all: Vec<[f64; 2]> =
-        panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
-    let x_axis = Scale::fit(all.iter().map(|p| p[0]), left + MARGIN_L, left + PANEL_W - 20.0);
-    let y_axis = Scale::fit(all.iter().map(|p| p[1]), PANEL_H - MARGIN_B + 30.0, MARGIN_T);
-    let (x0, x1) = (left + MARGIN_L, left + PANEL_W - 20.0);
-    let (y0, y1) = (PANEL_H - MARGIN_B + 30.0, MARGIN_T);
+/// Where a panel stands: its scales fitted to its points, and margins wide enough for the y tick
+/// labels and the rotated y label on the left and half the last x tick label on the right.
+struct Frame {
+    x_axis: Scale,
+    y_axis: Scale,
+    left: f64,
+    width: f64,
+}
+
+impl Frame {
+    fn new(panel: &Panel, left: f64) -> Self {
+        let all: Vec<[f64; 2]> =
+            panel.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+        let mut x_axis = Scale::fit(all.iter().map(|p| p[0]), 0.0, 1.0);
+        let y_axis = Scale::fit(all.iter().map(|p| p[1]), PANEL_H - MARGIN_B + 30.0, MARGIN_T);
+        let widest = |axis: &Scale| {
+            axis.ticks().iter().map(|(_, t)| text_width(t, TICK_SIZE)).fold(0.0, f64::max)
+        };
+        // The y label's line (LABEL_SIZE high, centred 16 px in), a gap, the tick labels, the tick.
+        let margin_left = (widest(&y_axis) + 34.0).max(70.0);
+        let margin_right = (widest(&x_axis) / 2.0 + 4.0).max(20.0);
+        let plot_w =
+            PLOT_W.max(text_width(&axis_label(&panel.x_label, &x_axis), LABEL_SIZE) + 40.0);
+        (x_axis.from, x_axis.to) = (left + margin_left, left + margin_left + plot_w);
+        Self { x_axis, y_axis, left, width: margin_left + plot_w + margin_right }
+    }
+}
+
+fn draw_panel(svg: &mut Svg, panel: &Panel, frame: Frame) {
+    let Frame { x_axis, y_axis, left, .. } = frame;
+    let (x0, x1) = (x_axis.from, x_axis.to);
+    let (y0, y1) = (y_axis.from, y_axis.to);
     svg.rect([x0, y1], [x1 - x0, y0 - y1], "none", "#444");
     for (value, text) in x_axis.ticks() {
         let x = x_axis.map(value);
         svg.line([x, y0], [x, y0 + 5.0], "#444", 1.0);
-        svg.text([x, y0 + 18.0], &text, 11.0, "middle", 0.0);
+        svg.text([x, y0 + 18.0], &text, TICK_SIZE, "middle", 0.0);
     }
     for (value, text) in y_axis.ticks() {
         let y = y_axis.map(value);
         svg.line([x0 - 5.0, y], [x0, y], "#444", 1.0);
-        svg.text([x0 - 8.0, y + 4.0], &text, 11.0, "end", 0.0);
+        svg.text([x0 - 8.0, y + 4.0], &text, TICK_SIZE, "end", 0.0);
     }
-    let x_label =
-        if x_axis.log { format!("{} (log)", panel.x_label) } else { panel.x_label.clone() };
-    let y_label =
-        if y_axis.log { format!("{} (log)", panel.y_label) } else { panel.y_label.clone() };
-    svg.text([(x0 + x1) / 2.0, y0 + 38.0], &x_label, 13.0, "middle", 0.0);
-    svg.text([left + 16.0, (y0 + y1) / 2.0], &y_label, 13.0, "middle", -90.0);
+    let (x_label, y_label) =
+        (axis_label(&panel.x_label, &x_axis), axis_label(&panel.y_label, &y_axis));
+    svg.text([(x0 + x1) / 2.0, y0 + 38.0], &x_label, LABEL_SIZE, "middle", 0.0);
+    svg.text([left + 16.0, (y0 + y1) / 2.0], &y_label, LABEL_SIZE, "middle", -90.0);
     for series in &panel.series {
         for (point, tip) in &series.points {
             if point[0].is_finite() && point[1].is_finite() {
@@ -87,6 +136,15 @@ fn draw_panel(svg: &mut Svg, panel: &Panel, left: f64) {
                 }
             }
         }
+    }
+}
+
+/// An axis's label, saying so when its scale is logarithmic.
+fn axis_label(label: &str, axis: &Scale) -> String {
+    if axis.log {
+        format!("{label} (log)")
+    } else {
+        label.to_string()
     }
 }
 

@@ -1,5 +1,6 @@
 //! A minimal SVG writer: the handful of elements the plots need, with text escaped and numbers
-//! printed short. Coordinates are screen pixels, y down.
+//! printed short, and the text measures layouts size themselves by ([`text_width`], [`wrap`],
+//! [`flow`]). Coordinates are screen pixels, y down.
 
 use std::fmt::Write;
 
@@ -122,6 +123,104 @@ impl Svg {
     }
 }
 
+/// The estimated advance width of `text` at font size `size`, in pixels. The figures name no font
+/// beyond `sans-serif`; the widths are DejaVu Sans's (the Linux default and the widest of the
+/// common ones), so text measured here fits where Helvetica or Arial is drawn instead.
+pub fn text_width(text: &str, size: f64) -> f64 {
+    text.chars().map(char_em).sum::<f64>() * size
+}
+
+/// How far glyphs reach above and below the baseline, as fractions of the font size (DejaVu
+/// Sans: capitals and digits 0.73 up, descenders 0.24 down).
+pub const ASCENT: f64 = 0.76;
+pub const DESCENT: f64 = 0.24;
+
+/// `text` broken at spaces into lines no wider than `max_width` at `size` (a word wider than that
+/// stands on a line of its own).
+pub fn wrap(text: &str, size: f64, max_width: f64) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    for word in text.split(' ').filter(|w| !w.is_empty()) {
+        match lines.last_mut() {
+            Some(line) if text_width(&format!("{line} {word}"), size) <= max_width => {
+                line.push(' ');
+                line.push_str(word);
+            }
+            _ => lines.push(word.to_string()),
+        }
+    }
+    lines
+}
+
+/// Left-to-right placement of items `widths` wide from `left`, starting a new line whenever the
+/// next one would pass `right`: each item's `[x, line]`, lines counted from 0.
+pub fn flow(widths: &[f64], left: f64, right: f64, gap: f64) -> Vec<(f64, usize)> {
+    let mut placed = Vec::with_capacity(widths.len());
+    let (mut x, mut line) = (left, 0);
+    for &width in widths {
+        if x > left && x + width > right {
+            (x, line) = (left, line + 1);
+        }
+        placed.push((x, line));
+        x += width + gap;
+    }
+    placed
+}
+
+/// Advance widths of DejaVu Sans in em; anything outside ASCII gets the width of its arrows and
+/// relations (≥, →), wider than its letters.
+fn char_em(c: char) -> f64 {
+    match c {
+        ' ' | ',' | '.' | '·' => 0.318,
+        '\'' => 0.275,
+        'i' | 'j' | 'l' => 0.278,
+        'I' | 'J' => 0.295,
+        '/' | ':' | ';' | '|' => 0.337,
+        'f' => 0.352,
+        '-' => 0.361,
+        '(' | ')' | '[' | ']' => 0.390,
+        't' => 0.392,
+        '!' => 0.401,
+        'r' => 0.411,
+        '"' => 0.460,
+        '*' | '_' => 0.500,
+        's' => 0.521,
+        'z' => 0.525,
+        '?' => 0.531,
+        'c' => 0.550,
+        'L' => 0.557,
+        'F' => 0.575,
+        'k' => 0.579,
+        'v' | 'x' | 'y' => 0.592,
+        'P' => 0.603,
+        'T' | 'Y' => 0.611,
+        'o' => 0.612,
+        'a' => 0.613,
+        'e' => 0.615,
+        'E' => 0.632,
+        'h' | 'n' | 'u' => 0.634,
+        'b' | 'd' | 'g' | 'p' | 'q' | 'S' | '$' | '{' | '}' | 'µ' => 0.636,
+        '0'..='9' => 0.636,
+        'K' => 0.656,
+        'A' | 'V' | 'X' | 'Z' | 'B' => 0.686,
+        'R' => 0.695,
+        'C' => 0.698,
+        'U' => 0.732,
+        'H' | 'N' => 0.752,
+        'D' | 'G' => 0.775,
+        '&' => 0.780,
+        'O' | 'Q' => 0.787,
+        'w' => 0.818,
+        '#' | '+' | '<' | '=' | '>' | '~' => 0.838,
+        'M' => 0.863,
+        '%' => 0.950,
+        'm' => 0.974,
+        'W' => 0.989,
+        '@' => 1.0,
+        _ if c.is_ascii() => 0.636,
+        _ => 0.838,
+    }
+}
+
 /// A colour `rgb(r,g,b)` blended from white (`t = 0`) to `full` (`t = 1`).
 pub fn shade(full: [u8; 3], t: f64) -> String {
     let t = t.clamp(0.0, 1.0);
@@ -165,6 +264,32 @@ mod tests {
         );
         assert!(out.contains("f &lt; 1 &amp; g"));
         assert!(out.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn text_widths_grow_with_size_and_letters() {
+        assert_eq!(text_width("", 12.0), 0.0);
+        assert!((text_width("ab", 20.0) - 2.0 * text_width("ab", 10.0)).abs() < 1e-12);
+        assert!(text_width("mmmm", 10.0) > 3.0 * text_width("iiii", 10.0));
+        // "passive layer" in DejaVu Sans at 11 px: 72.6 px (its hmtx table, read with fontTools).
+        assert!((text_width("passive layer", 11.0) - 72.6).abs() < 0.1);
+    }
+
+    #[test]
+    fn wrapping_keeps_lines_within_the_width() {
+        let text =
+            "target. Layer thicknesses are exaggerated (not to scale); lengths are to scale.";
+        let lines = wrap(text, 11.0, 200.0);
+        assert!(lines.len() >= 3, "{lines:?}");
+        assert!(lines.iter().all(|l| text_width(l, 11.0) <= 200.0), "{lines:?}");
+        assert_eq!(lines.join(" "), text);
+        assert_eq!(wrap("unbreakable", 11.0, 5.0), vec!["unbreakable".to_string()]);
+    }
+
+    #[test]
+    fn flow_starts_a_line_when_the_next_item_would_overflow() {
+        let placed = flow(&[40.0, 40.0, 40.0, 200.0], 10.0, 110.0, 5.0);
+        assert_eq!(placed, vec![(10.0, 0), (55.0, 0), (10.0, 1), (10.0, 2)]);
     }
 
     #[test]
