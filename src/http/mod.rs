@@ -26,6 +26,7 @@ mod fronts;
 mod health;
 mod jobs;
 mod params;
+mod response_descriptions;
 mod simulations;
 
 pub use auth::Tokens;
@@ -95,13 +96,15 @@ fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
     // shorter, time limit first).
     let timeout =
         || TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, Duration::from_secs(60));
-    OpenApiRouter::with_openapi(ApiDoc::openapi())
+    let (routes, mut openapi) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(jobs::router().layer(timeout()))
         .merge(fronts::router().layer(timeout()))
         .merge(simulations::router().layer(timeout()))
         .merge(health::router().layer(timeout()))
         .merge(events::router())
-        .split_for_parts()
+        .split_for_parts();
+    response_descriptions::describe_responses(&mut openapi);
+    (routes, openapi)
 }
 
 /// The OpenAPI document, as served at `/openapi.json` and committed in `openapi/openapi.json`.
