@@ -168,6 +168,8 @@ pub fn flow(widths: &[f64], left: f64, right: f64, gap: f64) -> Vec<(f64, usize)
 
 /// Advance widths of DejaVu Sans in em; anything outside ASCII gets the width of its arrows and
 /// relations (≥, →), wider than its letters.
+// 0.318 (a space, 651/2048 em) is a font metric that happens to be close to 1/π.
+#[allow(clippy::approx_constant)]
 fn char_em(c: char) -> f64 {
     match c {
         ' ' | ',' | '.' | '·' => 0.318,
