@@ -24,4 +24,5 @@ mod simulate_cli;
 mod solver_validation;
 mod store;
 mod study_cli;
+mod svg_layout;
 mod true_events;
