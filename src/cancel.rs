@@ -26,6 +26,22 @@ impl CancelToken {
     pub fn is_cancelled(&self) -> bool {
         self.0.as_ref().is_some_and(|flag| flag.load(Ordering::Acquire))
     }
+
+    /// A guard that raises the token when dropped: held by a request's future, it stops the
+    /// computation the request started when the request is abandoned.
+    pub fn cancel_on_drop(&self) -> CancelOnDrop {
+        CancelOnDrop(self.clone())
+    }
+}
+
+/// See [`CancelToken::cancel_on_drop`].
+#[derive(Debug)]
+pub struct CancelOnDrop(CancelToken);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.cancel();
+    }
 }
 
 impl PartialEq for CancelToken {
@@ -50,5 +66,14 @@ mod tests {
         let never = CancelToken::default();
         never.cancel();
         assert!(!never.is_cancelled(), "the default token cannot be raised");
+    }
+
+    #[test]
+    fn a_drop_guard_raises_its_token_when_dropped() {
+        let token = CancelToken::new();
+        let guard = token.cancel_on_drop();
+        assert!(!token.is_cancelled());
+        drop(guard);
+        assert!(token.is_cancelled());
     }
 }

@@ -63,9 +63,72 @@ impl Limits {
     }
 }
 
+/// Bytes of a stored front row: each number of the design and each objective as an exact
+/// 8-byte float, and about as much again for the row's keys and the database's overhead.
+const BYTES_PER_NUMBER: u64 = 16;
+/// A sweep's result keeps, per design, its point and its answer (tip, objectives, errors) as
+/// JSON: about this much.
+const BYTES_PER_SWEEP_DESIGN: u64 = 512;
+
+/// The storage a job will take at most, in bytes, projected when it is submitted: an
+/// optimisation stores a front (at most `population` designs of `numbers_per_design` numbers)
+/// per generation, and keeps one checkpoint (the population and its offspring); a sweep
+/// stores one answer per design.
+pub fn projected_storage(job: ProjectedJob) -> u64 {
+    match job {
+        ProjectedJob::Optimization { population, evaluations, numbers_per_design } => {
+            let population = population.max(1);
+            let generations = evaluations.div_ceil(population);
+            let front =
+                population.saturating_mul(numbers_per_design).saturating_mul(BYTES_PER_NUMBER);
+            generations.saturating_mul(front).saturating_add(front.saturating_mul(2))
+        }
+        ProjectedJob::Sweep { designs } => designs.saturating_mul(BYTES_PER_SWEEP_DESIGN),
+    }
+}
+
+/// What [`projected_storage`] needs to know of a job.
+#[derive(Debug, Clone, Copy)]
+pub enum ProjectedJob {
+    /// `evaluations`: the run's budget (population × generations, or its evaluation limit).
+    Optimization {
+        population: u64,
+        evaluations: u64,
+        numbers_per_design: u64,
+    },
+    Sweep {
+        designs: u64,
+    },
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn projected_storage_grows_with_the_runs_size() {
+        let paper = projected_storage(ProjectedJob::Optimization {
+            population: 100,
+            evaluations: 20_000,
+            numbers_per_design: 15,
+        });
+        // 200 fronts of 100 designs of 15 numbers, 16 bytes each, and a checkpoint: 4.8 MB.
+        assert_eq!(paper, 200 * 100 * 15 * 16 + 2 * 100 * 15 * 16);
+        let huge = projected_storage(ProjectedJob::Optimization {
+            population: 10_000,
+            evaluations: 100_000_000,
+            numbers_per_design: 15,
+        });
+        // 10,000 fronts of 10,000 designs: 24 GB, as the 11 GB measured at 8 bytes.
+        assert_eq!(huge, 10_000 * 10_000 * 15 * 16 + 2 * 10_000 * 15 * 16);
+        assert_eq!(projected_storage(ProjectedJob::Sweep { designs: 10 }), 5120);
+        let absurd = ProjectedJob::Optimization {
+            population: u64::MAX,
+            evaluations: u64::MAX,
+            numbers_per_design: u64::MAX,
+        };
+        assert_eq!(projected_storage(absurd), u64::MAX, "saturates, never wraps");
+    }
 
     #[test]
     fn defaults_round_trip_and_partial_documents_fill_in() {

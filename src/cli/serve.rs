@@ -46,6 +46,28 @@ pub struct ServeArgs {
     /// Queued jobs a tenant may have at once.
     #[arg(long, env = "BEAMOPT_MAX_QUEUED", default_value_t = 1_000)]
     pub max_queued_per_tenant: usize,
+    #[command(flatten)]
+    pub admission: AdmissionArgs,
+}
+
+/// Bounds on request-time work: beyond them, 429 with `Retry-After` (or 422 for storage).
+#[derive(clap::Args)]
+pub struct AdmissionArgs {
+    /// `POST /v1/simulations` under way at once per tenant.
+    #[arg(long, env = "BEAMOPT_MAX_SIMULATIONS_PER_TENANT", default_value_t = ServiceLimits::default().simulations_per_tenant)]
+    pub max_simulations_per_tenant: usize,
+    /// `POST /v1/simulations` under way at once in all (the threads of their own pool).
+    #[arg(long, env = "BEAMOPT_MAX_SIMULATIONS", default_value_t = ServiceLimits::default().simulations_total)]
+    pub max_simulations: usize,
+    /// Open event streams per tenant.
+    #[arg(long, env = "BEAMOPT_MAX_STREAMS_PER_TENANT", default_value_t = ServiceLimits::default().streams_per_tenant)]
+    pub max_streams_per_tenant: usize,
+    /// Open event streams in all.
+    #[arg(long, env = "BEAMOPT_MAX_STREAMS", default_value_t = ServiceLimits::default().streams_total)]
+    pub max_streams: usize,
+    /// Storage one job may take, as projected at submission, in MiB.
+    #[arg(long, env = "BEAMOPT_MAX_JOB_STORAGE_MB", default_value_t = ServiceLimits::default().storage_per_job >> 20)]
+    pub max_job_storage_mb: u64,
 }
 
 #[derive(clap::Args)]
@@ -177,7 +199,13 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
             max_attempts: args.worker.max_attempts,
         },
         simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
+        simulations_per_tenant: args.admission.max_simulations_per_tenant,
+        simulations_total: args.admission.max_simulations,
+        streams_per_tenant: args.admission.max_streams_per_tenant,
+        streams_total: args.admission.max_streams,
+        storage_per_job: args.admission.max_job_storage_mb.saturating_mul(1 << 20),
     };
+    let admission = Arc::new(http::Admissions::new(&limits)?);
     let shutdown = CancellationToken::new();
     let wake = Arc::new(Notify::new());
     let state = AppState {
@@ -188,6 +216,7 @@ async fn serve_async(args: ServeArgs) -> Result<(), String> {
         wake_workers: wake.clone(),
         shutdown: shutdown.clone(),
         metrics: Some(metrics),
+        admission,
     };
     let mut workers = Vec::new();
     for n in 0..args.workers {

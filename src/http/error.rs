@@ -64,6 +64,11 @@ pub enum ApiError {
         kind: String,
         detail: String,
     },
+    /// 429: over a rate or concurrency limit; try again after `retry_after` seconds.
+    TooMany {
+        detail: String,
+        retry_after: u64,
+    },
     /// 503: the database is unreachable.
     Unavailable(String),
     /// 500: a bug. Logged, never shown.
@@ -109,6 +114,9 @@ impl ApiError {
             }
             Self::Unsolved { kind, detail } => {
                 (StatusCode::UNPROCESSABLE_ENTITY, "no-solution", detail, vec![], Some(kind))
+            }
+            Self::TooMany { detail, .. } => {
+                (StatusCode::TOO_MANY_REQUESTS, "too-many-requests", detail, vec![], None)
             }
             Self::Unavailable(d) => {
                 tracing::error!(detail = %d, "service unavailable");
@@ -158,6 +166,10 @@ impl From<Refusal> for ApiError {
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let unauthorized = matches!(self, Self::Unauthorized);
+        let retry_after = match &self {
+            Self::TooMany { retry_after, .. } => Some(*retry_after),
+            _ => None,
+        };
         let (status, slug, detail, errors, kind) = self.parts();
         let problem = Problem {
             kind_uri: format!("urn:beamopt:problem:{slug}"),
@@ -173,6 +185,9 @@ impl IntoResponse for ApiError {
             response
                 .headers_mut()
                 .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+        }
+        if let Some(seconds) = retry_after {
+            response.headers_mut().insert(header::RETRY_AFTER, HeaderValue::from(seconds));
         }
         response.extensions_mut().insert(problem);
         response

@@ -38,6 +38,7 @@ pub fn router() -> OpenApiRouter<AppState> {
 pub(super) struct FrontQuery {
     /// A stored generation (default: the latest).
     #[param(minimum = 1)]
+    #[serde(default, deserialize_with = "super::params::optional_generation")]
     generation: Option<u64>,
     /// `shape` adds each design's deformed shape.
     include: Option<String>,
@@ -48,6 +49,7 @@ pub(super) struct FrontQuery {
 pub(super) struct GenerationQuery {
     /// A stored generation (default: the latest).
     #[param(minimum = 1)]
+    #[serde(default, deserialize_with = "super::params::optional_generation")]
     generation: Option<u64>,
 }
 

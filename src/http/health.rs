@@ -4,7 +4,7 @@
 use std::time::Instant;
 
 use axum::extract::{MatchedPath, Request, State};
-use axum::http::{header, StatusCode};
+use axum::http::{header, Method, StatusCode};
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use axum::Json;
@@ -64,8 +64,25 @@ async fn metrics_text(State(state): State<AppState>) -> Result<Response, ApiErro
     Ok(([(header::CONTENT_TYPE, "text/plain; version=0.0.4")], text).into_response())
 }
 
+/// The metric label of a method: the standard ones by name, every other one as `other`, so
+/// that junk methods cannot grow the label set (and `/metrics`) without end.
+fn method_label(method: &Method) -> &'static str {
+    const KNOWN: [Method; 9] = [
+        Method::GET,
+        Method::POST,
+        Method::PUT,
+        Method::DELETE,
+        Method::PATCH,
+        Method::HEAD,
+        Method::OPTIONS,
+        Method::TRACE,
+        Method::CONNECT,
+    ];
+    KNOWN.iter().find(|known| *known == method).map_or("other", Method::as_str)
+}
+
 /// Counts and times every request by its route pattern (not its path: ids would explode the
-/// label set).
+/// label set) and method (see [`method_label`]).
 pub async fn track_requests(
     State(_state): State<AppState>,
     request: Request,
@@ -77,7 +94,7 @@ pub async fn track_requests(
         .get::<MatchedPath>()
         .map(|p| p.as_str().to_string())
         .unwrap_or_else(|| "unmatched".into());
-    let method = request.method().to_string();
+    let method = method_label(request.method());
     let response = next.run(request).await;
     let status = response.status();
     let class = match status.as_u16() {
@@ -85,7 +102,7 @@ pub async fn track_requests(
         s if s < 500 => "client_error",
         _ => "server_error",
     };
-    metrics::counter!("beamopt_http_requests_total", "route" => route.clone(), "method" => method.clone(), "class" => class)
+    metrics::counter!("beamopt_http_requests_total", "route" => route.clone(), "method" => method, "class" => class)
         .increment(1);
     metrics::histogram!("beamopt_http_request_duration_seconds", "route" => route, "method" => method)
         .record(started.elapsed().as_secs_f64());
@@ -93,4 +110,17 @@ pub async fn track_requests(
         metrics::counter!("beamopt_http_internal_errors_total").increment(1);
     }
     response
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_standard_methods_are_labels() {
+        assert_eq!(method_label(&Method::GET), "GET");
+        assert_eq!(method_label(&Method::DELETE), "DELETE");
+        let junk = Method::from_bytes(b"XJUNK42").unwrap();
+        assert_eq!(method_label(&junk), "other");
+    }
 }

@@ -16,9 +16,9 @@ use uuid::Uuid;
 use super::auth::Tenant;
 use super::body::JsonDocument;
 use super::error::{ApiError, Problem};
-use super::params::{JobId, QueryParams};
+use super::params::{self, JobId, QueryParams};
 use super::AppState;
-use crate::jobs::submit;
+use crate::jobs::submit::{self, JobLimits};
 use crate::store::{Change, Created, GenerationSummary, Job, JobQuery, JobStatus};
 
 pub fn router() -> OpenApiRouter<AppState> {
@@ -61,6 +61,7 @@ fn created(job: Job, status: StatusCode) -> Response {
         (status = 413, description = "Body too large", body = Problem, content_type = "application/problem+json"),
         (status = 415, description = "Not JSON content", body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid document or over a limit", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The tenant's queue is full", body = Problem, content_type = "application/problem+json", headers(("Retry-After" = u64, description = "Seconds to wait"))),
     ),
     security((), ("bearer" = []))
 )]
@@ -71,22 +72,18 @@ async fn submit_job(
     headers: HeaderMap,
     JsonDocument(document): JsonDocument,
 ) -> Result<Response, ApiError> {
+    let label = params::label(query.label)?;
     let idempotency = match headers.get("idempotency-key") {
         None => None,
         Some(key) => {
-            let key =
-                key.to_str().ok().filter(|k| !k.is_empty() && k.len() <= 255).ok_or_else(|| {
-                    ApiError::BadRequest(
-                        "Idempotency-Key: 1 to 255 visible ASCII characters".into(),
-                    )
-                })?;
+            let key = idempotency_key(key.as_bytes())?;
             let hash = Sha256::digest(document.to_string().as_bytes());
             Some((key.to_string(), format!("{hash:x}")))
         }
     };
     let limits = &state.limits.jobs;
     let submission = submit::job_document(&state.store, &tenant.0, &document, limits).await?;
-    let label = query.label.filter(|l| !l.is_empty()).map(|l| l.chars().take(200).collect());
+    fits_storage(&submission, state.limits.storage_per_job)?;
     let new_job = submission.into_new_job(&tenant.0, document, label, idempotency, limits);
     match state.store.create_job(new_job).await? {
         Created::New(job) => {
@@ -98,10 +95,59 @@ async fn submit_job(
         Created::KeyReused => {
             Err(ApiError::Conflict("this Idempotency-Key was used for another body".into()))
         }
-        Created::QueueFull => Err(ApiError::invalid(
-            "(queue)",
-            format!("queued jobs per tenant: at most {}", limits.queued_per_tenant),
-        )),
+        Created::QueueFull => Err(queue_full(limits)),
+    }
+}
+
+/// A job is admitted only if the storage it projects fits the service's bound: one job must
+/// not be able to fill the disk.
+pub(super) fn fits_storage(submission: &submit::Submission, limit: u64) -> Result<(), ApiError> {
+    if submission.projected_bytes <= limit {
+        return Ok(());
+    }
+    Err(ApiError::invalid(
+        "(storage)",
+        format!(
+            "this job would store up to {} MB (fronts of every generation, at most population \
+             × numbers per design × 16 bytes each), at most {} MB per job on this service \
+             (--max-job-storage-mb); ask for fewer generations or a smaller population",
+            submission.projected_bytes.div_ceil(1 << 20),
+            limit / (1 << 20)
+        ),
+    ))
+}
+
+/// The longest `Idempotency-Key`.
+const IDEMPOTENCY_KEY_BYTES: usize = 255;
+
+/// An `Idempotency-Key`: 1 to 255 visible ASCII characters (`!` to `~`), else a 400 naming it.
+fn idempotency_key(key: &[u8]) -> Result<&str, ApiError> {
+    let visible = |b: &u8| (b'!'..=b'~').contains(b);
+    if key.is_empty() || key.len() > IDEMPOTENCY_KEY_BYTES || !key.iter().all(visible) {
+        return Err(ApiError::bad_parameter(
+            "Idempotency-Key",
+            format!(
+                "1 to {IDEMPOTENCY_KEY_BYTES} visible ASCII characters, `!` to `~` (got {} bytes{})",
+                key.len(),
+                if key.iter().all(visible) { "" } else { " with others among them" }
+            ),
+        ));
+    }
+    Ok(std::str::from_utf8(key).expect("visible ASCII is UTF-8"))
+}
+
+/// How long a client over its queue limit waits before trying again: jobs leave the queue as
+/// workers claim them, so soon, but not at once.
+const QUEUE_RETRY_SECONDS: u64 = 10;
+
+/// The answer to a submission over the tenant's queue limit: 429 with `Retry-After`.
+pub(super) fn queue_full(limits: &JobLimits) -> ApiError {
+    ApiError::TooMany {
+        detail: format!(
+            "queued jobs per tenant: at most {}; try again when some have started",
+            limits.queued_per_tenant
+        ),
+        retry_after: QUEUE_RETRY_SECONDS,
     }
 }
 
@@ -113,7 +159,7 @@ pub(super) struct ListQuery {
     /// Jobs per page, 1 to 100 (default 20).
     #[param(minimum = 1, maximum = 100)]
     limit: Option<i64>,
-    /// `next_cursor` of the previous page.
+    /// `next_cursor` of the previous page (opaque).
     cursor: Option<String>,
 }
 
@@ -142,16 +188,16 @@ async fn list_jobs(
     if !(1..=100).contains(&limit) {
         return Err(ApiError::bad_parameter("limit", format!("must be 1 to 100 (got {limit})")));
     }
+    let key = state.cursor_key();
     let before = match &query.cursor {
         None => None,
-        Some(c) => Some(
-            c.parse::<i64>()
-                .map_err(|_| ApiError::bad_parameter("cursor", "not a cursor of this service"))?,
-        ),
+        Some(c) => Some(key.decode(&tenant.0, c).ok_or_else(|| {
+            ApiError::bad_parameter("cursor", "not a cursor this service gave you")
+        })?),
     };
     let job_query = JobQuery { status: query.status, limit: limit as usize, before };
     let (jobs, next) = state.store.list_jobs(&tenant.0, &job_query).await?;
-    Ok(Json(JobList { jobs, next_cursor: next.map(|n| n.to_string()) }))
+    Ok(Json(JobList { jobs, next_cursor: next.map(|n| key.encode(&tenant.0, n)) }))
 }
 
 /// A job: status, progress, attempts, times.
@@ -300,5 +346,23 @@ async fn get_result(
             job.status.as_str(),
             job.error.map(|e| format!(": {e}")).unwrap_or_default()
         ))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::idempotency_key;
+    use crate::http::error::ApiError;
+
+    #[test]
+    fn idempotency_keys_are_visible_ascii_and_named_when_not() {
+        assert_eq!(idempotency_key(b"k1-!~").unwrap(), "k1-!~");
+        assert!(idempotency_key(&[b'a'; 255]).is_ok());
+        for bad in [&b""[..], &[b'a'; 256], b"a\tb", b"a b", b"caf\xc3\xa9"] {
+            match idempotency_key(bad) {
+                Err(ApiError::BadParameter(e)) => assert_eq!(e.field, "Idempotency-Key"),
+                other => panic!("{bad:?}: {other:?}"),
+            }
+        }
     }
 }

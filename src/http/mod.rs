@@ -17,8 +17,10 @@ use tower_http::trace::TraceLayer;
 use utoipa::OpenApi;
 use utoipa_axum::router::OpenApiRouter;
 
+pub mod admission;
 pub mod auth;
 pub mod body;
+mod cursor;
 pub mod dashboard;
 pub mod error;
 mod events;
@@ -26,6 +28,7 @@ mod fronts;
 mod health;
 mod jobs;
 mod params;
+mod security;
 mod simulations;
 
 pub use auth::Tokens;
@@ -40,11 +43,65 @@ pub struct ServiceLimits {
     pub jobs: JobLimits,
     /// Time limit of `POST /v1/simulations`.
     pub simulation_time: Duration,
+    /// `POST /v1/simulations` under way at once, per tenant and in all (the threads of the
+    /// simulations' own pool, apart from the workers'): beyond, 429 at once.
+    pub simulations_per_tenant: usize,
+    pub simulations_total: usize,
+    /// Open event streams, per tenant and in all: beyond, 429.
+    pub streams_per_tenant: usize,
+    pub streams_total: usize,
+    /// Bytes one job may store, as projected when it is submitted (422 on `(storage)`
+    /// beyond).
+    pub storage_per_job: u64,
 }
 
 impl Default for ServiceLimits {
     fn default() -> Self {
-        Self { jobs: JobLimits::default(), simulation_time: Duration::from_secs(10) }
+        Self {
+            jobs: JobLimits::default(),
+            simulation_time: Duration::from_secs(10),
+            simulations_per_tenant: 2,
+            simulations_total: 8,
+            streams_per_tenant: 64,
+            streams_total: 1024,
+            storage_per_job: 4 << 30,
+        }
+    }
+}
+
+/// The admission control of the service's request-time work, built from its limits.
+#[derive(Debug)]
+pub struct Admissions {
+    pub simulations: Arc<admission::Admission>,
+    pub streams: Arc<admission::Admission>,
+    /// Where `POST /v1/simulations` runs: one thread per place, apart from the workers' pool
+    /// and the async runtime, so a flood of simulations starves neither jobs nor the API.
+    pub simulation_pool: Arc<rayon::ThreadPool>,
+}
+
+impl Admissions {
+    pub fn new(limits: &ServiceLimits) -> Result<Self, String> {
+        let places = limits.simulations_total.max(1);
+        let simulation_pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(places)
+            .thread_name(|n| format!("beamopt-simulate-{n}"))
+            .build()
+            .map_err(|e| format!("the simulations' thread pool: {e}"))?;
+        Ok(Self {
+            simulations: Arc::new(admission::Admission::new(
+                "simulations",
+                limits.simulations_per_tenant.max(1),
+                places,
+                1,
+            )),
+            streams: Arc::new(admission::Admission::new(
+                "event streams",
+                limits.streams_per_tenant.max(1),
+                limits.streams_total.max(1),
+                5,
+            )),
+            simulation_pool: Arc::new(simulation_pool),
+        })
     }
 }
 
@@ -60,6 +117,15 @@ pub struct AppState {
     /// Ends event streams at shutdown.
     pub shutdown: CancellationToken,
     pub metrics: Option<metrics_exporter_prometheus::PrometheusHandle>,
+    /// Bounds on simulations and event streams under way.
+    pub admission: Arc<Admissions>,
+}
+
+impl AppState {
+    /// The key of this service's list cursors.
+    fn cursor_key(&self) -> cursor::CursorKey<'_> {
+        cursor::CursorKey(self.tokens.as_ref().map_or(&cursor::OPEN_KEY, |t| t.secret()))
+    }
 }
 
 #[derive(OpenApi)]
@@ -124,8 +190,10 @@ pub fn app(state: AppState) -> Router {
         .layer(axum::middleware::from_fn(error::problem_responses))
         // Gzip when asked for; never on event streams (tower-http's default predicate).
         .layer(CompressionLayer::new())
+        .layer(axum::middleware::from_fn(security::security_headers))
         .layer(PropagateRequestIdLayer::x_request_id())
         .layer(TraceLayer::new_for_http())
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .layer(axum::middleware::from_fn(security::bound_request_id))
         .with_state(state)
 }

@@ -14,10 +14,12 @@ use utoipa_axum::routes;
 use super::auth::Tenant;
 use super::body::JsonDocument;
 use super::error::{ApiError, Problem};
-use super::params::QueryParams;
+use super::jobs::queue_full;
+use super::params::{self, QueryParams};
 use super::AppState;
+use crate::cancel::CancelToken;
 use crate::jobs::on_rayon;
-use crate::jobs::submit::{self, Refusal};
+use crate::jobs::submit;
 use crate::model::{self, Error as ModelError};
 use crate::store::{Created, Job};
 
@@ -35,12 +37,13 @@ pub fn router() -> OpenApiRouter<AppState> {
         (status = 413, body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, description = "Invalid document, or no solution (kind: time_limit, no_convergence, …)", body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "Too many simulations under way (per tenant or in all)", body = Problem, content_type = "application/problem+json", headers(("Retry-After" = u64, description = "Seconds to wait"))),
     ),
     security((), ("bearer" = []))
 )]
 async fn simulate(
     State(state): State<AppState>,
-    _tenant: Tenant,
+    tenant: Tenant,
     JsonDocument(mut document): JsonDocument,
 ) -> Result<Json<Value>, ApiError> {
     let limit_ms = state.limits.simulation_time.as_millis() as u64;
@@ -57,12 +60,21 @@ async fn simulate(
                 solver.insert("time_limit_ms".into(), json!(limit_ms));
             }
         }
-    } else if document.is_object() && document.get("solver").is_none() {
+    } else if document.is_object() && document.get("solver").is_none_or(Value::is_null) {
+        // `"solver": null` means the defaults, as an absent one does: with the time limit.
         document["solver"] = json!({"time_limit_ms": limit_ms});
     }
+    // A place of this tenant's (429 at once beyond), held by the computation itself: it comes
+    // back when the solve has stopped, not when the client stops waiting.
+    let permit = state.admission.simulations.admit(&tenant.0)?;
+    let cancel = CancelToken::new();
+    // Dropped with this handler's future (the client went away, or the route's timeout): the
+    // solve stops at its next limit check instead of burning a thread for nothing.
+    let _stop_when_dropped = cancel.cancel_on_drop();
     let limits = state.limits.jobs.documents;
-    let result = on_rayon(None, move || {
-        model::simulate_json_with(&document, &limits).map(serde_json::to_value)
+    let result = on_rayon(Some(&state.admission.simulation_pool), move || {
+        let _permit = permit;
+        model::simulate_json_cancellable(&document, &limits, &cancel).map(serde_json::to_value)
     })
     .await
     .map_err(ApiError::Internal)?;
@@ -99,6 +111,7 @@ pub(super) struct StudyQuery {
         (status = 413, body = Problem, content_type = "application/problem+json"),
         (status = 415, body = Problem, content_type = "application/problem+json"),
         (status = 422, body = Problem, content_type = "application/problem+json"),
+        (status = 429, description = "The tenant's queue is full", body = Problem, content_type = "application/problem+json", headers(("Retry-After" = u64, description = "Seconds to wait"))),
     ),
     security((), ("bearer" = []))
 )]
@@ -108,9 +121,9 @@ async fn accuracy_study(
     QueryParams(query): QueryParams<StudyQuery>,
     JsonDocument(document): JsonDocument,
 ) -> Result<Response, ApiError> {
+    let label = params::label(query.label)?;
     let submission = submit::accuracy_document(&document, query.quick.unwrap_or(false)).await?;
     let limits = &state.limits.jobs;
-    let label = query.label.filter(|l| !l.is_empty());
     let new_job = submission.into_new_job(&tenant.0, document, label, None, limits);
     match state.store.create_job(new_job).await? {
         Created::New(job) | Created::Existing(job) => {
@@ -118,11 +131,7 @@ async fn accuracy_study(
             let location = format!("/v1/jobs/{}", job.id);
             Ok((StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(job)).into_response())
         }
-        Created::QueueFull => Err(Refusal::Invalid {
-            field: "(queue)".into(),
-            message: format!("queued jobs per tenant: at most {}", limits.queued_per_tenant),
-        }
-        .into()),
+        Created::QueueFull => Err(queue_full(limits)),
         Created::KeyReused => Err(ApiError::Internal("idempotency without a key".into())),
     }
 }

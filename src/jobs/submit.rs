@@ -14,7 +14,7 @@ use crate::design::algorithm::Overrides;
 use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::Sweep;
-use crate::limits::Limits;
+use crate::limits::{projected_storage, Limits, ProjectedJob};
 use crate::store::{JobKind, JobStatus, NewJob, Store, StoreError};
 
 /// Bounds on what jobs may ask for: the documents' limits (population, evaluations, sweep
@@ -90,6 +90,8 @@ pub struct Submission {
     pub run_document: Value,
     pub layout: Value,
     pub progress: Value,
+    /// The storage the job will take at most ([`projected_storage`]).
+    pub projected_bytes: u64,
 }
 
 impl Submission {
@@ -156,10 +158,12 @@ pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submissi
         run_document,
         layout: Value::Null,
         progress: json!({"done": 0, "total": 1, "failures": 0}),
+        projected_bytes: 0,
     })
 }
 
 async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
+    let max_evaluations = limits.documents.evaluations;
     let checked = run_document.clone();
     let prepared = on_rayon(None, move || {
         PreparedRun::from_json_with(&checked, &Overrides::default(), &limits.documents)
@@ -168,8 +172,19 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
     .map_err(Refusal::Internal)?
     .map_err(Refusal::from_design)?;
     let config = &prepared.config;
-    let layout = serde_json::to_value(Layout::of(&prepared.problem))
-        .map_err(|e| Refusal::Store(e.to_string()))?;
+    let names = Layout::of(&prepared.problem);
+    let population = config.population as u64;
+    let by_generations = config.termination.generations.map(|g| population * g as u64);
+    let numbers = names.variables.iter().map(|v| v.width()).sum::<usize>() + names.objectives.len();
+    let projected_bytes = projected_storage(ProjectedJob::Optimization {
+        population,
+        evaluations: match (by_generations, config.termination.evaluations) {
+            (Some(g), Some(e)) => g.min(e as u64),
+            (g, e) => g.or(e.map(|e| e as u64)).unwrap_or(max_evaluations),
+        },
+        numbers_per_design: numbers as u64,
+    });
+    let layout = serde_json::to_value(names).map_err(|e| Refusal::Store(e.to_string()))?;
     Ok(Submission {
         kind: JobKind::Optimization,
         run_document,
@@ -181,6 +196,7 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
             "failures": 0,
             "hypervolume": null,
         }),
+        projected_bytes,
     })
 }
 
@@ -196,6 +212,7 @@ async fn sweep(document: Value, limits: JobLimits) -> Result<Submission, Refusal
         run_document: document,
         layout: Value::Null,
         progress: json!({"done": 0, "total": total, "failures": 0}),
+        projected_bytes: projected_storage(ProjectedJob::Sweep { designs: total as u64 }),
     })
 }
 
