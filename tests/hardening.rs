@@ -490,3 +490,23 @@ async fn an_abandoned_simulation_stops_and_gives_its_place_back() {
     let response = service.post("/v1/simulations", "a-token").json(&design()).send().await;
     assert_eq!(response.unwrap().status(), 200);
 }
+
+#[tokio::test(flavor = "multi_thread")]
+async fn a_job_is_admitted_only_if_its_projected_storage_fits() {
+    let limits = ServiceLimits { storage_per_job: 1 << 20, ..Default::default() };
+    let service = Service::start("storage", limits).await;
+    service.submit("a-token", &problem_document()).await;
+    // 100 designs × 200 generations project about 5 MB: over this service's 1 MiB.
+    let paper = server::small_problem("m-shape.json", 100, 200);
+    let response = service.post("/v1/jobs", "a-token").json(&paper).send().await.unwrap();
+    let (status, field, body) = problem(response).await;
+    assert_eq!((status, field.as_str()), (422, "(storage)"), "{body}");
+    assert!(body["detail"].as_str().unwrap().contains("--max-job-storage-mb"), "{body}");
+    // With the default bound the paper's job fits and the 10⁸-evaluation one does not.
+    let service = Service::start("storage-default", ServiceLimits::default()).await;
+    service.submit("a-token", &paper).await;
+    let huge = server::small_problem("m-shape.json", 10_000, 10_000);
+    let response = service.post("/v1/jobs", "a-token").json(&huge).send().await.unwrap();
+    let (status, field, body) = problem(response).await;
+    assert_eq!((status, field.as_str()), (422, "(storage)"), "{body}");
+}

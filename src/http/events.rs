@@ -59,6 +59,7 @@ pub(super) enum FrontDetail {
 #[into_params(parameter_in = Query)]
 pub(super) struct EventsQuery {
     /// `none`: generation events carry the summary only (`front_size` instead of `front`).
+    #[param(inline)]
     front: Option<FrontDetail>,
 }
 
