@@ -110,6 +110,9 @@ impl Service {
             wake_workers: wake.clone(),
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),
+            admission: Arc::new(
+                http::Admissions::new(&config.limits).map_err(ServiceError::Config)?,
+            ),
         };
         let mut workers = Vec::new();
         for n in 0..config.workers {

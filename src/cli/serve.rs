@@ -61,6 +61,28 @@ pub struct ServeArgs {
     /// Open client connections at once; more wait for one to close (keep it below `ulimit -n`).
     #[arg(long, env = "BEAMOPT_MAX_CONNECTIONS", default_value_t = 512)]
     pub max_connections: usize,
+    #[command(flatten)]
+    pub admission: AdmissionArgs,
+}
+
+/// Bounds on request-time work: beyond them, 429 with `Retry-After` (or 422 for storage).
+#[derive(clap::Args)]
+pub struct AdmissionArgs {
+    /// `POST /v1/simulations` under way at once per tenant.
+    #[arg(long, env = "BEAMOPT_MAX_SIMULATIONS_PER_TENANT", default_value_t = ServiceLimits::default().simulations_per_tenant)]
+    pub max_simulations_per_tenant: usize,
+    /// `POST /v1/simulations` under way at once in all (the threads of their own pool).
+    #[arg(long, env = "BEAMOPT_MAX_SIMULATIONS", default_value_t = ServiceLimits::default().simulations_total)]
+    pub max_simulations: usize,
+    /// Open event streams per tenant.
+    #[arg(long, env = "BEAMOPT_MAX_STREAMS_PER_TENANT", default_value_t = ServiceLimits::default().streams_per_tenant)]
+    pub max_streams_per_tenant: usize,
+    /// Open event streams in all.
+    #[arg(long, env = "BEAMOPT_MAX_STREAMS", default_value_t = ServiceLimits::default().streams_total)]
+    pub max_streams: usize,
+    /// Storage one job may take, as projected at submission, in MiB.
+    #[arg(long, env = "BEAMOPT_MAX_JOB_STORAGE_MB", default_value_t = ServiceLimits::default().storage_per_job >> 20)]
+    pub max_job_storage_mb: u64,
 }
 
 #[derive(clap::Args)]
@@ -183,6 +205,11 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
             },
             simulation_time: Duration::from_millis(args.simulation_time_limit_ms.max(1)),
             body_read: positive("--body-read-timeout", args.body_read_timeout)?,
+            simulations_per_tenant: args.admission.max_simulations_per_tenant,
+            simulations_total: args.admission.max_simulations,
+            streams_per_tenant: args.admission.max_streams_per_tenant,
+            streams_total: args.admission.max_streams,
+            storage_per_job: args.admission.max_job_storage_mb.saturating_mul(1 << 20),
         },
         connections: ConnectionLimits {
             header_read: positive("--header-read-timeout", args.header_read_timeout)?,

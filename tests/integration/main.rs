@@ -13,6 +13,7 @@ mod design_sweep;
 mod durability;
 mod energy_derivatives;
 mod hard_cases;
+mod hardening;
 mod openapi;
 mod optim_constraints;
 mod optim_determinism;
