@@ -181,8 +181,14 @@ async fn assert_done_once(
 ) -> Vec<AttemptRecord> {
     let job = get(http, format!("{base}/v1/jobs/{id}")).await;
     assert_eq!(job["status"], "succeeded", "{job}");
-    let numbers: Vec<u64> =
-        store.generations(id).await.unwrap().iter().map(|g| g.generation).collect();
+    let numbers: Vec<u64> = store
+        .tenant("default")
+        .generations(id)
+        .await
+        .unwrap()
+        .iter()
+        .map(|g| g.generation)
+        .collect();
     let first = *numbers.first().expect("generations stored");
     assert!(first <= 1, "{numbers:?}");
     assert_eq!(numbers, (first..=generations).collect::<Vec<_>>(), "each generation once");

@@ -132,10 +132,9 @@ on_both_stores!(
 // ---------------------------------------------------------------------------------------------
 // Helpers.
 
-fn new_job(tenant: &str) -> NewJob {
+fn new_job() -> NewJob {
     NewJob {
         id: Uuid::new_v4(),
-        tenant: tenant.to_string(),
         kind: JobKind::Optimization,
         label: None,
         document: json!({"variables": [{"name": "t"}], "submitted": true}),
@@ -148,15 +147,15 @@ fn new_job(tenant: &str) -> NewJob {
     }
 }
 
-async fn create(store: &Arc<dyn Store>, job: NewJob) -> Job {
-    match store.create_job(job).await.expect("create_job") {
+async fn create(store: &Arc<dyn Store>, tenant: &str, job: NewJob) -> Job {
+    match store.tenant(tenant).create_job(job).await.expect("create_job") {
         Created::New(job) => job,
         other => panic!("expected a new job, got {other:?}"),
     }
 }
 
 async fn create_for(store: &Arc<dyn Store>, tenant: &str) -> Job {
-    create(store, new_job(tenant)).await
+    create(store, tenant, new_job()).await
 }
 
 async fn claim(store: &Arc<dyn Store>, worker: &str, lease: Duration) -> Claimed {
@@ -164,7 +163,7 @@ async fn claim(store: &Arc<dyn Store>, worker: &str, lease: Duration) -> Claimed
 }
 
 async fn job(store: &Arc<dyn Store>, tenant: &str, id: Uuid) -> Job {
-    store.job(tenant, id).await.expect("job").expect("the job exists")
+    store.tenant(tenant).job(id).await.expect("job").expect("the job exists")
 }
 
 fn front(seed: f64) -> FrontMatrix {
@@ -225,27 +224,27 @@ fn assert_sequential(attempts: &[AttemptRecord]) {
 async fn create_get_and_list_with_cursor_and_status(store: Arc<dyn Store>) {
     let mut created = Vec::new();
     for i in 0..5 {
-        let mut new = new_job("acme");
+        let mut new = new_job();
         new.label = Some(format!("job {i}"));
         new.kind = if i == 4 { JobKind::Sweep } else { JobKind::Optimization };
-        let job = create(&store, new).await;
+        let job = create(&store, "acme", new).await;
         assert_eq!(job.status, JobStatus::Queued);
         assert_eq!(job.attempts, 0);
         assert_eq!(job.label.as_deref(), Some(format!("job {i}").as_str()));
         assert!(job.started_at.is_none() && job.finished_at.is_none());
-        assert_eq!(job.progress, new_job("x").progress);
+        assert_eq!(job.progress, new_job().progress);
         created.push(job);
     }
     assert_eq!(job(&store, "acme", created[2].id).await, created[2]);
     assert_eq!(created[4].kind, JobKind::Sweep);
-    assert!(store.job("acme", Uuid::new_v4()).await.unwrap().is_none());
+    assert!(store.tenant("acme").job(Uuid::new_v4()).await.unwrap().is_none());
 
     // Newest first, two a page, the cursor until the last page.
     let mut pages = Vec::new();
     let mut before = None;
     loop {
         let query = JobQuery { status: None, limit: 2, before };
-        let (jobs, next) = store.list_jobs("acme", &query).await.unwrap();
+        let (jobs, next) = store.tenant("acme").list_jobs(&query).await.unwrap();
         pages.push(ids(&jobs));
         match next {
             Some(cursor) => before = Some(cursor),
@@ -265,7 +264,7 @@ async fn create_get_and_list_with_cursor_and_status(store: Arc<dyn Store>) {
         let store = store.clone();
         async move {
             let query = JobQuery { status: Some(status), limit: 100, before: None };
-            ids(&store.list_jobs("acme", &query).await.unwrap().0)
+            ids(&store.tenant("acme").list_jobs(&query).await.unwrap().0)
         }
     };
     assert_eq!(by_status(JobStatus::Running).await, vec![created[0].id]);
@@ -273,71 +272,84 @@ async fn create_get_and_list_with_cursor_and_status(store: Arc<dyn Store>) {
     assert!(by_status(JobStatus::Succeeded).await.is_empty());
     // A page exactly as long as what is left has no next cursor.
     let query = JobQuery { status: None, limit: 5, before: None };
-    assert_eq!(store.list_jobs("acme", &query).await.unwrap().1, None);
+    assert_eq!(store.tenant("acme").list_jobs(&query).await.unwrap().1, None);
 }
 
 async fn documents_round_trip_exactly(store: Arc<dyn Store>) {
-    let mut new = new_job("acme");
+    let mut new = new_job();
     new.document =
         json!({"z": -0.0, "a": [0.1, 1e-300, 5e-324, f64::MAX, u64::MAX, -7], "s": "é\"\\"});
     new.run_document = json!({"resolved": [-0.0, 1.0, 2.5e-10]});
     let layout = new.layout.clone();
     let (document, run_document) = (new.document.clone(), new.run_document.clone());
-    let id = create(&store, new).await.id;
+    let id = create(&store, "acme", new).await.id;
     // As text, so -0.0 and every digit count (Value's == says -0.0 == 0.0).
-    let stored = store.document("acme", id).await.unwrap().expect("the document");
+    let stored = store.tenant("acme").document(id).await.unwrap().expect("the document");
     assert_eq!(stored.to_string(), document.to_string());
-    let (run, stored_layout) = store.run_document("acme", id).await.unwrap().expect("run document");
+    let (run, stored_layout) =
+        store.tenant("acme").run_document(id).await.unwrap().expect("run document");
     assert_eq!(run.to_string(), run_document.to_string());
     assert_eq!(stored_layout, layout);
     let claimed = claim(&store, "w", LONG).await;
     assert_eq!(claimed.run_document.to_string(), run_document.to_string());
-    assert!(store.document("acme", Uuid::new_v4()).await.unwrap().is_none());
+    assert!(store.tenant("acme").document(Uuid::new_v4()).await.unwrap().is_none());
 }
 
 async fn tenants_see_only_their_own_jobs(store: Arc<dyn Store>) {
     let theirs = create_for(&store, "acme").await;
     let ours = create_for(&store, "other").await;
     let id = theirs.id;
-    assert!(store.job("other", id).await.unwrap().is_none());
-    assert!(store.document("other", id).await.unwrap().is_none());
-    assert!(store.run_document("other", id).await.unwrap().is_none());
+    assert!(store.tenant("other").job(id).await.unwrap().is_none());
+    assert!(store.tenant("other").document(id).await.unwrap().is_none());
+    assert!(store.tenant("other").run_document(id).await.unwrap().is_none());
     let all = JobQuery { status: None, limit: 100, before: None };
-    assert_eq!(ids(&store.list_jobs("other", &all).await.unwrap().0), vec![ours.id]);
-    assert_eq!(ids(&store.list_jobs("acme", &all).await.unwrap().0), vec![id]);
-    assert_eq!(store.request_cancel("other", id).await.unwrap(), Change::NotFound);
+    assert_eq!(ids(&store.tenant("other").list_jobs(&all).await.unwrap().0), vec![ours.id]);
+    assert_eq!(ids(&store.tenant("acme").list_jobs(&all).await.unwrap().0), vec![id]);
+    assert_eq!(store.tenant("other").request_cancel(id).await.unwrap(), Change::NotFound);
     assert_eq!(job(&store, "acme", id).await.status, JobStatus::Queued);
 
     // Finished, it is still theirs alone.
     let lease = claim(&store, "w", LONG).await.lease;
     assert_eq!(lease.job, id);
+    // Its generations and fronts too.
+    record(&store, &lease, 1).await.unwrap();
+    let other = store.tenant("other");
+    assert!(other.generations(id).await.unwrap().is_empty());
+    assert!(other.front(id, None).await.unwrap().is_none());
+    assert!(other.front(id, Some(1)).await.unwrap().is_none());
+    assert!(other.generations_after(id, 0, 10).await.unwrap().is_empty());
+    assert_eq!(store.tenant("acme").generations(id).await.unwrap().len(), 1);
+    assert!(store.tenant("acme").front(id, Some(1)).await.unwrap().is_some());
     store.finish(&lease, succeeded()).await.unwrap();
-    assert!(store.result("other", id).await.unwrap().is_none());
-    assert!(store.result("acme", id).await.unwrap().is_some());
-    assert_eq!(store.delete_job("other", id).await.unwrap(), Change::NotFound);
+    assert!(store.tenant("other").result(id).await.unwrap().is_none());
+    assert!(store.tenant("acme").result(id).await.unwrap().is_some());
+    assert_eq!(store.tenant("other").delete_job(id).await.unwrap(), Change::NotFound);
     assert_eq!(job(&store, "acme", id).await.status, JobStatus::Succeeded);
 }
 
 async fn idempotency_key_returns_the_job_or_refuses_another_body(store: Arc<dyn Store>) {
-    let keyed = |tenant: &str, hash: &str| {
-        let mut new = new_job(tenant);
+    let keyed = |hash: &str| {
+        let mut new = new_job();
         new.idempotency = Some(("key-1".to_string(), hash.to_string()));
         new
     };
-    let first = create(&store, keyed("acme", "body-a")).await;
-    match store.create_job(keyed("acme", "body-a")).await.unwrap() {
+    let first = create(&store, "acme", keyed("body-a")).await;
+    match store.tenant("acme").create_job(keyed("body-a")).await.unwrap() {
         Created::Existing(job) => assert_eq!(job.id, first.id),
         other => panic!("the same key and body: expected Existing, got {other:?}"),
     }
-    assert!(matches!(store.create_job(keyed("acme", "body-b")).await.unwrap(), Created::KeyReused));
+    assert!(matches!(
+        store.tenant("acme").create_job(keyed("body-b")).await.unwrap(),
+        Created::KeyReused
+    ));
     // Keys belong to a tenant.
-    let elsewhere = create(&store, keyed("other", "body-b")).await;
+    let elsewhere = create(&store, "other", keyed("body-b")).await;
     assert_ne!(elsewhere.id, first.id);
     let all = JobQuery { status: None, limit: 100, before: None };
-    assert_eq!(ids(&store.list_jobs("acme", &all).await.unwrap().0), vec![first.id]);
+    assert_eq!(ids(&store.tenant("acme").list_jobs(&all).await.unwrap().0), vec![first.id]);
     // Still the same job once it runs.
     claim(&store, "w", LONG).await;
-    match store.create_job(keyed("acme", "body-a")).await.unwrap() {
+    match store.tenant("acme").create_job(keyed("body-a")).await.unwrap() {
         Created::Existing(job) => {
             assert_eq!((job.id, job.status), (first.id, JobStatus::Running))
         }
@@ -350,9 +362,9 @@ async fn concurrent_submissions_with_one_key_create_one_job(store: Arc<dyn Store
         .map(|_| {
             let store = store.clone();
             tokio::spawn(async move {
-                let mut new = new_job("acme");
+                let mut new = new_job();
                 new.idempotency = Some(("retry".to_string(), "same body".to_string()));
-                store.create_job(new).await.expect("create_job")
+                store.tenant("acme").create_job(new).await.expect("create_job")
             })
         })
         .collect();
@@ -368,20 +380,26 @@ async fn concurrent_submissions_with_one_key_create_one_job(store: Arc<dyn Store
     assert_eq!(new.len(), 1, "one submission creates the job");
     assert!(existing.iter().all(|id| *id == new[0]), "the others get it");
     let all = JobQuery { status: None, limit: 100, before: None };
-    assert_eq!(store.list_jobs("acme", &all).await.unwrap().0.len(), 1);
+    assert_eq!(store.tenant("acme").list_jobs(&all).await.unwrap().0.len(), 1);
 }
 
 async fn queue_limit_counts_queued_jobs_of_the_tenant(store: Arc<dyn Store>) {
-    let limited = |tenant: &str| NewJob { max_queued: 2, ..new_job(tenant) };
-    let first = create(&store, limited("acme")).await;
-    create(&store, limited("acme")).await;
-    assert!(matches!(store.create_job(limited("acme")).await.unwrap(), Created::QueueFull));
+    let limited = || NewJob { max_queued: 2, ..new_job() };
+    let first = create(&store, "acme", limited()).await;
+    create(&store, "acme", limited()).await;
+    assert!(matches!(
+        store.tenant("acme").create_job(limited()).await.unwrap(),
+        Created::QueueFull
+    ));
     // Another tenant's queue is its own.
-    create(&store, limited("other")).await;
+    create(&store, "other", limited()).await;
     // A running job no longer counts.
     assert_eq!(claim(&store, "w", LONG).await.lease.job, first.id);
-    create(&store, limited("acme")).await;
-    assert!(matches!(store.create_job(limited("acme")).await.unwrap(), Created::QueueFull));
+    create(&store, "acme", limited()).await;
+    assert!(matches!(
+        store.tenant("acme").create_job(limited()).await.unwrap(),
+        Created::QueueFull
+    ));
 }
 
 async fn concurrent_submissions_respect_the_queue_limit(store: Arc<dyn Store>) {
@@ -389,7 +407,11 @@ async fn concurrent_submissions_respect_the_queue_limit(store: Arc<dyn Store>) {
         .map(|_| {
             let store = store.clone();
             tokio::spawn(async move {
-                store.create_job(NewJob { max_queued: 5, ..new_job("acme") }).await.unwrap()
+                store
+                    .tenant("acme")
+                    .create_job(NewJob { max_queued: 5, ..new_job() })
+                    .await
+                    .unwrap()
             })
         })
         .collect();
@@ -403,7 +425,7 @@ async fn concurrent_submissions_respect_the_queue_limit(store: Arc<dyn Store>) {
     }
     assert_eq!(accepted, 5);
     let queued = JobQuery { status: Some(JobStatus::Queued), limit: 100, before: None };
-    assert_eq!(store.list_jobs("acme", &queued).await.unwrap().0.len(), 5);
+    assert_eq!(store.tenant("acme").list_jobs(&queued).await.unwrap().0.len(), 5);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -422,7 +444,7 @@ async fn claims_oldest_first_with_a_new_attempt(store: Arc<dyn Store>) {
         assert_eq!(claimed.job.status, JobStatus::Running);
         assert_eq!(claimed.job.attempts, 1);
         assert!(claimed.job.started_at.is_some());
-        assert_eq!(claimed.run_document, new_job("x").run_document);
+        assert_eq!(claimed.run_document, new_job().run_document);
         assert!(claimed.checkpoint.is_none());
         assert_eq!(job(&store, &expected.tenant, expected.id).await, claimed.job);
         let attempts = store.attempts(expected.id).await.unwrap();
@@ -485,7 +507,7 @@ async fn takeover_fences_the_old_lease(store: Arc<dyn Store>) {
 
     // Nothing of the old lease's late writes is stored.
     let stored: Vec<u64> =
-        store.generations(id).await.unwrap().iter().map(|g| g.generation).collect();
+        store.tenant("acme").generations(id).await.unwrap().iter().map(|g| g.generation).collect();
     assert_eq!(stored, vec![1]);
     let current = job(&store, "acme", id).await;
     assert_eq!((current.status, current.attempts), (JobStatus::Running, 2));
@@ -527,7 +549,7 @@ async fn expired_lease_is_reclaimed_and_resumes_from_the_checkpoint(store: Arc<d
 }
 
 async fn expired_leases_count_towards_max_attempts(store: Arc<dyn Store>) {
-    let id = create(&store, NewJob { max_attempts: 2, ..new_job("acme") }).await.id;
+    let id = create(&store, "acme", NewJob { max_attempts: 2, ..new_job() }).await.id;
     claim(&store, "a", SHORT).await;
     outlive().await;
     assert_eq!(claim(&store, "b", SHORT).await.lease.attempt, 2);
@@ -545,7 +567,7 @@ async fn expired_leases_count_towards_max_attempts(store: Arc<dyn Store>) {
 }
 
 async fn failures_requeue_until_max_attempts(store: Arc<dyn Store>) {
-    let id = create(&store, NewJob { max_attempts: 2, ..new_job("acme") }).await.id;
+    let id = create(&store, "acme", NewJob { max_attempts: 2, ..new_job() }).await.id;
     let first = claim(&store, "a", LONG).await.lease;
     store.finish(&first, Outcome::Failed { error: "boom".into() }).await.unwrap();
     let requeued = job(&store, "acme", id).await;
@@ -567,7 +589,7 @@ async fn failures_requeue_until_max_attempts(store: Arc<dyn Store>) {
 }
 
 async fn released_job_is_queued_and_resumes(store: Arc<dyn Store>) {
-    let id = create(&store, NewJob { max_attempts: 1, ..new_job("acme") }).await.id;
+    let id = create(&store, "acme", NewJob { max_attempts: 1, ..new_job() }).await.id;
     let first = claim(&store, "a", LONG).await.lease;
     record(&store, &first, 1).await.unwrap();
     store.finish(&first, Outcome::Released).await.unwrap();
@@ -584,7 +606,7 @@ async fn released_job_is_queued_and_resumes(store: Arc<dyn Store>) {
 async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     // Queued: cancelled at once, never claimed.
     let queued = create_for(&store, "acme").await.id;
-    match store.request_cancel("acme", queued).await.unwrap() {
+    match store.tenant("acme").request_cancel(queued).await.unwrap() {
         Change::Done(job) => {
             assert_eq!(job.status, JobStatus::Cancelled);
             assert!(job.finished_at.is_some());
@@ -593,7 +615,7 @@ async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     }
     assert!(store.claim("w", LONG).await.unwrap().is_none());
     assert_eq!(
-        store.request_cancel("acme", queued).await.unwrap(),
+        store.tenant("acme").request_cancel(queued).await.unwrap(),
         Change::Conflict(JobStatus::Cancelled)
     );
 
@@ -601,7 +623,7 @@ async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     let running = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w", LONG).await.lease;
     assert!(!store.renew(&lease, LONG).await.unwrap().cancel_requested);
-    match store.request_cancel("acme", running).await.unwrap() {
+    match store.tenant("acme").request_cancel(running).await.unwrap() {
         Change::Done(job) => assert_eq!(job.status, JobStatus::Running),
         other => panic!("expected Done, got {other:?}"),
     }
@@ -612,7 +634,7 @@ async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     let partial = json!({"front": [[0.5, -0.0]], "cancelled": true});
     store.finish(&lease, Outcome::Cancelled { result: Some(partial.clone()) }).await.unwrap();
     assert_eq!(job(&store, "acme", running).await.status, JobStatus::Cancelled);
-    let stored = store.result("acme", running).await.unwrap().expect("the partial result");
+    let stored = store.tenant("acme").result(running).await.unwrap().expect("the partial result");
     assert_eq!(stored.to_string(), partial.to_string());
 
     // Succeeded: nothing to cancel.
@@ -620,16 +642,19 @@ async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     let lease = claim(&store, "w", LONG).await.lease;
     store.finish(&lease, succeeded()).await.unwrap();
     assert_eq!(
-        store.request_cancel("acme", done).await.unwrap(),
+        store.tenant("acme").request_cancel(done).await.unwrap(),
         Change::Conflict(JobStatus::Succeeded)
     );
-    assert_eq!(store.request_cancel("acme", Uuid::new_v4()).await.unwrap(), Change::NotFound);
+    assert_eq!(
+        store.tenant("acme").request_cancel(Uuid::new_v4()).await.unwrap(),
+        Change::NotFound
+    );
 }
 
 async fn cancel_requested_before_release_ends_the_job_at_the_next_claim(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w", LONG).await.lease;
-    store.request_cancel("acme", id).await.unwrap();
+    store.tenant("acme").request_cancel(id).await.unwrap();
     store.finish(&lease, Outcome::Released).await.unwrap();
     assert!(store.claim("w", LONG).await.unwrap().is_none());
     let cancelled = job(&store, "acme", id).await;
@@ -639,33 +664,39 @@ async fn cancel_requested_before_release_ends_the_job_at_the_next_claim(store: A
 
 async fn delete_only_finished_jobs_and_everything_stored(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
-    assert_eq!(store.delete_job("acme", id).await.unwrap(), Change::Conflict(JobStatus::Queued));
+    assert_eq!(
+        store.tenant("acme").delete_job(id).await.unwrap(),
+        Change::Conflict(JobStatus::Queued)
+    );
     let lease = claim(&store, "w", LONG).await.lease;
     record(&store, &lease, 1).await.unwrap();
-    assert_eq!(store.delete_job("acme", id).await.unwrap(), Change::Conflict(JobStatus::Running));
+    assert_eq!(
+        store.tenant("acme").delete_job(id).await.unwrap(),
+        Change::Conflict(JobStatus::Running)
+    );
     store.finish(&lease, succeeded()).await.unwrap();
-    match store.delete_job("acme", id).await.unwrap() {
+    match store.tenant("acme").delete_job(id).await.unwrap() {
         Change::Done(job) => assert_eq!((job.id, job.status), (id, JobStatus::Succeeded)),
         other => panic!("expected Done, got {other:?}"),
     }
-    assert!(store.job("acme", id).await.unwrap().is_none());
-    assert!(store.document("acme", id).await.unwrap().is_none());
-    assert!(store.generations(id).await.unwrap().is_empty());
-    assert!(store.front(id, None).await.unwrap().is_none());
+    assert!(store.tenant("acme").job(id).await.unwrap().is_none());
+    assert!(store.tenant("acme").document(id).await.unwrap().is_none());
+    assert!(store.tenant("acme").generations(id).await.unwrap().is_empty());
+    assert!(store.tenant("acme").front(id, None).await.unwrap().is_none());
     assert!(store.attempts(id).await.unwrap().is_empty());
-    assert_eq!(store.delete_job("acme", id).await.unwrap(), Change::NotFound);
+    assert_eq!(store.tenant("acme").delete_job(id).await.unwrap(), Change::NotFound);
     assert_fenced(store.renew(&lease, LONG).await, "renew of a deleted job");
 }
 
 async fn succeeded_job_keeps_its_result(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
-    assert!(store.result("acme", id).await.unwrap().is_none());
+    assert!(store.tenant("acme").result(id).await.unwrap().is_none());
     let lease = claim(&store, "w", LONG).await.lease;
     store.finish(&lease, succeeded()).await.unwrap();
     let done = job(&store, "acme", id).await;
     assert_eq!(done.status, JobStatus::Succeeded);
     assert!(done.finished_at.is_some() && done.error.is_none());
-    let result = store.result("acme", id).await.unwrap().expect("the result");
+    let result = store.tenant("acme").result(id).await.unwrap().expect("the result");
     let Outcome::Succeeded { result: expected } = succeeded() else { unreachable!() };
     assert_eq!(result.to_string(), expected.to_string());
     let attempts = store.attempts(id).await.unwrap();
@@ -699,12 +730,15 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
             .chain([g.hypervolume.to_bits(), g.elapsed_seconds.to_bits()])
             .collect()
     };
-    let latest = store.front(id, None).await.unwrap().expect("the latest front");
+    let latest = store.tenant("acme").front(id, None).await.unwrap().expect("the latest front");
     assert_eq!(latest, tricky);
     assert_eq!(bits(&latest), bits(&tricky));
-    assert_eq!(bits(&store.front(id, Some(1)).await.unwrap().unwrap()), bits(&tricky));
-    assert!(store.front(id, Some(2)).await.unwrap().is_none());
-    let summaries = store.generations(id).await.unwrap();
+    assert_eq!(
+        bits(&store.tenant("acme").front(id, Some(1)).await.unwrap().unwrap()),
+        bits(&tricky)
+    );
+    assert!(store.tenant("acme").front(id, Some(2)).await.unwrap().is_none());
+    let summaries = store.tenant("acme").generations(id).await.unwrap();
     assert_eq!(summaries.len(), 1);
     assert_eq!(
         (summaries[0].generation, summaries[0].evaluations, summaries[0].front_size),
@@ -726,9 +760,9 @@ async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
     let again = store
         .record_generation(&lease, &generation(1), &checkpoint(7), &json!({"generation": 7}))
         .await;
-    assert!(matches!(again, Err(StoreError::Database(_))), "{again:?}");
+    assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     // Refused as a whole: neither the checkpoint nor the progress of the duplicate was kept.
-    assert_eq!(store.generations(id).await.unwrap().len(), 1);
+    assert_eq!(store.tenant("acme").generations(id).await.unwrap().len(), 1);
     assert_eq!(job(&store, "acme", id).await.progress, json!({"generation": 1}));
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.unwrap();
@@ -744,12 +778,26 @@ async fn generations_after_pages_in_order(store: Arc<dyn Store>) {
     let numbers = |records: Vec<GenerationRecord>| -> Vec<u64> {
         records.iter().map(|r| r.generation).collect()
     };
-    assert_eq!(numbers(store.generations_after(id, 2, 2).await.unwrap()), vec![3, 4]);
-    assert_eq!(numbers(store.generations_after(id, 0, 100).await.unwrap()), vec![1, 2, 3, 4, 5]);
-    assert!(store.generations_after(id, 5, 100).await.unwrap().is_empty());
-    assert_eq!(store.generations_after(id, 3, 1).await.unwrap(), vec![generation(4)]);
-    assert_eq!(store.front(id, None).await.unwrap().unwrap().generation, 5);
-    assert!(store.generations_after(Uuid::new_v4(), 0, 100).await.unwrap().is_empty());
+    assert_eq!(
+        numbers(store.tenant("acme").generations_after(id, 2, 2).await.unwrap()),
+        vec![3, 4]
+    );
+    assert_eq!(
+        numbers(store.tenant("acme").generations_after(id, 0, 100).await.unwrap()),
+        vec![1, 2, 3, 4, 5]
+    );
+    assert!(store.tenant("acme").generations_after(id, 5, 100).await.unwrap().is_empty());
+    assert_eq!(
+        store.tenant("acme").generations_after(id, 3, 1).await.unwrap(),
+        vec![generation(4)]
+    );
+    assert_eq!(store.tenant("acme").front(id, None).await.unwrap().unwrap().generation, 5);
+    assert!(store
+        .tenant("acme")
+        .generations_after(Uuid::new_v4(), 0, 100)
+        .await
+        .unwrap()
+        .is_empty());
 }
 
 /// Waits (at most 30 s, else fails) until `changes` names `id`.
@@ -778,11 +826,11 @@ async fn changes_wake_on_writes(store: Arc<dyn Store>) {
     woken_for(&mut changes, id, "record_generation").await;
     store.record_progress(&lease, &json!({"generation": 1})).await.unwrap();
     woken_for(&mut changes, id, "record_progress").await;
-    store.request_cancel("acme", id).await.unwrap();
+    store.tenant("acme").request_cancel(id).await.unwrap();
     woken_for(&mut changes, id, "request_cancel").await;
     store.finish(&lease, Outcome::Cancelled { result: None }).await.unwrap();
     woken_for(&mut changes, id, "finish").await;
-    store.delete_job("acme", id).await.unwrap();
+    store.tenant("acme").delete_job(id).await.unwrap();
     woken_for(&mut changes, id, "delete").await;
 }
 
@@ -854,8 +902,14 @@ async fn killed_workers_jobs_are_finished_by_the_others_exactly_once(store: Arc<
     for id in &created {
         let done = job(&store, "acme", *id).await;
         assert_eq!(done.status, JobStatus::Succeeded, "{done:?}");
-        let numbers: Vec<u64> =
-            store.generations(*id).await.unwrap().iter().map(|g| g.generation).collect();
+        let numbers: Vec<u64> = store
+            .tenant("acme")
+            .generations(*id)
+            .await
+            .unwrap()
+            .iter()
+            .map(|g| g.generation)
+            .collect();
         assert_eq!(numbers, vec![1, 2, 3, 4, 5], "each generation stored once");
         let attempts = store.attempts(*id).await.unwrap();
         assert_sequential(&attempts);
@@ -886,7 +940,7 @@ async fn paused_workers_late_writes_are_refused(store: Arc<dyn Store>) {
     assert_fenced(store.finish(&paused, succeeded()).await, "late finish");
     store.finish(&taker.lease, succeeded()).await.unwrap();
     let numbers: Vec<u64> =
-        store.generations(id).await.unwrap().iter().map(|g| g.generation).collect();
+        store.tenant("acme").generations(id).await.unwrap().iter().map(|g| g.generation).collect();
     assert_eq!(numbers, vec![1, 2]);
     let attempts = store.attempts(id).await.unwrap();
     assert_sequential(&attempts);
@@ -970,7 +1024,7 @@ mod postgres_only {
 async fn unreachable_postgres_is_named_without_password() {
     let error = match store::open("postgres://ann:s3cret@127.0.0.1:1/jobs").await {
         Ok(_) => panic!("nothing listens on port 1"),
-        Err(error) => error,
+        Err(error) => error.to_string(),
     };
     assert!(error.contains("postgres://ann@127.0.0.1:1/jobs"), "{error}");
     assert!(!error.contains("s3cret"), "{error}");

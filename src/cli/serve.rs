@@ -110,7 +110,7 @@ fn init_tracing() {
 }
 
 async fn open_store(url: &str) -> Result<Arc<dyn Store>, String> {
-    let store = store::open(url).await?;
+    let store = store::open(url).await.map_err(|e| e.to_string())?;
     let orphans = store.reclaim_orphans().await.map_err(|e| e.to_string())?;
     if orphans > 0 {
         tracing::info!(

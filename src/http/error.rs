@@ -137,7 +137,13 @@ impl ApiError {
 impl From<StoreError> for ApiError {
     fn from(error: StoreError) -> Self {
         match error {
-            StoreError::Database(d) => Self::Unavailable(d),
+            StoreError::Unavailable(_) | StoreError::Open { .. } => {
+                Self::Unavailable(error.to_string())
+            }
+            StoreError::Conflict(_) => Self::Conflict(error.to_string()),
+            StoreError::Corrupt { .. } | StoreError::Database(_) => {
+                Self::Internal(error.to_string())
+            }
             StoreError::Fenced => Self::Internal("a client request hit a worker fence".into()),
         }
     }

@@ -60,7 +60,8 @@ async fn job_events(
     };
     let layout = match job.kind {
         JobKind::Optimization => {
-            let (_, layout) = state.store.run_document(&tenant.0, id).await?.unwrap_or_default();
+            let (_, layout) =
+                state.store.tenant(&tenant.0).run_document(id).await?.unwrap_or_default();
             Layout::from_json(&layout)
         }
         _ => None,
@@ -91,7 +92,7 @@ async fn stream_job(
     let mut last_progress = Value::Null;
     let mut last_progress_sent = tokio::time::Instant::now() - POLL;
     loop {
-        let job = match state.store.job(&tenant.0, id).await {
+        let job = match state.store.tenant(&tenant.0).job(id).await {
             Ok(Some(job)) => job,
             Ok(None) => return, // deleted: nothing more to say
             Err(error) => {
@@ -112,10 +113,11 @@ async fn stream_job(
         }
         if let Some(layout) = &layout {
             loop {
-                let records = match state.store.generations_after(id, after, BATCH).await {
-                    Ok(records) => records,
-                    Err(_) => break,
-                };
+                let records =
+                    match state.store.tenant(&tenant.0).generations_after(id, after, BATCH).await {
+                        Ok(records) => records,
+                        Err(_) => break,
+                    };
                 for record in &records {
                     let front: Vec<Value> = record
                         .front

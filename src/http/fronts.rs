@@ -86,12 +86,13 @@ async fn stored_front(
     }
     let (run_document, layout) = state
         .store
-        .run_document(&tenant.0, id)
+        .tenant(&tenant.0)
+        .run_document(id)
         .await?
         .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))?;
     let layout = Layout::from_json(&layout)
         .ok_or_else(|| ApiError::Internal(format!("job {id}: stored layout unreadable")))?;
-    let record = state.store.front(id, generation).await?.ok_or_else(|| {
+    let record = state.store.tenant(&tenant.0).front(id, generation).await?.ok_or_else(|| {
         ApiError::NotFound(match generation {
             Some(g) => format!("job {id} has no stored generation {g}"),
             None => format!("job {id} has no stored generation yet"),

@@ -33,7 +33,12 @@ pub fn router() -> OpenApiRouter<AppState> {
 
 /// The job, or 404 (also for another tenant's job: its existence is not revealed).
 pub(super) async fn find_job(state: &AppState, tenant: &Tenant, id: Uuid) -> Result<Job, ApiError> {
-    state.store.job(&tenant.0, id).await?.ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
+    state
+        .store
+        .tenant(&tenant.0)
+        .job(id)
+        .await?
+        .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
 }
 
 #[derive(Deserialize, IntoParams)]
@@ -87,8 +92,8 @@ async fn submit_job(
     let limits = &state.limits.jobs;
     let submission = submit::job_document(&state.store, &tenant.0, &document, limits).await?;
     let label = query.label.filter(|l| !l.is_empty()).map(|l| l.chars().take(200).collect());
-    let new_job = submission.into_new_job(&tenant.0, document, label, idempotency, limits);
-    match state.store.create_job(new_job).await? {
+    let new_job = submission.into_new_job(document, label, idempotency, limits);
+    match state.store.tenant(&tenant.0).create_job(new_job).await? {
         Created::New(job) => {
             state.wake_workers.notify_waiters();
             metrics::counter!("beamopt_jobs_submitted_total").increment(1);
@@ -150,7 +155,7 @@ async fn list_jobs(
         ),
     };
     let job_query = JobQuery { status: query.status, limit: limit as usize, before };
-    let (jobs, next) = state.store.list_jobs(&tenant.0, &job_query).await?;
+    let (jobs, next) = state.store.tenant(&tenant.0).list_jobs(&job_query).await?;
     Ok(Json(JobList { jobs, next_cursor: next.map(|n| n.to_string()) }))
 }
 
@@ -188,7 +193,7 @@ async fn delete_job(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<StatusCode, ApiError> {
-    match state.store.delete_job(&tenant.0, id).await? {
+    match state.store.tenant(&tenant.0).delete_job(id).await? {
         Change::Done(_) => {
             state.designs.forget(id);
             Ok(StatusCode::NO_CONTENT)
@@ -217,7 +222,7 @@ async fn cancel_job(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<Response, ApiError> {
-    match state.store.request_cancel(&tenant.0, id).await? {
+    match state.store.tenant(&tenant.0).request_cancel(id).await? {
         Change::Done(job) => Ok((StatusCode::ACCEPTED, Json(job)).into_response()),
         Change::NotFound => Err(ApiError::NotFound(format!("no job {id}"))),
         Change::Conflict(status) => Err(ApiError::Conflict(format!(
@@ -246,7 +251,7 @@ async fn get_document(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
-    let document = state.store.document(&tenant.0, id).await?;
+    let document = state.store.tenant(&tenant.0).document(id).await?;
     document.map(Json).ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
 }
 
@@ -266,7 +271,7 @@ async fn get_generations(
     JobId(id): JobId,
 ) -> Result<Json<Vec<GenerationSummary>>, ApiError> {
     find_job(&state, &tenant, id).await?;
-    Ok(Json(state.store.generations(id).await?))
+    Ok(Json(state.store.tenant(&tenant.0).generations(id).await?))
 }
 
 /// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep
@@ -293,7 +298,7 @@ async fn get_result(
             job.status.as_str()
         )));
     }
-    match state.store.result(&tenant.0, id).await? {
+    match state.store.tenant(&tenant.0).result(id).await? {
         Some(result) => Ok(Json(result)),
         None => Err(ApiError::Conflict(format!(
             "job {id} {} without a result{}",

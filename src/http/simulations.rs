@@ -111,8 +111,8 @@ async fn accuracy_study(
     let submission = submit::accuracy_document(&document, query.quick.unwrap_or(false)).await?;
     let limits = &state.limits.jobs;
     let label = query.label.filter(|l| !l.is_empty());
-    let new_job = submission.into_new_job(&tenant.0, document, label, None, limits);
-    match state.store.create_job(new_job).await? {
+    let new_job = submission.into_new_job(document, label, None, limits);
+    match state.store.tenant(&tenant.0).create_job(new_job).await? {
         Created::New(job) | Created::Existing(job) => {
             state.wake_workers.notify_waiters();
             let location = format!("/v1/jobs/{}", job.id);

@@ -95,7 +95,6 @@ pub struct Submission {
 impl Submission {
     pub fn into_new_job(
         self,
-        tenant: &str,
         document: Value,
         label: Option<String>,
         idempotency: Option<(String, String)>,
@@ -103,7 +102,6 @@ impl Submission {
     ) -> NewJob {
         NewJob {
             id: Uuid::new_v4(),
-            tenant: tenant.to_string(),
             kind: self.kind,
             label,
             document,
@@ -221,7 +219,8 @@ async fn resolve_initial(
         .and_then(|s| Uuid::parse_str(s).ok())
         .ok_or_else(|| Refusal::invalid(FIELD, "must be a job id (a UUID)"))?;
     let job = store
-        .job(tenant, id)
+        .tenant(tenant)
+        .job(id)
         .await?
         .ok_or_else(|| Refusal::invalid(FIELD, format!("no job {id}")))?;
     if job.kind != JobKind::Optimization || job.status != JobStatus::Succeeded {
@@ -234,7 +233,7 @@ async fn resolve_initial(
             ),
         ));
     }
-    let result = store.result(tenant, id).await?.unwrap_or(Value::Null);
+    let result = store.tenant(tenant).result(id).await?.unwrap_or(Value::Null);
     let designs: Vec<Value> = result["front"]
         .as_array()
         .map(|front| front.iter().map(|d| d["variables"].clone()).collect())

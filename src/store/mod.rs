@@ -1,7 +1,10 @@
-//! Storage of jobs, generations, checkpoints and attempts: one [`Store`] trait in the domain's
-//! types, implemented by [`sqlite::SqliteStore`] (the embedded default) and
-//! [`postgres::PostgresStore`] (several machines). Nothing outside this room writes SQL or
-//! holds a database pool.
+//! Storage of jobs, generations, checkpoints and attempts, in the domain's types. Clients reach
+//! jobs through one tenant's handle ([`Store::tenant`] → [`TenantStore`]); workers speak the
+//! [`WorkQueue`] protocol. Nothing outside this room writes SQL or holds a database pool.
+//!
+//! The job's lifecycle is written once (`lifecycle.rs`) over a small dialect seam
+//! (`dialect.rs`), spoken by SQLite (`sqlite.rs`, the embedded default) and PostgreSQL
+//! (`postgres.rs`, several machines), each with its SQL in `sql/<dialect>/`.
 //!
 //! Every write a worker makes after claiming a job carries its [`Lease`]; the store applies it
 //! only while that lease is the job's current attempt (fencing), so a worker presumed dead can no
@@ -15,11 +18,16 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use uuid::Uuid;
 
+mod dialect;
 mod front;
+mod lifecycle;
 pub mod postgres;
+mod rows;
 pub mod sqlite;
+mod tenancy;
 
 pub use front::{FrontMatrix, FrontRow};
+pub use tenancy::TenantStore;
 
 /// What a job computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -104,7 +112,6 @@ pub struct Job {
 #[derive(Debug, Clone)]
 pub struct NewJob {
     pub id: Uuid,
-    pub tenant: String,
     pub kind: JobKind,
     pub label: Option<String>,
     /// The document as submitted.
@@ -213,20 +220,82 @@ pub struct AttemptRecord {
     pub outcome: Option<String>,
 }
 
+type BoxError = Box<dyn std::error::Error + Send + Sync>;
+
+/// Why the store did not do what it was asked, by what the caller can do about it.
 #[derive(Debug, thiserror::Error)]
 pub enum StoreError {
     /// The lease is no longer the job's current attempt: another worker took over, or the job
     /// was deleted.
     #[error("lease lost: the job was taken over or removed")]
     Fenced,
+    /// The database cannot be reached or is busy (connection lost, pool exhausted, a lock or
+    /// session timed out): worth trying again later (HTTP 503).
+    #[error("database unavailable: {0}")]
+    Unavailable(#[source] sqlx::Error),
+    /// The write contradicts what is stored (a unique key: a generation stored twice).
+    #[error("conflicts with what is stored: {0}")]
+    Conflict(#[source] sqlx::Error),
+    /// What is stored cannot be read back (a corrupt row, an undecodable front): a bug or a
+    /// damaged database, never the client's fault (HTTP 500).
+    #[error("stored {what} unreadable: {detail}")]
+    Corrupt { what: &'static str, detail: String },
+    /// Any other error of the database (HTTP 500).
     #[error("database: {0}")]
-    Database(String),
+    Database(#[source] sqlx::Error),
+    /// The store could not be opened (`subject` names the database, without a password).
+    #[error("{subject}: {source}")]
+    Open {
+        subject: String,
+        #[source]
+        source: BoxError,
+    },
+}
+
+impl StoreError {
+    pub(crate) fn corrupt(what: &'static str, detail: impl std::fmt::Display) -> Self {
+        Self::Corrupt { what, detail: detail.to_string() }
+    }
+
+    pub(crate) fn open(subject: impl Into<String>, source: impl Into<BoxError>) -> Self {
+        Self::Open { subject: subject.into(), source: source.into() }
+    }
 }
 
 impl From<sqlx::Error> for StoreError {
     fn from(error: sqlx::Error) -> Self {
-        Self::Database(error.to_string())
+        use sqlx::error::ErrorKind;
+        match &error {
+            sqlx::Error::Io(_)
+            | sqlx::Error::Tls(_)
+            | sqlx::Error::PoolTimedOut
+            | sqlx::Error::PoolClosed
+            | sqlx::Error::WorkerCrashed => Self::Unavailable(error),
+            sqlx::Error::Decode(_)
+            | sqlx::Error::ColumnDecode { .. }
+            | sqlx::Error::ColumnNotFound(_)
+            | sqlx::Error::TypeNotFound { .. } => {
+                Self::Corrupt { what: "row", detail: error.to_string() }
+            }
+            sqlx::Error::Database(db) => match db.kind() {
+                ErrorKind::UniqueViolation => Self::Conflict(error),
+                _ if is_transient(db.code().as_deref()) => Self::Unavailable(error),
+                _ => Self::Database(error),
+            },
+            _ => Self::Database(error),
+        }
     }
+}
+
+/// Database error codes that pass: SQLite's BUSY and LOCKED (with their extended codes),
+/// PostgreSQL's connection exceptions (08…), serialization failures and deadlocks (40…),
+/// lock timeouts (55P03), shutdowns (57P…) and idle-session timeouts (25P03).
+fn is_transient(code: Option<&str>) -> bool {
+    let Some(code) = code else { return false };
+    let sqlite = code.parse::<i32>().is_ok_and(|c| matches!(c & 0xff, 5 | 6));
+    sqlite
+        || ["08", "40", "57P"].iter().any(|class| code.starts_with(class))
+        || matches!(code, "55P03" | "25P03")
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -250,42 +319,34 @@ pub struct Counts {
     pub active_leases: u64,
 }
 
-/// The storage of the service. Tenants see only their own jobs: every client-facing read takes
-/// the tenant.
+/// The storage of the service. Clients reach jobs only through [`Store::tenant`]; workers
+/// through the [`WorkQueue`] protocol; the rest is for operations.
 #[async_trait]
-pub trait Store: Send + Sync + 'static {
-    // Clients.
-    async fn create_job(&self, job: NewJob) -> StoreResult<Created>;
-    async fn job(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Job>>;
-    /// A page of jobs, newest first, and the cursor of the next page.
-    async fn list_jobs(
-        &self,
-        tenant: &str,
-        query: &JobQuery,
-    ) -> StoreResult<(Vec<Job>, Option<i64>)>;
-    async fn document(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Value>>;
-    /// The document the worker runs and the layout of its fronts.
-    async fn run_document(&self, tenant: &str, id: Uuid) -> StoreResult<Option<(Value, Value)>>;
-    async fn result(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Value>>;
-    async fn request_cancel(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
-    async fn delete_job(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
-    async fn generations(&self, job: Uuid) -> StoreResult<Vec<GenerationSummary>>;
-    /// Generation `generation`, or the latest stored one.
-    async fn front(
-        &self,
-        job: Uuid,
-        generation: Option<u64>,
-    ) -> StoreResult<Option<GenerationRecord>>;
-    /// Stored generations after `after`, oldest first, at most `limit`.
-    async fn generations_after(
-        &self,
-        job: Uuid,
-        after: u64,
-        limit: usize,
-    ) -> StoreResult<Vec<GenerationRecord>>;
+pub trait Store: WorkQueue {
+    /// The handle through which every client-facing read and write of `tenant` goes.
+    fn tenant<'a>(&'a self, tenant: &'a str) -> TenantStore<'a>;
 
-    // Workers.
-    /// Claims the oldest queued job (or one whose lease expired) for `lease` seconds.
+    /// At start: jobs that a previous process of this single-owner store left `running` are
+    /// treated as expired (that process is gone), so they resume at once. Shared stores wait
+    /// for leases to expire instead.
+    async fn reclaim_orphans(&self) -> StoreResult<u64>;
+    async fn ready(&self) -> StoreResult<()>;
+    async fn counts(&self) -> StoreResult<Counts>;
+    /// Wakes on every stored change of a job (its id), to push events without polling.
+    ///
+    /// A wake-up is a hint, not an event: consumers read what changed from the tables. Two
+    /// cases mean "anything may have changed", and every consumer then re-reads whatever it
+    /// follows: receiving [`ANY_JOB`] (the store may have missed changes, e.g. PostgreSQL's
+    /// listener lost its connection and reconnected), and `RecvError::Lagged` (the receiver fell
+    /// behind). A change can also be signalled more than once.
+    fn changes(&self) -> tokio::sync::broadcast::Receiver<Uuid>;
+}
+
+/// The worker's side: claim a job, hold its lease, record what it computes, end the attempt.
+#[async_trait]
+pub trait WorkQueue: Send + Sync + 'static {
+    /// Claims the oldest queued job for `lease`, after ending or re-queueing the jobs whose
+    /// lease expired.
     async fn claim(&self, worker: &str, lease: Duration) -> StoreResult<Option<Claimed>>;
     /// Extends the lease; [`StoreError::Fenced`] if it was lost.
     async fn renew(&self, lease: &Lease, duration: Duration) -> StoreResult<Ack>;
@@ -301,35 +362,20 @@ pub trait Store: Send + Sync + 'static {
     async fn record_progress(&self, lease: &Lease, progress: &Value) -> StoreResult<Ack>;
     async fn finish(&self, lease: &Lease, outcome: Outcome) -> StoreResult<()>;
     async fn attempts(&self, job: Uuid) -> StoreResult<Vec<AttemptRecord>>;
-
-    // Operations.
-    /// At start: jobs that a previous process of this single-owner store left `running` are
-    /// treated as expired (that process is gone), so they resume at once. Shared stores wait
-    /// for leases to expire instead.
-    async fn reclaim_orphans(&self) -> StoreResult<u64> {
-        Ok(0)
-    }
-    async fn ready(&self) -> StoreResult<()>;
-    async fn counts(&self) -> StoreResult<Counts>;
-    /// Wakes on every stored change of a job (its id), to push events without polling.
-    ///
-    /// A wake-up is a hint, not an event: consumers read what changed from the tables. Two
-    /// cases mean "anything may have changed", and every consumer then re-reads whatever it
-    /// follows: receiving [`ANY_JOB`] (the store may have missed changes, e.g. PostgreSQL's
-    /// listener lost its connection and reconnected), and `RecvError::Lagged` (the receiver fell
-    /// behind). A change can also be signalled more than once.
-    fn changes(&self) -> tokio::sync::broadcast::Receiver<Uuid>;
 }
 
 /// Opens the store a database URL names: `sqlite://PATH` (created if missing) or
 /// `postgres://…` (or `postgresql://…`). Migrations are applied.
-pub async fn open(url: &str) -> Result<std::sync::Arc<dyn Store>, String> {
+pub async fn open(url: &str) -> StoreResult<std::sync::Arc<dyn Store>> {
     if url.starts_with("postgres://") || url.starts_with("postgresql://") {
-        Ok(std::sync::Arc::new(postgres::PostgresStore::open(url).await?))
+        Ok(std::sync::Arc::new(lifecycle::SqlStore { db: postgres::Postgres::open(url).await? }))
     } else if let Some(path) = url.strip_prefix("sqlite://").or_else(|| url.strip_prefix("sqlite:"))
     {
-        Ok(std::sync::Arc::new(sqlite::SqliteStore::open(path).await?))
+        Ok(std::sync::Arc::new(lifecycle::SqlStore { db: sqlite::Sqlite::open(path).await? }))
     } else {
-        Err(format!("--database-url: expected sqlite://PATH or postgres://…, got {url:?}"))
+        Err(StoreError::open(
+            "--database-url",
+            format!("expected sqlite://PATH or postgres://…, got {url:?}"),
+        ))
     }
 }

@@ -1,0 +1,160 @@
+//! Rows decoded into the domain's types, once for both dialects: a [`Record`]'s cells are read
+//! by what they mean (an id, a time, a JSON document), whichever way the dialect stored them.
+
+use chrono::{DateTime, Utc};
+use serde_json::Value;
+use uuid::Uuid;
+
+use super::dialect::{Cell, Record};
+use super::{
+    AttemptRecord, FrontMatrix, GenerationRecord, GenerationSummary, Job, JobKind, JobStatus,
+    StoreError, StoreResult,
+};
+
+impl Record {
+    fn cell(&self, name: &'static str) -> StoreResult<&Cell> {
+        self.columns
+            .iter()
+            .find(|(column, _)| column == name)
+            .map(|(_, cell)| cell)
+            .ok_or_else(|| StoreError::corrupt(name, "column missing"))
+    }
+
+    fn wrong(name: &'static str, cell: &Cell) -> StoreError {
+        StoreError::corrupt(name, format!("unexpected value {cell:?}"))
+    }
+
+    pub fn int(&self, name: &'static str) -> StoreResult<i64> {
+        match self.cell(name)? {
+            Cell::Int(i) => Ok(*i),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    pub fn count(&self, name: &'static str) -> StoreResult<u64> {
+        u64::try_from(self.int(name)?).map_err(|e| StoreError::corrupt(name, e))
+    }
+
+    pub fn real(&self, name: &'static str) -> StoreResult<f64> {
+        match self.cell(name)? {
+            Cell::Real(r) => Ok(*r),
+            Cell::Int(i) => Ok(*i as f64),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    pub fn flag(&self, name: &'static str) -> StoreResult<bool> {
+        match self.cell(name)? {
+            Cell::Bool(b) => Ok(*b),
+            Cell::Int(i) => Ok(*i != 0),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    pub fn opt_text(&self, name: &'static str) -> StoreResult<Option<String>> {
+        match self.cell(name)? {
+            Cell::Null => Ok(None),
+            Cell::Text(t) => Ok(Some(t.clone())),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    pub fn text(&self, name: &'static str) -> StoreResult<String> {
+        self.opt_text(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
+    }
+
+    pub fn id(&self, name: &'static str) -> StoreResult<Uuid> {
+        match self.cell(name)? {
+            Cell::Id(id) => Ok(*id),
+            Cell::Text(t) => Uuid::parse_str(t).map_err(|e| StoreError::corrupt(name, e)),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    /// A time: PostgreSQL's `timestamptz`, SQLite's Unix milliseconds.
+    pub fn opt_time(&self, name: &'static str) -> StoreResult<Option<DateTime<Utc>>> {
+        match self.cell(name)? {
+            Cell::Null => Ok(None),
+            Cell::Time(t) => Ok(Some(*t)),
+            Cell::Int(ms) => DateTime::from_timestamp_millis(*ms)
+                .map(Some)
+                .ok_or_else(|| StoreError::corrupt(name, format!("time {ms} out of range"))),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
+    pub fn time(&self, name: &'static str) -> StoreResult<DateTime<Utc>> {
+        self.opt_time(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
+    }
+
+    /// A JSON document, read from its text (so that its floats come back bit for bit).
+    pub fn opt_json(&self, name: &'static str) -> StoreResult<Option<Value>> {
+        self.opt_text(name)?
+            .map(|text| serde_json::from_str(&text).map_err(|e| StoreError::corrupt(name, e)))
+            .transpose()
+    }
+
+    pub fn json(&self, name: &'static str) -> StoreResult<Value> {
+        self.opt_json(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
+    }
+
+    pub fn blob(&self, name: &'static str) -> StoreResult<&[u8]> {
+        match self.cell(name)? {
+            Cell::Blob(b) => Ok(b),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+}
+
+pub(super) fn job(row: &Record) -> StoreResult<Job> {
+    let kind = row.text("kind")?;
+    let status = row.text("status")?;
+    Ok(Job {
+        id: row.id("id")?,
+        tenant: row.text("tenant")?,
+        kind: JobKind::parse(&kind).ok_or_else(|| StoreError::corrupt("kind", &kind))?,
+        status: JobStatus::parse(&status).ok_or_else(|| StoreError::corrupt("status", &status))?,
+        label: row.opt_text("label")?,
+        created_at: row.time("created_at")?,
+        started_at: row.opt_time("started_at")?,
+        finished_at: row.opt_time("finished_at")?,
+        attempts: attempt(row, "attempts")?,
+        progress: row.json("progress")?,
+        error: row.opt_text("error")?,
+    })
+}
+
+pub(super) fn attempt(row: &Record, name: &'static str) -> StoreResult<u32> {
+    u32::try_from(row.int(name)?).map_err(|e| StoreError::corrupt(name, e))
+}
+
+pub(super) fn generation(row: &Record) -> StoreResult<GenerationRecord> {
+    Ok(GenerationRecord {
+        generation: row.count("generation")?,
+        evaluations: row.count("evaluations")?,
+        hypervolume: row.real("hypervolume")?,
+        elapsed_seconds: row.real("elapsed_seconds")?,
+        front: FrontMatrix::decode(row.blob("front")?)
+            .map_err(|e| StoreError::corrupt("front", e))?,
+    })
+}
+
+pub(super) fn generation_summary(row: &Record) -> StoreResult<GenerationSummary> {
+    Ok(GenerationSummary {
+        generation: row.count("generation")?,
+        evaluations: row.count("evaluations")?,
+        hypervolume: row.real("hypervolume")?,
+        front_size: row.count("front_size")?,
+        elapsed_seconds: row.real("elapsed_seconds")?,
+    })
+}
+
+pub(super) fn attempt_record(row: &Record) -> StoreResult<AttemptRecord> {
+    Ok(AttemptRecord {
+        attempt: attempt(row, "attempt")?,
+        worker: row.text("worker")?,
+        started_at: row.time("started_at")?,
+        ended_at: row.opt_time("ended_at")?,
+        outcome: row.opt_text("outcome")?,
+    })
+}

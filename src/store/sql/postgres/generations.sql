@@ -1,0 +1,4 @@
+SELECT generation, evaluations, hypervolume, front_size, elapsed_seconds
+FROM generations
+WHERE job_id = $1 AND EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND tenant = $2)
+ORDER BY generation

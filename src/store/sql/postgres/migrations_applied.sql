@@ -1,0 +1,1 @@
+SELECT COUNT(*) AS n FROM _sqlx_migrations WHERE success

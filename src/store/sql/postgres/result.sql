@@ -1,0 +1,1 @@
+SELECT result::text AS result FROM jobs WHERE id = $1 AND tenant = $2

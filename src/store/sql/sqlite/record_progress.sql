@@ -1,0 +1,3 @@
+UPDATE jobs SET progress = $4
+WHERE id = $1 AND attempts = $2 AND lease_owner = $3 AND status = 'running'
+RETURNING cancel_requested

@@ -1,0 +1,1 @@
+SELECT result FROM jobs WHERE id = $1 AND tenant = $2

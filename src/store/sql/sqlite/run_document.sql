@@ -1,0 +1,1 @@
+SELECT run_document, layout FROM jobs WHERE id = $1 AND tenant = $2
