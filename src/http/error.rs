@@ -64,7 +64,7 @@ pub enum ApiError {
         kind: String,
         detail: String,
     },
-    /// 503: the database is unreachable.
+    /// 503: the database is unreachable or busy.
     Unavailable(String),
     /// 500: a bug. Logged, never shown.
     Internal(String),
@@ -153,7 +153,7 @@ impl From<Refusal> for ApiError {
     fn from(refusal: Refusal) -> Self {
         match refusal {
             Refusal::Invalid { field, message } => Self::invalid(field, message),
-            Refusal::Store(d) => Self::Unavailable(d),
+            Refusal::Store(error) => error.into(),
             Refusal::Internal(d) => Self::Internal(d),
         }
     }
@@ -234,4 +234,24 @@ pub async fn problem_responses(request: Request, next: Next) -> Response {
     parts.headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
     parts.headers.remove(header::CONTENT_LENGTH);
     Response::from_parts(parts, Body::from(body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(error: StoreError) -> StatusCode {
+        ApiError::from(error).parts().0
+    }
+
+    #[test]
+    fn store_errors_say_unavailable_conflict_or_internal() {
+        assert_eq!(status(StoreError::Unavailable(sqlx::Error::PoolTimedOut)), 503);
+        assert_eq!(status(StoreError::Conflict(sqlx::Error::RowNotFound)), 409);
+        assert_eq!(status(StoreError::corrupt("front", "truncated header")), 500);
+        assert_eq!(status(StoreError::Database(sqlx::Error::Protocol("odd".into()))), 500);
+        assert_eq!(status(StoreError::Fenced), 500);
+        let refused = ApiError::from(Refusal::Store(StoreError::corrupt("progress", "not JSON")));
+        assert_eq!(refused.parts().0, 500);
+    }
 }

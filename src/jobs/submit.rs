@@ -33,12 +33,12 @@ impl Default for JobLimits {
 }
 
 /// Why a document was refused.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub enum Refusal {
     /// 422: the document is invalid or over a limit; `field` as in the CLI's messages.
     Invalid { field: String, message: String },
-    /// The store could not be read.
-    Store(String),
+    /// The store could not be read (unavailable: 503; corrupt: 500).
+    Store(StoreError),
     /// A bug: valid-looking input broke something.
     Internal(String),
 }
@@ -66,7 +66,7 @@ impl Refusal {
 
 impl From<StoreError> for Refusal {
     fn from(error: StoreError) -> Self {
-        Self::Store(error.to_string())
+        Self::Store(error)
     }
 }
 
@@ -167,7 +167,7 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
     .map_err(Refusal::from_design)?;
     let config = &prepared.config;
     let layout = serde_json::to_value(Layout::of(&prepared.problem))
-        .map_err(|e| Refusal::Store(e.to_string()))?;
+        .map_err(|e| Refusal::Internal(format!("the layout does not serialise: {e}")))?;
     Ok(Submission {
         kind: JobKind::Optimization,
         run_document,

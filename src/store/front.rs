@@ -17,6 +17,15 @@ pub struct FrontRow {
 
 const HEADER: usize = 12;
 
+/// Why a stored front does not decode.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum FrontError {
+    #[error("front: truncated header")]
+    TruncatedHeader,
+    #[error("front: {bytes} bytes do not hold {count} rows of {width} + {objectives} numbers")]
+    Length { bytes: usize, count: usize, width: usize, objectives: usize },
+}
+
 impl FrontMatrix {
     /// Sorts by objectives, then point, bit-exactly (a total order, so the same front always
     /// gets the same `k`).
@@ -53,15 +62,19 @@ impl FrontMatrix {
         bytes
     }
 
-    pub fn decode(bytes: &[u8]) -> Result<Self, String> {
-        let header = |i: usize| -> Result<usize, String> {
-            let chunk = bytes.get(4 * i..4 * i + 4).ok_or("front: truncated header")?;
+    pub fn decode(bytes: &[u8]) -> Result<Self, FrontError> {
+        let header = |i: usize| -> Result<usize, FrontError> {
+            let chunk = bytes.get(4 * i..4 * i + 4).ok_or(FrontError::TruncatedHeader)?;
             Ok(u32::from_le_bytes(chunk.try_into().expect("4 bytes")) as usize)
         };
         let (count, width, objectives) = (header(0)?, header(1)?, header(2)?);
-        let expected = HEADER + count * (width + objectives) * 8;
-        if bytes.len() != expected {
-            return Err(format!("front: {} bytes, expected {expected}", bytes.len()));
+        // A damaged header must not overflow: it names a length no blob has.
+        let expected = (width + objectives)
+            .checked_mul(count)
+            .and_then(|n| n.checked_mul(8))
+            .and_then(|n| n.checked_add(HEADER));
+        if expected != Some(bytes.len()) {
+            return Err(FrontError::Length { bytes: bytes.len(), count, width, objectives });
         }
         let numbers: Vec<f64> = bytes[HEADER..]
             .chunks_exact(8)
@@ -91,5 +104,9 @@ mod tests {
         assert_eq!(decoded, front);
         assert!(FrontMatrix::decode(&front.encode()[..20]).is_err());
         assert_eq!(FrontMatrix::decode(&FrontMatrix::default().encode()).unwrap().len(), 0);
+        assert_eq!(FrontMatrix::decode(&[1, 2]), Err(FrontError::TruncatedHeader));
+        // A damaged header whose sizes overflow is an error, not a panic.
+        let huge = [u32::MAX.to_le_bytes(); 3].concat();
+        assert!(matches!(FrontMatrix::decode(&huge), Err(FrontError::Length { .. })));
     }
 }

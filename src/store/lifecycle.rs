@@ -130,8 +130,9 @@ fn text(value: impl Into<String>) -> Arg {
     Arg::Text(Some(value.into()))
 }
 
+/// Counts past `i64::MAX` (none in practice) saturate rather than wrap.
 fn int(value: impl TryInto<i64>) -> Arg {
-    Arg::Int(value.try_into().ok())
+    Arg::Int(Some(value.try_into().unwrap_or(i64::MAX)))
 }
 
 fn json(value: &Value) -> Arg {
@@ -359,8 +360,7 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         job: Uuid,
         generation: Option<u64>,
     ) -> StoreResult<Option<GenerationRecord>> {
-        let args =
-            vec![id(job), text(tenant), Arg::Int(generation.and_then(|g| g.try_into().ok()))];
+        let args = vec![id(job), text(tenant), generation.map_or(Arg::Int(None), int)];
         first(self.db.read(D::STATEMENTS.front, args).await?, rows::generation)
     }
 

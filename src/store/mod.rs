@@ -26,7 +26,7 @@ mod rows;
 pub mod sqlite;
 mod tenancy;
 
-pub use front::{FrontMatrix, FrontRow};
+pub use front::{FrontError, FrontMatrix, FrontRow};
 pub use tenancy::TenantStore;
 
 /// What a job computes.
@@ -279,7 +279,13 @@ impl From<sqlx::Error> for StoreError {
             }
             sqlx::Error::Database(db) => match db.kind() {
                 ErrorKind::UniqueViolation => Self::Conflict(error),
-                _ if is_transient(db.code().as_deref()) => Self::Unavailable(error),
+                _ if is_transient(
+                    db.code().as_deref(),
+                    db.try_downcast_ref::<sqlx::sqlite::SqliteError>().is_some(),
+                ) =>
+                {
+                    Self::Unavailable(error)
+                }
                 _ => Self::Database(error),
             },
             _ => Self::Database(error),
@@ -290,12 +296,15 @@ impl From<sqlx::Error> for StoreError {
 /// Database error codes that pass: SQLite's BUSY and LOCKED (with their extended codes),
 /// PostgreSQL's connection exceptions (08…), serialization failures and deadlocks (40…),
 /// lock timeouts (55P03), shutdowns (57P…) and idle-session timeouts (25P03).
-fn is_transient(code: Option<&str>) -> bool {
-    let Some(code) = code else { return false };
-    let sqlite = code.parse::<i32>().is_ok_and(|c| matches!(c & 0xff, 5 | 6));
-    sqlite
-        || ["08", "40", "57P"].iter().any(|class| code.starts_with(class))
-        || matches!(code, "55P03" | "25P03")
+fn is_transient(code: Option<&str>, sqlite: bool) -> bool {
+    match code {
+        None => false,
+        Some(code) if sqlite => code.parse::<i32>().is_ok_and(|c| matches!(c & 0xff, 5 | 6)),
+        Some(code) => {
+            ["08", "40", "57P"].iter().any(|class| code.starts_with(class))
+                || matches!(code, "55P03" | "25P03")
+        }
+    }
 }
 
 pub type StoreResult<T> = Result<T, StoreError>;
@@ -377,5 +386,42 @@ pub async fn open(url: &str) -> StoreResult<std::sync::Arc<dyn Store>> {
             "--database-url",
             format!("expected sqlite://PATH or postgres://…, got {url:?}"),
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn database_errors_are_told_apart_by_what_the_caller_can_do() {
+        assert!(matches!(StoreError::from(sqlx::Error::PoolTimedOut), StoreError::Unavailable(_)));
+        let io = std::io::Error::new(std::io::ErrorKind::ConnectionReset, "reset");
+        assert!(matches!(StoreError::from(sqlx::Error::Io(io)), StoreError::Unavailable(_)));
+        let missing = sqlx::Error::ColumnNotFound("front".into());
+        assert!(matches!(StoreError::from(missing), StoreError::Corrupt { .. }));
+        let other = sqlx::Error::Protocol("unexpected message".into());
+        let other = StoreError::from(other);
+        assert!(matches!(other, StoreError::Database(_)));
+        // The source travels with it.
+        assert!(std::error::Error::source(&other).is_some());
+    }
+
+    #[test]
+    fn busy_and_lost_sessions_pass_other_codes_do_not() {
+        for code in ["5", "517", "6", "262"] {
+            assert!(is_transient(Some(code), true), "SQLite {code}");
+        }
+        for code in ["2067", "19", "11", "26"] {
+            assert!(!is_transient(Some(code), true), "SQLite {code}");
+        }
+        for code in ["08006", "40001", "40P01", "55P03", "57P01", "25P03"] {
+            assert!(is_transient(Some(code), false), "PostgreSQL {code}");
+        }
+        // 42501 (insufficient privilege) & 0xff is 5, SQLite's BUSY: the backends are apart.
+        for code in ["23505", "42P01", "42501"] {
+            assert!(!is_transient(Some(code), false), "PostgreSQL {code}");
+        }
+        assert!(!is_transient(None, true));
     }
 }
