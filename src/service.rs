@@ -140,7 +140,7 @@ impl Service {
 
 /// Opens the store at `url` and takes back the jobs a previous process left running.
 pub async fn open_store(url: &str) -> Result<Arc<dyn Store>, String> {
-    let store = store::open(url).await?;
+    let store = store::open(url).await.map_err(|e| e.to_string())?;
     let orphans = store.reclaim_orphans().await.map_err(|e| e.to_string())?;
     if orphans > 0 {
         tracing::info!(

@@ -69,7 +69,7 @@ pub enum ApiError {
         detail: String,
         retry_after: u64,
     },
-    /// 503: the database is unreachable.
+    /// 503: the database is unreachable or busy.
     Unavailable(String),
     /// 500: a bug. Logged, never shown.
     Internal(String),
@@ -145,7 +145,13 @@ impl ApiError {
 impl From<StoreError> for ApiError {
     fn from(error: StoreError) -> Self {
         match error {
-            StoreError::Database(d) => Self::Unavailable(d),
+            StoreError::Unavailable(_) | StoreError::Open { .. } => {
+                Self::Unavailable(error.to_string())
+            }
+            StoreError::Conflict(_) => Self::Conflict(error.to_string()),
+            StoreError::Corrupt { .. } | StoreError::Database(_) => {
+                Self::Internal(error.to_string())
+            }
             StoreError::Fenced => Self::Internal("a client request hit a worker fence".into()),
         }
     }
@@ -155,7 +161,7 @@ impl From<Refusal> for ApiError {
     fn from(refusal: Refusal) -> Self {
         match refusal {
             Refusal::Invalid { field, message } => Self::invalid(field, message),
-            Refusal::Store(d) => Self::Unavailable(d),
+            Refusal::Store(error) => error.into(),
             Refusal::Internal(d) => Self::Internal(d),
         }
     }
@@ -243,4 +249,24 @@ pub async fn problem_responses(request: Request, next: Next) -> Response {
     parts.headers.insert(header::CONTENT_TYPE, HeaderValue::from_static(PROBLEM_JSON));
     parts.headers.remove(header::CONTENT_LENGTH);
     Response::from_parts(parts, Body::from(body))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn status(error: StoreError) -> StatusCode {
+        ApiError::from(error).parts().0
+    }
+
+    #[test]
+    fn store_errors_say_unavailable_conflict_or_internal() {
+        assert_eq!(status(StoreError::Unavailable(sqlx::Error::PoolTimedOut)), 503);
+        assert_eq!(status(StoreError::Conflict(sqlx::Error::RowNotFound)), 409);
+        assert_eq!(status(StoreError::corrupt("front", "truncated header")), 500);
+        assert_eq!(status(StoreError::Database(sqlx::Error::Protocol("odd".into()))), 500);
+        assert_eq!(status(StoreError::Fenced), 500);
+        let refused = ApiError::from(Refusal::Store(StoreError::corrupt("progress", "not JSON")));
+        assert_eq!(refused.parts().0, 500);
+    }
 }

@@ -97,7 +97,8 @@ async fn job_events(
     let permit = state.admission.streams.admit(&tenant.0)?;
     let layout = match job.kind {
         JobKind::Optimization => {
-            let (_, layout) = state.store.run_document(&tenant.0, id).await?.unwrap_or_default();
+            let (_, layout) =
+                state.store.tenant(&tenant.0).run_document(id).await?.unwrap_or_default();
             Layout::from_json(&layout)
         }
         _ => None,
@@ -169,7 +170,7 @@ impl Follower {
             self.finish(Event::default().comment("server shutting down"));
             return;
         }
-        let job = match self.state.store.job(&self.tenant.0, self.id).await {
+        let job = match self.state.store.tenant(&self.tenant.0).job(self.id).await {
             Ok(Some(job)) => job,
             Ok(None) => {
                 // Deleted (so it had finished) between two reads: say so, and end.
@@ -205,7 +206,7 @@ impl Follower {
 
     /// Queues generation events after the last one sent; false if there may be more.
     async fn read_generations(&mut self) -> bool {
-        let store = &self.state.store;
+        let store = self.state.store.tenant(&self.tenant.0);
         match self.detail {
             FrontDetail::None => {
                 // Summaries are small: every one after the last sent, in one read.

@@ -46,7 +46,7 @@ pub(super) async fn generations_csv(
     id: Uuid,
 ) -> Result<Response, ApiError> {
     find_job(state, tenant, id).await?;
-    let generations = state.store.generations(id).await?;
+    let generations = state.store.tenant(&tenant.0).generations(id).await?;
     let rows: Vec<Value> = generations
         .iter()
         .map(serde_json::to_value)

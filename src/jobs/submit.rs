@@ -33,12 +33,12 @@ impl Default for JobLimits {
 }
 
 /// Why a document was refused.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug)]
 pub enum Refusal {
     /// 422: the document is invalid or over a limit; `field` as in the CLI's messages.
     Invalid { field: String, message: String },
-    /// The store could not be read.
-    Store(String),
+    /// The store could not be read (unavailable: 503; corrupt: 500).
+    Store(StoreError),
     /// A bug: valid-looking input broke something.
     Internal(String),
 }
@@ -66,7 +66,7 @@ impl Refusal {
 
 impl From<StoreError> for Refusal {
     fn from(error: StoreError) -> Self {
-        Self::Store(error.to_string())
+        Self::Store(error)
     }
 }
 
@@ -97,7 +97,6 @@ pub struct Submission {
 impl Submission {
     pub fn into_new_job(
         self,
-        tenant: &str,
         document: Value,
         label: Option<String>,
         idempotency: Option<(String, String)>,
@@ -105,7 +104,6 @@ impl Submission {
     ) -> NewJob {
         NewJob {
             id: Uuid::new_v4(),
-            tenant: tenant.to_string(),
             kind: self.kind,
             label,
             document,
@@ -184,7 +182,8 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
         },
         numbers_per_design: numbers as u64,
     });
-    let layout = serde_json::to_value(names).map_err(|e| Refusal::Store(e.to_string()))?;
+    let layout = serde_json::to_value(names)
+        .map_err(|e| Refusal::Internal(format!("the layout does not serialise: {e}")))?;
     Ok(Submission {
         kind: JobKind::Optimization,
         run_document,
@@ -238,7 +237,8 @@ async fn resolve_initial(
         .and_then(|s| Uuid::parse_str(s).ok())
         .ok_or_else(|| Refusal::invalid(FIELD, "must be a job id (a UUID)"))?;
     let job = store
-        .job(tenant, id)
+        .tenant(tenant)
+        .job(id)
         .await?
         .ok_or_else(|| Refusal::invalid(FIELD, format!("no job {id}")))?;
     if job.kind != JobKind::Optimization || job.status != JobStatus::Succeeded {
@@ -251,7 +251,7 @@ async fn resolve_initial(
             ),
         ));
     }
-    let result = store.result(tenant, id).await?.unwrap_or(Value::Null);
+    let result = store.tenant(tenant).result(id).await?.unwrap_or(Value::Null);
     let designs: Vec<Value> = result["front"]
         .as_array()
         .map(|front| front.iter().map(|d| d["variables"].clone()).collect())

@@ -29,7 +29,7 @@ impl SqliteFile {
     /// touches it. An in-memory database has neither file nor lock.
     pub async fn prepare(path: &str, options: &SqliteConnectOptions) -> Result<Self, String> {
         let lock = if is_in_memory(path) { None } else { Some(lock(path)?) };
-        check_integrity(path, options).await?;
+        check_integrity(options).await?;
         Ok(Self { _lock: lock, checkpoints: None })
     }
 
@@ -86,22 +86,21 @@ fn lock(path: &str) -> Result<File, String> {
         .read(true)
         .write(true)
         .open(&lock_path)
-        .map_err(|e| format!("database {path}: cannot open its lock file {lock_path}: {e}"))?;
+        .map_err(|e| format!("cannot open its lock file {lock_path}: {e}"))?;
     match file.try_lock() {
         Ok(()) => Ok(file),
         Err(TryLockError::WouldBlock) => Err(format!(
-            "database {path} is in use by another beamopt process (it holds {lock_path}); \
+            "in use by another beamopt process (it holds {lock_path}); \
              one process owns a SQLite file: stop the other, or use PostgreSQL for several"
         )),
-        Err(TryLockError::Error(e)) => Err(format!("database {path}: locking {lock_path}: {e}")),
+        Err(TryLockError::Error(e)) => Err(format!("locking {lock_path}: {e}")),
     }
 }
 
 /// `PRAGMA quick_check` on its own connection: a damaged file is refused at start rather than
 /// served (and written into).
-async fn check_integrity(path: &str, options: &SqliteConnectOptions) -> Result<(), String> {
-    let unreadable =
-        |e: sqlx::Error| format!("database {path} cannot be read ({e}); {RESTORE_ADVICE}");
+async fn check_integrity(options: &SqliteConnectOptions) -> Result<(), String> {
+    let unreadable = |e: sqlx::Error| format!("cannot be read ({e}); {RESTORE_ADVICE}");
     let mut connection = options.connect().await.map_err(unreadable)?;
     let findings: Vec<String> = sqlx::query_scalar("PRAGMA quick_check")
         .fetch_all(&mut connection)
@@ -113,7 +112,7 @@ async fn check_integrity(path: &str, options: &SqliteConnectOptions) -> Result<(
     }
     let shown: Vec<&str> = findings.iter().take(3).map(String::as_str).collect();
     Err(format!(
-        "database {path} is corrupt (PRAGMA quick_check: {}); refusing to serve it. {RESTORE_ADVICE}",
+        "corrupt (PRAGMA quick_check: {}); refusing to serve it. {RESTORE_ADVICE}",
         shown.join("; ")
     ))
 }

@@ -192,8 +192,7 @@ async fn get_text(url: &str, accept: Option<&str>) -> (u16, String, String) {
 async fn the_service_ranks_fronts_and_exports_csv() {
     let dir = temp_dir("choose-http");
     let server = Server::in_process(&dir, |_| {});
-    let (status, job) =
-        post_json(&server.url("/v1/jobs"), &small_problem(16, 6)).await;
+    let (status, job) = post_json(&server.url("/v1/jobs"), &small_problem(16, 6)).await;
     assert_eq!(status, 202, "{job}");
     let id = job["id"].as_str().unwrap().to_string();
     let job = wait_for(&server, &id, LONG, finished).await;

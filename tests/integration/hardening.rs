@@ -93,7 +93,7 @@ fn slow_design() -> Value {
 }
 
 fn problem_document() -> Value {
-    server::small_problem("m-shape.json", 8, 2)
+    crate::support::common::small_problem(8, 2)
 }
 
 /// Polls `done` every 20 ms for at most `limit`.
@@ -377,7 +377,7 @@ async fn lean_streams_send_summaries_without_fronts() {
     let dir = temp_dir("lean");
     let server = server::Server::start(&dir, &[]);
     let (status, job) =
-        server::post_json(&server.url("/v1/jobs"), &server::small_problem("m-shape.json", 12, 4))
+        server::post_json(&server.url("/v1/jobs"), &crate::support::common::small_problem(12, 4))
             .await;
     assert_eq!(status, 202, "{job}");
     let id = job["id"].as_str().unwrap();
@@ -498,7 +498,7 @@ async fn a_job_is_admitted_only_if_its_projected_storage_fits() {
     let service = Service::start("storage", limits).await;
     service.submit("a-token", &problem_document()).await;
     // 100 designs × 200 generations project about 5 MB: over this service's 1 MiB.
-    let paper = server::small_problem("m-shape.json", 100, 200);
+    let paper = crate::support::common::small_problem(100, 200);
     let response = service.post("/v1/jobs", "a-token").json(&paper).send().await.unwrap();
     let (status, field, body) = problem(response).await;
     assert_eq!((status, field.as_str()), (422, "(storage)"), "{body}");
@@ -506,7 +506,7 @@ async fn a_job_is_admitted_only_if_its_projected_storage_fits() {
     // With the default bound the paper's job fits and the 10⁸-evaluation one does not.
     let service = Service::start("storage-default", ServiceLimits::default()).await;
     service.submit("a-token", &paper).await;
-    let huge = server::small_problem("m-shape.json", 10_000, 10_000);
+    let huge = crate::support::common::small_problem(10_000, 10_000);
     let response = service.post("/v1/jobs", "a-token").json(&huge).send().await.unwrap();
     let (status, field, body) = problem(response).await;
     assert_eq!((status, field.as_str()), (422, "(storage)"), "{body}");
