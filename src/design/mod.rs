@@ -19,6 +19,7 @@ pub mod sensitivities;
 pub mod simulation;
 pub mod svg;
 pub mod sweep;
+pub mod uncertainty;
 pub mod variables;
 pub mod verify;
 

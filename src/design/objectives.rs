@@ -6,6 +6,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::simulation::{SimulatedDesign, OBJECTIVE_KINDS};
+use super::uncertainty::{ObjectiveStatistic, BRANCH_CHANGE};
 
 /// The objectives list of a document, validated enough to key results by kind.
 #[derive(Debug, Clone, PartialEq)]
@@ -41,6 +42,26 @@ impl ObjectiveList {
         }
         Ok(Self { specs: Value::Array(specs.to_vec()), kinds })
     }
+
+    /// As [`parse`](Self::parse), each objective allowed a `statistic` (a problem document's
+    /// robust objectives): the specifications without it, and the statistics in order.
+    pub fn parse_with_statistics(
+        specs: &[Value],
+        field: &str,
+    ) -> Result<(Self, Vec<ObjectiveStatistic>), String> {
+        let mut plain = specs.to_vec();
+        let mut statistics = Vec::with_capacity(specs.len());
+        for (i, spec) in plain.iter_mut().enumerate() {
+            let statistic = match spec.as_object_mut().and_then(|m| m.remove("statistic")) {
+                Some(value) => {
+                    ObjectiveStatistic::parse(&value, &format!("{field}[{i}].statistic"))?
+                }
+                None => ObjectiveStatistic::Nominal,
+            };
+            statistics.push(statistic);
+        }
+        Ok((Self::parse(&plain, field)?, statistics))
+    }
 }
 
 /// A bound on an output of the simulation: `g = value − max ≤ 0` and `g = min − value ≤ 0`.
@@ -72,10 +93,12 @@ impl Constraint {
         objectives: &ObjectiveList,
     ) -> Result<Self, String> {
         let known = TIP_QUANTITIES.contains(&doc.quantity.as_str())
-            || objectives.kinds.contains(&doc.quantity);
+            || objectives.kinds.contains(&doc.quantity)
+            || doc.quantity == BRANCH_CHANGE;
         if !known {
             return Err(format!(
-                "{field}.quantity: {:?} is neither one of the objectives ({}) nor tip.x, tip.z, tip.angle_deg",
+                "{field}.quantity: {:?} is neither one of the objectives ({}) nor tip.x, tip.z, \
+                 tip.angle_deg, {BRANCH_CHANGE}",
                 doc.quantity,
                 objectives.kinds.join(", ")
             ));
@@ -92,7 +115,19 @@ impl Constraint {
                 return Err(format!("{field}.{name}: must be finite"));
             }
         }
+        if doc.quantity == BRANCH_CHANGE {
+            for (name, bound) in [("min", doc.min), ("max", doc.max)] {
+                if bound.is_some_and(|b| !(0.0..=1.0).contains(&b)) {
+                    return Err(format!("{field}.{name}: a probability lies in [0, 1]"));
+                }
+            }
+        }
         Ok(Self { quantity: doc.quantity, min: doc.min, max: doc.max })
+    }
+
+    /// Whether this constraint bounds the branch-change probability.
+    pub fn bounds_branch_change(&self) -> bool {
+        self.quantity == BRANCH_CHANGE
     }
 
     /// How many inequalities this constraint contributes.
@@ -102,7 +137,20 @@ impl Constraint {
 
     /// Appends this constraint's `g` values (≤ 0 feasible) for a simulated design.
     pub fn evaluate(&self, design: &SimulatedDesign, into: &mut Vec<f64>) -> Result<(), String> {
+        self.evaluate_with(design, None, into)
+    }
+
+    /// As [`evaluate`](Self::evaluate), with the branch-change probability of a robust
+    /// evaluation.
+    pub fn evaluate_with(
+        &self,
+        design: &SimulatedDesign,
+        branch_change: Option<f64>,
+        into: &mut Vec<f64>,
+    ) -> Result<(), String> {
         let value = match self.quantity.as_str() {
+            BRANCH_CHANGE => branch_change
+                .ok_or_else(|| format!("{BRANCH_CHANGE}: the evaluation did not sample"))?,
             "tip.x" => design.tip.x,
             "tip.z" => design.tip.z,
             "tip.angle_deg" => design.tip.angle_deg,

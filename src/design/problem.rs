@@ -14,9 +14,10 @@ use super::error::Error;
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
 use super::simulation::{
-    simulate_prepared, simulate_with_model, validate_with_model, SimulatedDesign,
-    SimulationFailure, Simulator, Validator,
+    analyse_with_model, simulate_prepared, simulate_with_model, validate_with_model,
+    SimulatedDesign, SimulationFailure, Simulator, Validator,
 };
+use super::uncertainty::{branch_change_probability, RobustPlan};
 use super::variables::{deserialize, VariableSet};
 use crate::cancel::CancelToken;
 use crate::limits::Limits;
@@ -45,6 +46,8 @@ pub struct DesignProblem {
     variables: VariableSet,
     objectives: ObjectiveList,
     constraints: Vec<Constraint>,
+    /// The statistics the objectives and constraints ask of `base.uncertainty`.
+    robust: RobustPlan,
     /// The `algorithm` section without `initial`.
     pub algorithm: Map<String, Value>,
     /// `algorithm.initial` as flat points.
@@ -112,8 +115,9 @@ impl DesignProblem {
             return Err(Error::input("base", "must be a simulation document (an object)"));
         }
         let variables = VariableSet::parse(&doc.variables, &doc.base).map_err(Error::from_text)?;
-        let objectives =
-            ObjectiveList::parse(&doc.objectives, "objectives").map_err(Error::from_text)?;
+        let (objectives, statistics) =
+            ObjectiveList::parse_with_statistics(&doc.objectives, "objectives")
+                .map_err(Error::from_text)?;
         let constraints = doc
             .constraints
             .iter()
@@ -125,6 +129,10 @@ impl DesignProblem {
             })
             .collect::<Result<Vec<_>, String>>()
             .map_err(Error::from_text)?;
+        let branch_bound = constraints.iter().position(Constraint::bounds_branch_change);
+        let robust = RobustPlan { statistics, bounds_branch_change: branch_bound.is_some() };
+        let bound_field = branch_bound.map(|i| format!("constraints[{i}]"));
+        robust.check(&doc.base, bound_field.as_deref()).map_err(Error::from_text)?;
         let mut algorithm = doc.algorithm;
         let initial = match algorithm.remove("initial") {
             None => Vec::new(),
@@ -144,6 +152,7 @@ impl DesignProblem {
             variables,
             objectives,
             constraints,
+            robust,
             algorithm,
             initial,
             simulator,
@@ -213,6 +222,7 @@ impl DesignProblem {
         Ok(document)
     }
 
+    #[cfg(test)]
     fn simulate(&self, x: &[f64]) -> Result<SimulatedDesign, SimulationFailure> {
         self.simulate_cancellable(x, &CancelToken::default())
     }
@@ -290,12 +300,8 @@ impl DesignProblem {
 
     /// Simulates a design again for its report (tip, shape, objectives by name).
     pub fn report(&self, x: &[f64]) -> Result<DesignReport, String> {
-        let design = self.simulate(x).map_err(|f| self.describe(f))?;
-        let values = design.objective_values(&self.objectives.kinds)?;
-        let mut constraints = Vec::new();
-        for c in &self.constraints {
-            c.evaluate(&design, &mut constraints)?;
-        }
+        let (design, Evaluation { objectives: values, constraints }) =
+            self.outcome(x, &CancelToken::default())?;
         Ok(DesignReport {
             variables: self.variables.named(x),
             objectives: self
@@ -309,6 +315,53 @@ impl DesignProblem {
             tip: design.tip,
             shape: design.shape,
         })
+    }
+
+    /// The design `x` simulated, and its objective and constraint values: nominal, or the
+    /// statistics the problem asks of `base.uncertainty`.
+    fn outcome(
+        &self,
+        x: &[f64],
+        cancel: &CancelToken,
+    ) -> Result<(SimulatedDesign, Evaluation), String> {
+        if !self.robust.is_robust() {
+            let design = self.simulate_cancellable(x, cancel).map_err(|f| self.describe(f))?;
+            let objectives = design.objective_values(&self.objectives.kinds)?;
+            let mut constraints = Vec::with_capacity(optim::Problem::constraint_count(self));
+            for c in &self.constraints {
+                c.evaluate(&design, &mut constraints)?;
+            }
+            return Ok((design, Evaluation { objectives, constraints }));
+        }
+        self.variables.check(x)?;
+        let document = self.document(x)?;
+        let (design, analysis) =
+            analyse_with_model(&document, cancel).map_err(|f| self.describe(f))?;
+        let nominal = design.objective_values(&self.objectives.kinds)?;
+        let objectives = self
+            .objectives
+            .kinds
+            .iter()
+            .zip(&self.robust.statistics)
+            .zip(nominal)
+            .map(|((kind, statistic), nominal)| {
+                let spread = analysis
+                    .spreads
+                    .get(kind.as_str())
+                    .ok_or_else(|| format!("no draw gave objective {kind}"))?;
+                Ok(statistic.of(nominal, spread))
+            })
+            .collect::<Result<Vec<f64>, String>>()?;
+        let branch_change = if self.robust.bounds_branch_change {
+            Some(branch_change_probability(&analysis)?)
+        } else {
+            None
+        };
+        let mut constraints = Vec::with_capacity(optim::Problem::constraint_count(self));
+        for c in &self.constraints {
+            c.evaluate_with(&design, branch_change, &mut constraints)?;
+        }
+        Ok((design, Evaluation { objectives, constraints }))
     }
 
     fn describe(&self, failure: SimulationFailure) -> String {
@@ -392,13 +445,7 @@ impl optim::Problem for DesignProblem {
     /// The token reaches the solver's own limit checks: a cancelled run stops within one
     /// Newton iteration, not one evaluation.
     fn evaluate_cancellable(&self, x: &[f64], cancel: &CancelToken) -> Result<Evaluation, String> {
-        let design = self.simulate_cancellable(x, cancel).map_err(|f| self.describe(f))?;
-        let objectives = design.objective_values(&self.objectives.kinds)?;
-        let mut constraints = Vec::with_capacity(self.constraint_count());
-        for c in &self.constraints {
-            c.evaluate(&design, &mut constraints)?;
-        }
-        Ok(Evaluation { objectives, constraints })
+        self.outcome(x, cancel).map(|(_, evaluation)| evaluation)
     }
 }
 

@@ -88,6 +88,17 @@ pub fn simulate_with_model(
         .map_err(failure_of)
 }
 
+/// Simulates with the real model and analyses the document's `uncertainty` block: the nominal
+/// design and the analysis (`model::uncertainty`).
+pub fn analyse_with_model(
+    document: &Value,
+    cancel: &CancelToken,
+) -> Result<(SimulatedDesign, model::uncertainty::Analysis), SimulationFailure> {
+    model::uncertainty::analyse_json(document, &Limits::default(), cancel)
+        .map(|(result, analysis)| (design_of(result), analysis))
+        .map_err(failure_of)
+}
+
 /// Simulates a document prepared once for the problem (`model::document::PreparedSimulation`)
 /// with the numbers `values` written at its pointers: the same as [`simulate_with_model`] on the
 /// JSON document with those numbers, without the JSON round trip.

@@ -26,6 +26,7 @@ pub mod solve;
 pub mod stability;
 pub mod strict;
 pub mod trig;
+pub mod uncertainty;
 
 pub use crate::limits::Limits;
 pub use error::{Error, InputError, SolveError};

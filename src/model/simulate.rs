@@ -11,6 +11,7 @@ use crate::model::error::{Error, InputError, SolveError};
 use crate::model::objectives::{self, Objective, ObjectiveValues};
 use crate::model::sensitivity::{self, Conditioning, OutputDerivatives};
 use crate::model::solve::{self, Diagnostics, Event, StepRecord, Tip};
+use crate::model::uncertainty::{self, UncertaintyResult};
 
 /// The result document (documents.md, "Simulation result").
 #[derive(Debug, Clone, Serialize)]
@@ -31,6 +32,9 @@ pub struct SimulationResult {
     /// How close the state the sensitivities describe is to singular (with `sensitivities`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensitivity_conditioning: Option<Conditioning>,
+    /// The statistics under the document's `uncertainty` block, when it has one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub uncertainty: Option<UncertaintyResult>,
 }
 
 /// Simulates a parsed JSON document under the default [`Limits`].
@@ -56,7 +60,15 @@ pub fn simulate_json_cancellable(
     let mut simulation = Simulation::from_json_with(doc, limits)?;
     simulation.solver.cancel = cancel.clone();
     let requests = sensitivity::requests(doc, &simulation)?;
-    run_with_sensitivities(&simulation, &requests)
+    match &simulation.uncertainty {
+        None => run_with_sensitivities(&simulation, &requests),
+        Some(spec) => {
+            let (mut result, analysis) =
+                uncertainty::analyse(doc, &simulation, spec, &requests, limits, cancel)?;
+            result.uncertainty = Some(analysis.to_result(&spec.quantiles));
+            Ok(result)
+        }
+    }
 }
 
 /// Solves a validated simulation, evaluates its objectives and, when `requests` is not empty,
@@ -67,12 +79,25 @@ pub fn run_with_sensitivities(
 ) -> Result<SimulationResult, Error> {
     let (mut result, sensitivities) = run_with_derivatives(simulation, requests)?;
     if let Some(s) = sensitivities {
-        let by_pointer =
-            requests.iter().map(|r| r.pointer.to_string()).zip(s.derivatives).collect();
-        result.sensitivities = Some(by_pointer);
-        result.sensitivity_conditioning = Some(s.conditioning);
+        attach_sensitivities(&mut result, requests, s);
     }
     Ok(result)
+}
+
+/// Writes the derivatives of `requests` (the first of `sensitivities`, in order) into the
+/// result by pointer; nothing when `requests` is empty.
+pub(crate) fn attach_sensitivities(
+    result: &mut SimulationResult,
+    requests: &[sensitivity::Request],
+    sensitivities: sensitivity::Sensitivities,
+) {
+    if requests.is_empty() {
+        return;
+    }
+    let by_pointer =
+        requests.iter().map(|r| r.pointer.to_string()).zip(sensitivities.derivatives).collect();
+    result.sensitivities = Some(by_pointer);
+    result.sensitivity_conditioning = Some(sensitivities.conditioning);
 }
 
 /// As [`run_with_sensitivities`], the derivatives kept apart in the order of `requests` (none
@@ -159,6 +184,7 @@ fn result_of(
         diagnostics: solution.diagnostics,
         sensitivities: None,
         sensitivity_conditioning: None,
+        uncertainty: None,
     }
 }
 

@@ -22,6 +22,7 @@ use crate::model::error::InputError;
 use crate::model::objectives::{Objective, ObjectiveSpec};
 use crate::model::scene::Scene;
 use crate::model::strict::Strict;
+use crate::model::uncertainty::{Uncertainty, UncertaintyDocument};
 
 mod beam;
 mod objectives;
@@ -59,6 +60,9 @@ pub struct Simulation {
     /// In document order; at most one of each kind.
     pub objectives: Vec<Objective>,
     pub output: OutputSpec,
+    /// The `uncertainty` block, validated against the JSON document (`None` from a typed
+    /// document, whose solves are the draws).
+    pub uncertainty: Option<Uncertainty>,
 }
 
 /// What the result document contains besides the tip.
@@ -88,7 +92,10 @@ impl Simulation {
         if !doc.is_object() {
             return Err(InputError::new("(document)", "must be a JSON object"));
         }
-        Self::from_document_with(&from_value::<SimulationDocument>(doc)?, limits)
+        let document = from_value::<SimulationDocument>(doc)?;
+        let mut simulation = Self::from_document_with(&document, limits)?;
+        simulation.uncertainty = document.uncertainty.map(|u| u.validate(doc)).transpose()?;
+        Ok(simulation)
     }
 
     /// Validates a deserialised simulation document under the default [`Limits`].
@@ -115,7 +122,7 @@ impl Simulation {
             None => OutputSpec::default(),
         };
         solver.record_steps = output.every_step;
-        Ok(Self { beam, scene, solver, objectives, output })
+        Ok(Self { beam, scene, solver, objectives, output, uncertainty: None })
     }
 }
 
@@ -143,4 +150,7 @@ pub struct SimulationDocument {
     pub solver: Option<SolverDocument>,
     #[serde(default)]
     pub output: Option<OutputDocument>,
+    /// Which inputs scatter and how (model::uncertainty).
+    #[serde(default)]
+    pub uncertainty: Option<UncertaintyDocument>,
 }
