@@ -421,3 +421,100 @@ fn the_cli_prints_the_uncertainty_block() {
     assert!(block["objectives"]["shape"]["mean"].is_number());
     assert!(block["branch_change_probability"].is_null());
 }
+
+/// The paper's M-shape problem with `statistic` on f_shape and `uncertainty` in its base.
+fn robust_problem(statistic: Value, method: Value) -> Value {
+    let mut problem = common::example_document("m-shape.json");
+    problem["base"]["uncertainty"] = json!({
+        "inputs": [
+            {"paths": ["/beam/materials/eap/youngs_modulus"], "distribution": "lognormal",
+             "relative_std": 0.05},
+            {"paths": ["/beam/segments/1/layers/2/magnetization/remanence",
+                       "/beam/segments/3/layers/2/magnetization/remanence"],
+             "distribution": "uniform", "relative_half_width": 0.05}
+        ],
+        "method": method
+    });
+    problem["objectives"][0]["statistic"] = statistic;
+    problem
+}
+
+fn centre(problem: &beamopt::design::DesignProblem) -> Vec<f64> {
+    let named = json!({"M2": 0.45, "M4": 0.45, "M6": 0.45, "M8": 0.45,
+                       "lengths": [1, 1, 1, 1, 1, 1, 1, 1]});
+    problem.point_from_named(&named, "test").expect("a design")
+}
+
+#[test]
+fn a_robust_objective_is_the_statistic_of_the_designs_analysis() {
+    use beamopt::design::DesignProblem;
+    use beamopt::optim::Problem;
+    let document = robust_problem(json!({"mean_plus_std": 2}), json!("first_order"));
+    let problem = DesignProblem::from_json(&document).expect("valid");
+    let x = centre(&problem);
+    let robust = problem.evaluate(&x).expect("evaluates");
+    let analysis = analyse(&problem.document(&x).expect("document"));
+    let shape = &analysis.objectives["shape"];
+    assert!(shape.std > 0.0);
+    assert_eq!(robust.objectives[0], shape.mean + 2.0 * shape.std);
+    // The other objectives stay nominal, as without a statistic.
+    let mut nominal_document = document.clone();
+    nominal_document["objectives"][0].as_object_mut().expect("object").remove("statistic");
+    let nominal = DesignProblem::from_json(&nominal_document).expect("valid").evaluate(&x);
+    let nominal = nominal.expect("evaluates");
+    assert_eq!(robust.objectives[1..], nominal.objectives[1..]);
+    assert_eq!(nominal.objectives[0], shape.mean, "first order's mean is the nominal");
+}
+
+#[test]
+fn sampled_robust_evaluations_share_their_draws_and_bound_branch_changes() {
+    use beamopt::design::DesignProblem;
+    use beamopt::optim::Problem;
+    let mut document =
+        robust_problem(json!({"quantile": 0.9}), json!({"sampling": {"samples": 12, "seed": 4}}));
+    document["base"]["uncertainty"]["quantiles"] = json!([0.9]);
+    document["constraints"] = json!([{"quantity": "branch_change_probability", "max": 0.01}]);
+    let problem = DesignProblem::from_json(&document).expect("valid");
+    let x = centre(&problem);
+    let first = problem.evaluate(&x).expect("evaluates");
+    assert_eq!(first, problem.evaluate(&x).expect("evaluates"), "deterministic");
+    let analysis = analyse(&problem.document(&x).expect("document"));
+    assert_eq!(first.objectives[0], analysis.objectives["shape"].quantiles["0.9"]);
+    let probability = analysis.branch_change_probability.expect("sampled");
+    assert_eq!(first.constraints, vec![probability - 0.01]);
+    // Common random numbers: the problem's draws are the document's, from its seed, for
+    // every design; the same design analysed alone gives the same numbers.
+    let mut other = x.clone();
+    other[0] = 0.3;
+    let other_analysis = analyse(&problem.document(&other).expect("document"));
+    let other_value = problem.evaluate(&other).expect("evaluates").objectives[0];
+    assert_eq!(other_value, other_analysis.objectives["shape"].quantiles["0.9"]);
+    assert_ne!(other_value, first.objectives[0], "another design, another value");
+}
+
+#[test]
+fn robust_objectives_and_constraints_are_validated_by_name() {
+    use beamopt::design::DesignProblem;
+    let error = |document: &Value| DesignProblem::from_json(document).expect_err("refused");
+    let mut document = common::example_document("m-shape.json");
+    document["objectives"][0]["statistic"] = json!("mean");
+    let err = error(&document);
+    assert!(
+        err.starts_with("objectives[0].statistic: a statistic needs base.uncertainty"),
+        "{err}"
+    );
+    let document = robust_problem(json!({"quantile": 0}), json!("first_order"));
+    assert!(error(&document).starts_with("objectives[0].statistic.quantile: "));
+    let document = robust_problem(json!("median"), json!("first_order"));
+    assert!(error(&document).starts_with("objectives[0].statistic: expected "));
+    let mut document = robust_problem(json!("mean"), json!("first_order"));
+    document["constraints"] = json!([{"quantity": "branch_change_probability", "max": 0.01}]);
+    let err = error(&document);
+    assert!(err.starts_with("constraints[0].quantity: branch_change_probability needs"), "{err}");
+    document["constraints"] = json!([{"quantity": "branch_change_probability", "max": 2}]);
+    assert!(error(&document).starts_with("constraints[0].max: a probability lies in [0, 1]"));
+    let mut document = robust_problem(json!("mean"), json!("first_order"));
+    document["base"]["uncertainty"]["inputs"][0]["relative_std"] = json!(-1);
+    let err = error(&document);
+    assert!(err.starts_with("base.uncertainty.inputs[0].relative_std: "), "{err}");
+}
