@@ -300,7 +300,7 @@ fn every_field_of_the_block_is_validated_by_name() {
         ),
         (
             with_input(json!({"distribution": "uniform"})),
-            "uncertainty.inputs[0].std",
+            "uncertainty.inputs[0].relative_std",
             "does not apply to a uniform",
         ),
         (
@@ -328,7 +328,7 @@ fn every_field_of_the_block_is_validated_by_name() {
         (
             with_input(json!({"paths": ["/uncertainty/quantiles/0"]})),
             "uncertainty.inputs[0].paths[0]",
-            "does not resolve",
+            "inside the uncertainty block",
         ),
         (
             with(json!({"inputs": [input, input]})),
@@ -358,7 +358,7 @@ fn every_field_of_the_block_is_validated_by_name() {
         ),
         (
             with(json!({"inputs": [input], "method": {"sampling": {"samples": 8, "seeds": 1}}})),
-            "uncertainty.method.sampling",
+            "uncertainty.method.sampling.seeds",
             "unknown field `seeds`",
         ),
         (
