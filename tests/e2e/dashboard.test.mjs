@@ -478,6 +478,8 @@ const FINISHED = new Set(['succeeded', 'failed', 'cancelled']);
 test('priorities rank the front and the CSV buttons download (or say the service cannot yet)', async () => {
   const has = await serviceHas(state.job);
   console.log(`this service ranks fronts: ${has.rank}; exports CSV: ${has.csv}`);
+  assert.ok(has.rank, 'GET front?rank= answers with scores');
+  assert.ok(has.csv, 'front.csv and generations.csv exist');
   const page = await newPage();
   await page.goto(`${BASE}/jobs/${state.job}?generation=${state.generation}`);
   await page.getByTestId('front-point').first().waitFor();

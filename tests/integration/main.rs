@@ -27,3 +27,4 @@ mod store;
 mod study_cli;
 mod svg_layout;
 mod true_events;
+mod uncertainty;

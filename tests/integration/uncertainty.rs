@@ -2,7 +2,7 @@
 //! sampling, a closed-form linear case, determinism across thread counts, the branch census near
 //! buckling, and validation of every field of the `uncertainty` block.
 
-mod common;
+use crate::support::common;
 
 use std::f64::consts::PI;
 
