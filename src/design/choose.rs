@@ -777,8 +777,10 @@ mod tests {
             for pair in rescaled.designs.windows(2) {
                 let (first, second) = (by_index(&original, pair[0].index), by_index(&original, pair[1].index));
                 match method {
+                    // Equal scores pass first: two infinite trade-offs would make NaN below.
                     Method::Knee => prop_assert!(
-                        first.score >= second.score - tolerance * second.score.abs().max(1.0),
+                        first.score == second.score
+                            || first.score >= second.score - tolerance * second.score.abs().max(1.0),
                         "{} then {}", first.score, second.score
                     ),
                     _ => prop_assert!(first.score <= second.score + tolerance, "{} then {}", first.score, second.score),
