@@ -410,10 +410,26 @@ impl<'c> Path<'c> {
                 trial.copy_from_slice(theta);
                 outcome = self.newton(&mut trial, theta, intermediate, tolerance);
             }
+            let stable = matches!(&outcome, Some(converged)
+                if converged.negative_pivots == 0 || self.is_marginally_stable(&trial));
+            let can_halve = may_halve(halvings, increment);
+            // Stability lost (an unstable state, or none) with the increment at its resolution:
+            // is the loss the beam's, or only the path mesh's?
+            let verdict = if stable || can_halve {
+                None
+            } else {
+                Some(self.check_critical(effects, levels, theta)?)
+            };
+            if let Some(Verdict::Passed) = verdict {
+                // The path mesh's loss of stability (or limit point), not the beam's.
+                self.passed_on_finer_mesh(stage, target, theta, &mut trial);
+                (predictor, fraction) = (Predictor::default(), target);
+                increment = (2.0 * increment).min(nominal);
+                continue;
+            }
+            let undecided = matches!(verdict, Some(Verdict::Undecided));
             match outcome {
-                Some(converged)
-                    if converged.negative_pivots == 0 || self.is_marginally_stable(&trial) =>
-                {
+                Some(converged) if stable => {
                     let step_angle = max_difference(&trial, theta);
                     let last = std::mem::replace(theta, trial.clone());
                     let smooth = self.first_update < SMOOTH_UPDATE * self.config.max_step_angle;
@@ -429,22 +445,13 @@ impl<'c> Path<'c> {
                     increment =
                         (increment * self.growth(converged.iterations, step_angle)).min(nominal);
                 }
-                Some(_) if may_halve(halvings, increment) => {
+                Some(_) if can_halve => {
                     // Converged onto an unstable branch: halve to locate the critical load.
                     halvings += 1;
                     self.subdivisions += 1;
                     increment *= 0.5;
                 }
                 Some(converged) => {
-                    let verdict = self.check_critical(effects, levels, theta)?;
-                    if let Verdict::Passed = verdict {
-                        // The path mesh's loss of stability, not the beam's.
-                        self.passed_on_finer_mesh(stage, target, theta, &mut trial);
-                        (predictor, fraction) = (Predictor::default(), target);
-                        increment = (2.0 * increment).min(nominal);
-                        continue;
-                    }
-                    let undecided = matches!(verdict, Verdict::Undecided);
                     let kind = self.leave_unstable_branch(
                         &mut trial, stage, fraction, target, theta, undecided,
                     )?;
@@ -461,7 +468,7 @@ impl<'c> Path<'c> {
                         increment = nominal;
                     }
                 }
-                None if may_halve(halvings, increment) => {
+                None if can_halve => {
                     let allowed = self
                         .config
                         .max_halvings
@@ -473,14 +480,6 @@ impl<'c> Path<'c> {
                     increment *= 0.5f64.powi(cuts as i32);
                 }
                 None => {
-                    let verdict = self.check_critical(effects, levels, theta)?;
-                    if let Verdict::Passed = verdict {
-                        // The path mesh's limit point, not the beam's.
-                        self.passed_on_finer_mesh(stage, target, theta, &mut trial);
-                        (predictor, fraction) = (Predictor::default(), target);
-                        increment = (2.0 * increment).min(nominal);
-                        continue;
-                    }
                     // Limit point: no equilibrium near the last state at this load, on the path
                     // mesh nor on the finer one (or the finer one could not be built).
                     let (margin, _, _) = self.softest_mode(theta);
@@ -499,7 +498,6 @@ impl<'c> Path<'c> {
                     if jump > self.config.max_step_angle {
                         let before = self.tip_position(theta);
                         let after = self.tip_position(&trial);
-                        let near_critical = matches!(verdict, Verdict::Undecided);
                         self.events.push(Event {
                             kind: EventKind::Snap,
                             stage,
@@ -509,7 +507,7 @@ impl<'c> Path<'c> {
                                  snapped to a stable state (largest rotation {:.1}°, tip moved by \
                                  {:.3e} m; stiffness ratio {margin:.3e} before)",
                                 fraction,
-                                if near_critical {
+                                if undecided {
                                     " on the path's mesh (a finer one was beyond the node cap)"
                                 } else {
                                     ", on the path's mesh and on one twice as fine"
@@ -519,7 +517,7 @@ impl<'c> Path<'c> {
                                     .sqrt()
                             ),
                             stiffness_ratio: Some(margin),
-                            near_critical,
+                            near_critical: undecided,
                         });
                     }
                     std::mem::swap(theta, &mut trial);
