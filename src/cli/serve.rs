@@ -214,6 +214,7 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
         connections: ConnectionLimits {
             header_read: positive("--header-read-timeout", args.header_read_timeout)?,
             max_connections: args.max_connections,
+            ..ConnectionLimits::default()
         },
     })
 }

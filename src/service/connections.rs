@@ -6,7 +6,9 @@
 //!   connection is ready for it: a keep-alive connection idle that long is closed too;
 //! - its body within `ServiceLimits::body_read` (a slow body is answered 408; `http::app`);
 //! - at most `max_connections` connections are open; further ones wait in the listen backlog
-//!   until one closes (which the time limits guarantee).
+//!   until one closes (which the time limits guarantee);
+//! - at shutdown, requests in flight have `drain` to finish; then their connections are closed,
+//!   so that a stop never waits on a client.
 
 use std::pin::pin;
 use std::sync::Arc;
@@ -27,16 +29,23 @@ pub struct ConnectionLimits {
     pub header_read: Duration,
     /// Open connections at once (keep it below the process's file-descriptor limit).
     pub max_connections: usize,
+    /// At shutdown, for requests in flight to finish before their connections are closed.
+    pub drain: Duration,
 }
 
 impl Default for ConnectionLimits {
     fn default() -> Self {
-        Self { header_read: Duration::from_secs(10), max_connections: 512 }
+        Self {
+            header_read: Duration::from_secs(10),
+            max_connections: 512,
+            drain: Duration::from_secs(30),
+        }
     }
 }
 
-/// Serves `app` on `listener` until `shutdown`, then lets open requests finish (event streams
-/// end on the same signal) and returns when every connection is closed.
+/// Serves `app` on `listener` until `shutdown`, then lets open requests finish within
+/// `limits.drain` (event streams end on the same signal) and returns when every connection is
+/// closed.
 pub(super) async fn serve(
     listener: TcpListener,
     app: Router,
@@ -79,7 +88,9 @@ pub(super) async fn serve(
                 }
                 _ = shutdown.cancelled() => {
                     connection.as_mut().graceful_shutdown();
-                    let _ = connection.await;
+                    if tokio::time::timeout(limits.drain, connection).await.is_err() {
+                        tracing::warn!(drain = ?limits.drain, "a request outlived the drain: closed");
+                    }
                 }
             }
         });

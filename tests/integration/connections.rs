@@ -125,3 +125,28 @@ fn connections_over_the_cap_are_not_served_until_one_closes() {
     let received = read_until_closed(&mut waiting);
     assert!(received.starts_with("HTTP/1.1 200"), "{received}");
 }
+
+#[test]
+fn a_stop_waits_for_requests_in_flight_only_as_long_as_the_drain() {
+    // A body that never completes, with a body-read limit far beyond the test: only the drain
+    // can end the request, and the stop must not wait for the client.
+    let server = Server::in_process(&temp_dir("drain"), |config| {
+        config.workers = 0;
+        config.limits.body_read = Duration::from_secs(600);
+        config.connections.drain = Duration::from_millis(200);
+    });
+    let mut stream = connect(&server);
+    stream
+        .write_all(
+            b"POST /v1/jobs HTTP/1.1\r\nHost: x\r\nContent-Type: application/json\r\n\
+              Content-Length: 1000\r\n\r\n{\"name\": ",
+        )
+        .unwrap();
+    // The request is being read before the stop begins.
+    std::thread::sleep(Duration::from_millis(300));
+    let (stopped, stop) = std::sync::mpsc::channel();
+    std::thread::spawn(move || stopped.send(server.stop()));
+    let outcome = stop.recv_timeout(Duration::from_secs(60));
+    assert!(matches!(outcome, Ok(Ok(()))), "the stop waited on the client: {outcome:?}");
+    read_until_closed(&mut stream);
+}
