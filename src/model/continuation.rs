@@ -413,6 +413,15 @@ impl<'c> Path<'c> {
             let stable = matches!(&outcome, Some(converged)
                 if converged.negative_pivots == 0 || self.is_marginally_stable(&trial));
             let can_halve = may_halve(halvings, increment);
+            // A stable state reached by moving against the path's direction, far: Newton went
+            // past a stretch the path swings through fast onto a neighbouring branch. Smaller
+            // increments follow the swing (a path at four times the resolution does).
+            let turned_back = stable
+                && predictor.turned_back(
+                    theta,
+                    &trial,
+                    TURN_BACK_SWING * self.config.max_step_angle,
+                );
             // Stability lost (an unstable state, or none) with the increment at its resolution:
             // is the loss the beam's, or only the path mesh's?
             let verdict = if stable || can_halve {
@@ -429,6 +438,11 @@ impl<'c> Path<'c> {
             }
             let undecided = matches!(verdict, Some(Verdict::Undecided));
             match outcome {
+                Some(_) if turned_back && can_halve => {
+                    halvings += 1;
+                    self.subdivisions += 1;
+                    increment *= 0.5;
+                }
                 Some(converged) if stable => {
                     let step_angle = max_difference(&trial, theta);
                     let last = std::mem::replace(theta, trial.clone());
@@ -739,6 +753,9 @@ impl<'c> Path<'c> {
     }
 }
 
+/// Nodal rotation (relative to `max_step_angle`) beyond which a step back against the path's
+/// direction is taken for a jump to a neighbouring branch rather than the path turning.
+const TURN_BACK_SWING: f64 = 0.25;
 /// First Newton update (relative to `max_step_angle`) below which an increment counts as smooth.
 /// After a smooth increment the predictor extrapolates quadratically: on the case-study
 /// designs that saves 6–14 % of the Newton iterations; where the path turns fast (the ramp's
@@ -769,6 +786,19 @@ impl Predictor {
         self.older = self.last.take();
         self.last = Some((state, step));
         self.smooth = smooth;
+    }
+
+    /// Whether `converged` lies against the direction the path came from into `theta` (the
+    /// secant of the last increment), by more than `swing` in some nodal angle.
+    fn turned_back(&self, theta: &[f64], converged: &[f64], swing: f64) -> bool {
+        let Some((last, _)) = &self.last else { return false };
+        let along: f64 = theta
+            .iter()
+            .zip(last)
+            .zip(converged)
+            .map(|((now, before), next)| (now - before) * (next - now))
+            .sum();
+        along < 0.0 && max_difference(converged, theta) > swing
     }
 
     /// Start of the next increment `step` from the current state `theta`: the quadratic through

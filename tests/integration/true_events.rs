@@ -2,7 +2,8 @@
 //! beam really passes a critical point. These designs once reported snaps that the beam does not
 //! make (checked by following their paths in fine steps): a convex curl whose increments were
 //! too coarse for its speed, and front designs of `beamopt optimize examples/ramp.json --seed 11`
-//! that pass close to a limit point, stably, where the coarse path mesh saw one.
+//! that pass close to a limit point, stably, where the coarse path mesh saw one; and a fast swing
+//! that one step count once jumped onto a neighbouring branch without any event.
 
 use serde_json::{json, Value};
 
@@ -85,5 +86,24 @@ fn ramp_front_designs_that_pass_close_to_a_limit_point_do_not_snap() {
         let ([x, z, angle], [xf, zf, af]) = (tip(&result), tip(&fine));
         let off = (x - xf).hypot(z - zf) / 0.03;
         assert!(off < 1e-5 && (angle - af).abs() < 1e-4, "design {front}: {off:e}·L");
+    }
+}
+
+#[test]
+fn a_fast_swing_is_followed_not_jumped_at_any_step_count() {
+    // Front position 41 of the seed-11 ramp run swings by about 30° of tip angle within 1 % of
+    // the magnetic field, close to a limit point (stiffness ratio near 2e-8) but stably. In 16
+    // times finer steps one increment once converged 27° backwards onto a neighbouring stable
+    // branch, with no event, and the beam ended curled to −211° instead of +51°. Every step
+    // count must follow the same path to the same state.
+    let document = fixture("ramp-seed11-front-41.json");
+    let result = simulate(&document);
+    let [x, z, angle] = tip(&result);
+    for factor in [4, 16, 64] {
+        let fine = simulate(&in_finer_steps(&document, factor));
+        assert!(events(&fine).is_empty(), "×{factor}: {:#?}", events(&fine));
+        let [xf, zf, af] = tip(&fine);
+        let off = (x - xf).hypot(z - zf) / 0.03;
+        assert!(off < 1e-6 && (angle - af).abs() < 1e-5, "×{factor}: {off:e}·L, {af} rad");
     }
 }
