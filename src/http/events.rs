@@ -30,11 +30,11 @@ use uuid::Uuid;
 use super::admission::Permit;
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
-use super::jobs::find_job;
+use super::jobs::{find_job, JobView};
 use super::params::{self, JobId, QueryParams};
 use super::AppState;
 use crate::jobs::Layout;
-use crate::store::{Job, JobKind};
+use crate::store::{Job, JobKind, Progress};
 
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new().routes(routes!(job_events))
@@ -95,11 +95,9 @@ async fn job_events(
     };
     let job = find_job(&state, &tenant, id).await?;
     let permit = state.admission.streams.admit(&tenant.0)?;
-    let layout = match job.kind {
+    let layout: Option<Layout> = match job.kind {
         JobKind::Optimization => {
-            let (_, layout) =
-                state.store.tenant(&tenant.0).run_document(id).await?.unwrap_or_default();
-            Layout::from_json(&layout)
+            state.store.tenant(&tenant.0).run_document(id).await?.and_then(|run| run.layout)
         }
         _ => None,
     };
@@ -141,7 +139,7 @@ struct Follower {
     /// Read the store without waiting for a change (at the start, and while catching up).
     read_at_once: bool,
     last_status: Option<crate::store::JobStatus>,
-    last_progress: Option<(Value, tokio::time::Instant)>,
+    last_progress: Option<(Progress, tokio::time::Instant)>,
     last_seen: Job,
     done: bool,
     changes: broadcast::Receiver<Uuid>,
@@ -187,7 +185,7 @@ impl Follower {
         };
         if self.last_status != Some(job.status) {
             self.last_status = Some(job.status);
-            self.pending.push_back(event("status", &job));
+            self.pending.push_back(event("status", &JobView::from(job.clone())));
         }
         let caught_up = if self.layout.is_some() {
             self.read_generations().await
@@ -199,7 +197,7 @@ impl Follower {
             // More stored generations than one batch: read on before looking at the status.
             self.read_at_once = true;
         } else if job.status.is_finished() {
-            self.finish(event("end", &job));
+            self.finish(event("end", &JobView::from(job.clone())));
         }
         self.last_seen = job;
     }
@@ -210,7 +208,8 @@ impl Follower {
         match self.detail {
             FrontDetail::None => {
                 // Summaries are small: every one after the last sent, in one read.
-                let Ok(summaries) = store.generations(self.id).await else { return true };
+                // None: the job was deleted, which the next read of the job tells.
+                let Ok(Some(summaries)) = store.generations(self.id).await else { return true };
                 let after = self.after;
                 for summary in summaries.into_iter().filter(|s| s.generation > after) {
                     self.after = summary.generation;

@@ -12,7 +12,7 @@ use uuid::Uuid;
 
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
-use super::jobs::{find_job, stored_result};
+use super::jobs::{no_job, stored_result};
 use super::params::JobId;
 use super::AppState;
 use crate::design::csv;
@@ -45,8 +45,8 @@ pub(super) async fn generations_csv(
     tenant: &Tenant,
     id: Uuid,
 ) -> Result<Response, ApiError> {
-    find_job(state, tenant, id).await?;
-    let generations = state.store.tenant(&tenant.0).generations(id).await?;
+    let generations =
+        state.store.tenant(&tenant.0).generations(id).await?.ok_or_else(|| no_job(id))?;
     let rows: Vec<Value> = generations
         .iter()
         .map(serde_json::to_value)
@@ -91,8 +91,7 @@ async fn get_result_csv(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<Response, ApiError> {
-    let job = find_job(&state, &tenant, id).await?;
-    let result = stored_result(&state, &tenant, id).await?;
+    let (job, result) = stored_result(&state, &tenant, id).await?;
     let body = match job.kind {
         JobKind::Sweep => csv::sweep(&result),
         JobKind::Optimization => {

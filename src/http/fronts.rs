@@ -17,14 +17,14 @@ use uuid::Uuid;
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
 use super::exports;
-use super::jobs::find_job;
+use super::jobs::no_job;
 use super::params::{DesignIndex, JobId, QueryParams};
 use super::AppState;
 use crate::design::choose::{self, Method, Priorities, PriorityText};
 use crate::design::{csv, figures};
 use crate::jobs::designs::JobDesigns;
 use crate::jobs::{on_rayon, Layout};
-use crate::store::{GenerationRecord, JobKind};
+use crate::store::{GenerationRecord, RunDocument, StoredRun};
 
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
@@ -108,28 +108,26 @@ async fn stored_front(
     id: Uuid,
     generation: Option<u64>,
 ) -> Result<StoredFront, ApiError> {
-    let job = find_job(state, tenant, id).await?;
-    if job.kind != JobKind::Optimization {
-        return Err(ApiError::Conflict(format!(
-            "job {id} is a {}: only optimisations have fronts; see /v1/jobs/{id}/result",
-            job.kind.as_str()
-        )));
-    }
-    let (run_document, layout) = state
-        .store
-        .tenant(&tenant.0)
-        .run_document(id)
-        .await?
-        .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))?;
-    let layout = Layout::from_json(&layout)
-        .ok_or_else(|| ApiError::Internal(format!("job {id}: stored layout unreadable")))?;
-    let record = state.store.tenant(&tenant.0).front(id, generation).await?.ok_or_else(|| {
+    let store = state.store.tenant(&tenant.0);
+    let run = store.run_document(id).await?.ok_or_else(|| no_job(id))?;
+    let (problem, layout) = match run {
+        StoredRun { document: RunDocument::Optimization(problem), layout: Some(layout) } => {
+            (problem, layout)
+        }
+        other => {
+            return Err(ApiError::Conflict(format!(
+                "job {id} is a {}: only optimisations have fronts; see /v1/jobs/{id}/result",
+                other.document.kind().as_str()
+            )))
+        }
+    };
+    let record = store.front(id, generation).await?.ok_or_else(|| {
         ApiError::NotFound(match generation {
             Some(g) => format!("job {id} has no stored generation {g}"),
             None => format!("job {id} has no stored generation yet"),
         })
     })?;
-    let designs = state.designs.job(id, &run_document).await.map_err(ApiError::Internal)?;
+    let designs = state.designs.job(id, &problem).await.map_err(ApiError::Internal)?;
     Ok(StoredFront { layout, record, designs })
 }
 

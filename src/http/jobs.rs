@@ -5,6 +5,7 @@ use axum::extract::State;
 use axum::http::{header, HeaderMap, StatusCode};
 use axum::response::{IntoResponse, Response};
 use axum::Json;
+use chrono::{DateTime, Utc};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use sha2::{Digest, Sha256};
@@ -19,7 +20,9 @@ use super::error::{ApiError, Problem};
 use super::params::{self, JobId, QueryParams};
 use super::AppState;
 use crate::jobs::submit::{self, JobLimits};
-use crate::store::{Change, Created, GenerationSummary, Job, JobQuery, JobStatus};
+use crate::store::{
+    Change, Created, GenerationSummary, Job, JobKind, JobQuery, JobStatus, Progress,
+};
 
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
@@ -31,14 +34,50 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(cancel_job))
 }
 
+/// A job as clients see it.
+#[derive(Debug, Serialize, ToSchema)]
+#[schema(as = Job)]
+pub(super) struct JobView {
+    id: Uuid,
+    kind: JobKind,
+    status: JobStatus,
+    label: Option<String>,
+    created_at: DateTime<Utc>,
+    started_at: Option<DateTime<Utc>>,
+    finished_at: Option<DateTime<Utc>>,
+    /// How many times a worker has claimed the job.
+    attempts: u32,
+    /// Optimisations: `{generation, generations, evaluations, failures, hypervolume}`;
+    /// sweeps: `{done, total, failures}`.
+    #[schema(value_type = Object)]
+    progress: Progress,
+    error: Option<String>,
+}
+
+impl From<Job> for JobView {
+    fn from(job: Job) -> Self {
+        Self {
+            id: job.id,
+            kind: job.kind,
+            status: job.status,
+            label: job.label,
+            created_at: job.created_at,
+            started_at: job.started_at,
+            finished_at: job.finished_at,
+            attempts: job.attempts,
+            progress: job.progress,
+            error: job.error,
+        }
+    }
+}
+
 /// The job, or 404 (also for another tenant's job: its existence is not revealed).
 pub(super) async fn find_job(state: &AppState, tenant: &Tenant, id: Uuid) -> Result<Job, ApiError> {
-    state
-        .store
-        .tenant(&tenant.0)
-        .job(id)
-        .await?
-        .ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
+    state.store.tenant(&tenant.0).job(id).await?.ok_or_else(|| no_job(id))
+}
+
+pub(super) fn no_job(id: Uuid) -> ApiError {
+    ApiError::NotFound(format!("no job {id}"))
 }
 
 #[derive(Deserialize, IntoParams)]
@@ -48,9 +87,9 @@ pub(super) struct SubmitQuery {
     label: Option<String>,
 }
 
-fn created(job: Job, status: StatusCode) -> Response {
+pub(super) fn created(job: Job, status: StatusCode) -> Response {
     let location = format!("/v1/jobs/{}", job.id);
-    (status, [(header::LOCATION, location)], Json(job)).into_response()
+    (status, [(header::LOCATION, location)], Json(JobView::from(job))).into_response()
 }
 
 /// Queue an optimisation (a problem document, with `variables`) or a sweep (with `axes`).
@@ -58,8 +97,8 @@ fn created(job: Job, status: StatusCode) -> Response {
     params(SubmitQuery, ("Idempotency-Key" = Option<String>, Header, description = "Repeat a submission safely: the same key and body give the same job")),
     request_body(content = Object, content_type = "application/json", description = "A problem or sweep document"),
     responses(
-        (status = 202, description = "Queued", body = Job, headers(("Location" = String, description = "The job's URL"))),
-        (status = 200, description = "Already submitted with this Idempotency-Key", body = Job),
+        (status = 202, description = "Queued", body = JobView, headers(("Location" = String, description = "The job's URL"))),
+        (status = 200, description = "Already submitted with this Idempotency-Key", body = JobView),
         (status = 400, description = "Not JSON", body = Problem, content_type = "application/problem+json"),
         (status = 401, description = "No valid token", body = Problem, content_type = "application/problem+json"),
         (status = 409, description = "Idempotency-Key reused with another body", body = Problem, content_type = "application/problem+json"),
@@ -170,7 +209,7 @@ pub(super) struct ListQuery {
 
 #[derive(Serialize, ToSchema)]
 pub(super) struct JobList {
-    jobs: Vec<Job>,
+    jobs: Vec<JobView>,
     /// Pass as `cursor` for the next page; null on the last page.
     next_cursor: Option<String>,
 }
@@ -202,13 +241,14 @@ async fn list_jobs(
     };
     let job_query = JobQuery { status: query.status, limit: limit as usize, before };
     let (jobs, next) = state.store.tenant(&tenant.0).list_jobs(&job_query).await?;
+    let jobs = jobs.into_iter().map(JobView::from).collect();
     Ok(Json(JobList { jobs, next_cursor: next.map(|n| key.encode(&tenant.0, n)) }))
 }
 
 /// A job: status, progress, attempts, times.
 #[utoipa::path(get, path = "/v1/jobs/{id}", tag = "jobs", params(("id" = Uuid, Path)),
     responses(
-        (status = 200, body = Job),
+        (status = 200, body = JobView),
         (status = 400, description = "Malformed id", body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, body = Problem, content_type = "application/problem+json"),
@@ -219,8 +259,8 @@ async fn get_job(
     State(state): State<AppState>,
     tenant: Tenant,
     JobId(id): JobId,
-) -> Result<Json<Job>, ApiError> {
-    Ok(Json(find_job(&state, &tenant, id).await?))
+) -> Result<Json<JobView>, ApiError> {
+    Ok(Json(find_job(&state, &tenant, id).await?.into()))
 }
 
 /// Delete a finished or cancelled job and everything stored for it.
@@ -244,7 +284,7 @@ async fn delete_job(
             state.designs.forget(id);
             Ok(StatusCode::NO_CONTENT)
         }
-        Change::NotFound => Err(ApiError::NotFound(format!("no job {id}"))),
+        Change::NotFound => Err(no_job(id)),
         Change::Conflict(status) => Err(ApiError::Conflict(format!(
             "job {id} is {}: cancel it first, or wait until it has finished",
             status.as_str()
@@ -255,7 +295,7 @@ async fn delete_job(
 /// Stop a queued or running job (a running one at its next generation).
 #[utoipa::path(post, path = "/v1/jobs/{id}/cancel", tag = "jobs", params(("id" = Uuid, Path)),
     responses(
-        (status = 202, description = "Cancelled, or cancelling at the next generation", body = Job),
+        (status = 202, description = "Cancelled, or cancelling at the next generation", body = JobView),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 404, body = Problem, content_type = "application/problem+json"),
@@ -269,8 +309,8 @@ async fn cancel_job(
     JobId(id): JobId,
 ) -> Result<Response, ApiError> {
     match state.store.tenant(&tenant.0).request_cancel(id).await? {
-        Change::Done(job) => Ok((StatusCode::ACCEPTED, Json(job)).into_response()),
-        Change::NotFound => Err(ApiError::NotFound(format!("no job {id}"))),
+        Change::Done(job) => Ok((StatusCode::ACCEPTED, Json(JobView::from(job))).into_response()),
+        Change::NotFound => Err(no_job(id)),
         Change::Conflict(status) => Err(ApiError::Conflict(format!(
             "job {id} has already {}",
             match status {
@@ -298,7 +338,7 @@ async fn get_document(
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
     let document = state.store.tenant(&tenant.0).document(id).await?;
-    document.map(Json).ok_or_else(|| ApiError::NotFound(format!("no job {id}")))
+    document.map(Json).ok_or_else(|| no_job(id))
 }
 
 /// Hypervolume history: one entry per stored generation.
@@ -323,8 +363,8 @@ async fn get_generations(
     if super::exports::wants_csv(&headers) {
         return super::exports::generations_csv(&state, &tenant, id).await;
     }
-    find_job(&state, &tenant, id).await?;
-    Ok(Json(state.store.tenant(&tenant.0).generations(id).await?).into_response())
+    let generations = state.store.tenant(&tenant.0).generations(id).await?;
+    Ok(Json(generations.ok_or_else(|| no_job(id))?).into_response())
 }
 
 /// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep
@@ -344,15 +384,16 @@ async fn get_result(
     tenant: Tenant,
     JobId(id): JobId,
 ) -> Result<Json<Value>, ApiError> {
-    stored_result(&state, &tenant, id).await.map(Json)
+    let (_, result) = stored_result(&state, &tenant, id).await?;
+    Ok(Json(result))
 }
 
-/// The final result of a finished job; a conflict before it finished or if it left none.
+/// A finished job and its final result; a conflict before it finished or if it left none.
 pub(super) async fn stored_result(
     state: &AppState,
     tenant: &Tenant,
     id: Uuid,
-) -> Result<Value, ApiError> {
+) -> Result<(Job, Value), ApiError> {
     let job = find_job(state, tenant, id).await?;
     if !job.status.is_finished() {
         return Err(ApiError::Conflict(format!(
@@ -361,7 +402,7 @@ pub(super) async fn stored_result(
         )));
     }
     match state.store.tenant(&tenant.0).result(id).await? {
-        Some(result) => Ok(result),
+        Some(result) => Ok((job, result)),
         None => Err(ApiError::Conflict(format!(
             "job {id} {} without a result{}",
             job.status.as_str(),

@@ -2,8 +2,8 @@
 //! accuracy costs in time for a design, as a job).
 
 use axum::extract::State;
-use axum::http::{header, StatusCode};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use axum::Json;
 use serde::Deserialize;
 use serde_json::{json, Value};
@@ -14,14 +14,14 @@ use utoipa_axum::routes;
 use super::auth::Tenant;
 use super::body::JsonDocument;
 use super::error::{ApiError, Problem};
-use super::jobs::queue_full;
+use super::jobs::{created, queue_full, JobView};
 use super::params::{self, QueryParams};
 use super::AppState;
 use crate::cancel::CancelToken;
 use crate::jobs::on_rayon;
 use crate::jobs::submit;
 use crate::model::{self, Error as ModelError};
-use crate::store::{Created, Job};
+use crate::store::Created;
 
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new().routes(routes!(simulate)).routes(routes!(accuracy_study))
@@ -105,7 +105,7 @@ pub(super) struct StudyQuery {
 #[utoipa::path(post, path = "/v1/studies/accuracy", tag = "simulations", params(StudyQuery),
     request_body(content = Object, content_type = "application/json", description = "A simulation document"),
     responses(
-        (status = 202, description = "Queued: a job of kind `accuracy`", body = Job),
+        (status = 202, description = "Queued: a job of kind `accuracy`", body = JobView),
         (status = 400, body = Problem, content_type = "application/problem+json"),
         (status = 401, body = Problem, content_type = "application/problem+json"),
         (status = 413, body = Problem, content_type = "application/problem+json"),
@@ -128,8 +128,7 @@ async fn accuracy_study(
     match state.store.tenant(&tenant.0).create_job(new_job).await? {
         Created::New(job) | Created::Existing(job) => {
             state.wake_workers.notify_waiters();
-            let location = format!("/v1/jobs/{}", job.id);
-            Ok((StatusCode::ACCEPTED, [(header::LOCATION, location)], Json(job)).into_response())
+            Ok(created(job, StatusCode::ACCEPTED))
         }
         Created::QueueFull => Err(queue_full(limits)),
         Created::KeyReused => Err(ApiError::Internal("idempotency without a key".into())),

@@ -10,12 +10,12 @@ use std::sync::atomic::{AtomicU8, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use tokio::sync::{broadcast, mpsc};
 use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
-use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, Progress};
+use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver};
 use super::panic_message;
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
@@ -23,7 +23,10 @@ use crate::design::algorithm::Overrides;
 use crate::design::run::{parse_checkpoint, result_document, PreparedRun};
 use crate::design::{Sweep, SweepProgress};
 use crate::optim::Run;
-use crate::store::{Ack, Claimed, JobKind, Lease, Outcome, Store, StoreError, ANY_JOB};
+use crate::store::{
+    AccuracyRun, Ack, Claimed, CountProgress, Lease, Outcome, RunDocument, Store, StoreError,
+    ANY_JOB,
+};
 
 pub(super) struct Context {
     pub store: Arc<dyn Store>,
@@ -80,10 +83,12 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
     let lease = claimed.lease.clone();
     let stop = StopFlag::default();
     let (send, receive) = mpsc::channel(8);
-    let spawned = match claimed.job.kind {
-        JobKind::Optimization => spawn_optimization(context, &claimed, stop.clone(), send),
-        JobKind::Sweep => spawn_sweep(context, &claimed, stop.clone(), send),
-        JobKind::Accuracy => spawn_accuracy(context, &claimed, send),
+    let spawned = match &claimed.run_document {
+        RunDocument::Optimization(problem) => {
+            spawn_optimization(context, problem, &claimed, stop.clone(), send)
+        }
+        RunDocument::Sweep(sweep) => spawn_sweep(context, sweep, stop.clone(), send),
+        RunDocument::Accuracy(study) => spawn_accuracy(context, study, send),
     };
     if let Err(error) = spawned {
         finish(context, &lease, Outcome::Failed { error }).await;
@@ -271,7 +276,7 @@ async fn finish(context: &Context, lease: &Lease, outcome: Outcome) {
 
 fn mark_cancelled(mut result: Value) -> Value {
     if result.get("stopped_by").is_some() {
-        result["stopped_by"] = json!("cancelled");
+        result["stopped_by"] = "cancelled".into();
     }
     result
 }
@@ -298,11 +303,12 @@ fn spawn_computation(
 
 fn spawn_optimization(
     context: &Context,
+    problem: &Value,
     claimed: &Claimed,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
 ) -> Result<(), String> {
-    let document = claimed.run_document.clone();
+    let document = problem.clone();
     let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
     let fresh = checkpoint.is_none();
     spawn_computation(context, send, move |send| {
@@ -311,7 +317,7 @@ fn spawn_optimization(
         let started = Instant::now();
         let running = stop.clone();
         let mut observers = GenerationObservers {
-            progress: Progress { generations: config.termination.generations },
+            progress: ProgressObserver { generations: config.termination.generations },
             metrics: EvaluationMetrics::new(fresh),
             outbox: Outbox(send.clone()),
             keep_going: Box::new(move || running.get() == Stop::Running),
@@ -334,11 +340,11 @@ fn spawn_optimization(
 
 fn spawn_sweep(
     context: &Context,
-    claimed: &Claimed,
+    sweep: &Value,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
 ) -> Result<(), String> {
-    let document = claimed.run_document.clone();
+    let document = sweep.clone();
     spawn_computation(context, send, move |send| {
         let sweep = Sweep::from_json(&document)?;
         let mut last_sent = Instant::now();
@@ -346,7 +352,12 @@ fn spawn_sweep(
             // Progress at most every 0.5 s: events go out every second at the latest.
             if last_sent.elapsed() >= Duration::from_millis(500) || p.done == p.total {
                 last_sent = Instant::now();
-                let _ = send.blocking_send(Message::Progress(json!(p)));
+                let progress = CountProgress {
+                    done: p.done as u64,
+                    failures: p.failures as u64,
+                    total: p.total as u64,
+                };
+                let _ = send.blocking_send(Message::Progress(progress.into()));
             }
         };
         match sweep.run_with(on_progress, &stop.token()) {
@@ -361,17 +372,15 @@ fn spawn_sweep(
 
 fn spawn_accuracy(
     context: &Context,
-    claimed: &Claimed,
+    run: &AccuracyRun,
     send: mpsc::Sender<Message>,
 ) -> Result<(), String> {
-    // See `submit::accuracy_document`.
-    let document = claimed.run_document["simulation"].clone();
-    let quick = claimed.run_document["quick"].as_bool().unwrap_or(false);
+    let AccuracyRun { quick, simulation } = run.clone();
     spawn_computation(context, send, move |send| {
-        let subject = subject_from_document(&document, "design")?;
+        let subject = subject_from_document(&simulation, "design")?;
         let report = study(std::slice::from_ref(&subject), quick, |done| {
-            let _ = send
-                .blocking_send(Message::Progress(json!({"done": done, "total": 1, "failures": 0})));
+            let progress = CountProgress { done: done as u64, failures: 0, total: 1 };
+            let _ = send.blocking_send(Message::Progress(progress.into()));
         })?;
         serde_json::to_value(&report).map_err(|e| format!("internal error: {e}"))
     });

@@ -1,20 +1,15 @@
 //! The names of a stored front: fronts are stored as bare numbers (see `store::FrontMatrix`);
-//! the job's layout — its variables and objective kinds, fixed when it is submitted — turns a
-//! row back into `{"k", "variables": {name: value}, "objectives": {kind: value}}`.
+//! the job's layout — its variables and objective kinds, fixed when it is submitted, stored as
+//! [`Layout`] — turns a row back into `{"k", "variables": {name: value}, "objectives": {kind:
+//! value}}`.
 
-use serde::{Deserialize, Serialize};
 use serde_json::{json, Map, Value};
 
 use crate::design::variables::named_value;
 use crate::design::DesignProblem;
-use crate::optim::{Problem, Variable};
+use crate::optim::Problem;
 use crate::store::FrontRow;
-
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Layout {
-    pub variables: Vec<Variable>,
-    pub objectives: Vec<String>,
-}
+pub use crate::store::Layout;
 
 impl Layout {
     pub fn of(problem: &DesignProblem) -> Self {
@@ -22,10 +17,6 @@ impl Layout {
             variables: problem.variables().to_vec(),
             objectives: problem.objective_kinds().to_vec(),
         }
-    }
-
-    pub fn from_json(value: &Value) -> Option<Self> {
-        serde_json::from_value(value.clone()).ok()
     }
 
     /// Variables of a flat point, by name.

@@ -6,16 +6,16 @@
 
 use std::time::Instant;
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use tokio::sync::mpsc;
 
 use crate::optim::{Checkpoint, Control, Generation};
-use crate::store::{FrontMatrix, FrontRow, GenerationRecord};
+use crate::store::{FrontMatrix, FrontRow, GenerationRecord, OptimizationProgress, Progress};
 
 /// What the computation sends to the async side.
 pub(super) enum Message {
-    Generation { record: GenerationRecord, checkpoint: Value, progress: Value },
-    Progress(Value),
+    Generation { record: GenerationRecord, checkpoint: Value, progress: OptimizationProgress },
+    Progress(Progress),
     Finished(Result<Value, String>),
 }
 
@@ -37,20 +37,20 @@ pub(super) fn record(generation: &Generation) -> GenerationRecord {
 }
 
 /// The job's progress as clients read it.
-pub(super) struct Progress {
+pub(super) struct ProgressObserver {
     /// The run's generation budget, if it has one.
     pub generations: Option<usize>,
 }
 
-impl Progress {
-    pub fn of(&self, generation: &Generation, state: &Checkpoint) -> Value {
-        json!({
-            "generation": generation.generation,
-            "generations": self.generations,
-            "evaluations": generation.evaluations,
-            "failures": state.failed_evaluations,
-            "hypervolume": generation.hypervolume,
-        })
+impl ProgressObserver {
+    pub fn of(&self, generation: &Generation, state: &Checkpoint) -> OptimizationProgress {
+        OptimizationProgress {
+            evaluations: generation.evaluations as u64,
+            failures: state.failed_evaluations as u64,
+            generation: generation.generation as u64,
+            generations: self.generations.map(|g| g as u64),
+            hypervolume: Some(generation.hypervolume),
+        }
     }
 }
 
@@ -98,7 +98,7 @@ impl Outbox {
 
 /// The observers of one optimisation attempt, and whether it goes on.
 pub(super) struct GenerationObservers {
-    pub progress: Progress,
+    pub progress: ProgressObserver,
     pub metrics: EvaluationMetrics,
     pub outbox: Outbox,
     pub keep_going: Box<dyn Fn() -> bool + Send>,

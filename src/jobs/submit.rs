@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use serde_json::{json, Value};
+use serde_json::Value;
 use uuid::Uuid;
 
 use super::{on_rayon, Layout};
@@ -15,7 +15,10 @@ use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::Sweep;
 use crate::limits::{projected_storage, Limits, ProjectedJob};
-use crate::store::{JobKind, JobStatus, NewJob, Store, StoreError};
+use crate::store::{
+    AccuracyRun, CountProgress, JobKind, JobStatus, NewJob, OptimizationProgress, Progress,
+    RunDocument, Store, StoreError,
+};
 
 /// Bounds on what jobs may ask for: the documents' limits (population, evaluations, sweep
 /// size, output points, …, checked by the core) and the queue's.
@@ -86,10 +89,10 @@ pub fn split_field(error: &str) -> (String, String) {
 
 /// A validated job, ready to store.
 pub struct Submission {
-    pub kind: JobKind,
-    pub run_document: Value,
-    pub layout: Value,
-    pub progress: Value,
+    pub run_document: RunDocument,
+    /// An optimisation's layout (to name its stored fronts).
+    pub layout: Option<Layout>,
+    pub progress: Progress,
     /// The storage the job will take at most ([`projected_storage`]).
     pub projected_bytes: u64,
 }
@@ -104,7 +107,6 @@ impl Submission {
     ) -> NewJob {
         NewJob {
             id: Uuid::new_v4(),
-            kind: self.kind,
             label,
             document,
             run_document: self.run_document,
@@ -145,17 +147,16 @@ pub async fn job_document(
 
 /// Validates a simulation document for an accuracy study; `quick` runs the small grid.
 pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submission, Refusal> {
-    let run_document = json!({"simulation": document, "quick": quick});
+    let run_document = RunDocument::Accuracy(AccuracyRun { quick, simulation: document.clone() });
     let checked = document.clone();
     on_rayon(None, move || subject_from_document(&checked, "design").map(|_| ()))
         .await
         .map_err(Refusal::Internal)?
         .map_err(|e| Refusal::from_core(&e))?;
     Ok(Submission {
-        kind: JobKind::Accuracy,
         run_document,
-        layout: Value::Null,
-        progress: json!({"done": 0, "total": 1, "failures": 0}),
+        layout: None,
+        progress: CountProgress::start(1).into(),
         projected_bytes: 0,
     })
 }
@@ -182,19 +183,11 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
         },
         numbers_per_design: numbers as u64,
     });
-    let layout = serde_json::to_value(names)
-        .map_err(|e| Refusal::Internal(format!("the layout does not serialise: {e}")))?;
+    let generations = config.termination.generations.map(|g| g as u64);
     Ok(Submission {
-        kind: JobKind::Optimization,
-        run_document,
-        layout,
-        progress: json!({
-            "generation": 0,
-            "generations": config.termination.generations,
-            "evaluations": 0,
-            "failures": 0,
-            "hypervolume": null,
-        }),
+        run_document: RunDocument::Optimization(run_document),
+        layout: Some(names),
+        progress: OptimizationProgress::start(generations).into(),
         projected_bytes,
     })
 }
@@ -207,10 +200,9 @@ async fn sweep(document: Value, limits: JobLimits) -> Result<Submission, Refusal
         .map_err(Refusal::from_design)?;
     let total = sweep.size();
     Ok(Submission {
-        kind: JobKind::Sweep,
-        run_document: document,
-        layout: Value::Null,
-        progress: json!({"done": 0, "total": total, "failures": 0}),
+        run_document: RunDocument::Sweep(document),
+        layout: None,
+        progress: CountProgress::start(total as u64).into(),
         projected_bytes: projected_storage(ProjectedJob::Sweep { designs: total as u64 }),
     })
 }

@@ -11,10 +11,11 @@ use uuid::Uuid;
 
 use super::dialect::{Arg, Dialect, On, Record};
 use super::tenancy::Scoped;
+use super::values::stored_json;
 use super::{
     rows, Ack, AttemptRecord, Change, Claimed, Counts, Created, GenerationRecord,
-    GenerationSummary, Job, JobQuery, JobStatus, Lease, NewJob, Outcome, Store, StoreError,
-    StoreResult, TenantStore, WorkQueue,
+    GenerationSummary, Job, JobQuery, JobStatus, Lease, NewJob, OptimizationProgress, Outcome,
+    Progress, Store, StoreError, StoreResult, StoredRun, TenantStore, WorkQueue,
 };
 
 /// The store over one database dialect.
@@ -135,8 +136,14 @@ fn int(value: impl TryInto<i64>) -> Arg {
     Arg::Int(Some(value.try_into().unwrap_or(i64::MAX)))
 }
 
-fn json(value: &Value) -> Arg {
+/// A JSON document's text (as submitted, or an optimiser's checkpoint).
+fn raw_json(value: &Value) -> Arg {
     text(value.to_string())
+}
+
+/// A typed JSON column's value; `what` names it should it not serialise (a bug: 500).
+fn json(what: &'static str, value: &impl serde::Serialize) -> StoreResult<Arg> {
+    stored_json(value).map(text).map_err(|e| StoreError::corrupt(what, e))
 }
 
 /// `$1..$3` of every fenced statement: the lease must still be the job's current attempt.
@@ -257,13 +264,13 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         let args = vec![
             id(job.id),
             text(tenant),
-            text(job.kind.as_str()),
+            text(job.kind().as_str()),
             Arg::Text(job.label.clone()),
-            json(&job.document),
-            json(&job.run_document),
-            json(&job.layout),
+            raw_json(&job.document),
+            json("run_document", &job.run_document)?,
+            json("layout", &job.layout)?,
             int(job.max_attempts),
-            json(&job.progress),
+            json("progress", &job.progress)?,
             Arg::Text(key),
             Arg::Text(hash),
         ];
@@ -304,11 +311,9 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         first(self.db.read(sql, vec![id(job), text(tenant)]).await?, |r| r.json("document"))
     }
 
-    async fn run_document(&self, tenant: &str, job: Uuid) -> StoreResult<Option<(Value, Value)>> {
+    async fn run_document(&self, tenant: &str, job: Uuid) -> StoreResult<Option<StoredRun>> {
         let sql = D::STATEMENTS.run_document;
-        first(self.db.read(sql, vec![id(job), text(tenant)]).await?, |row| {
-            Ok((row.json("run_document")?, row.json("layout")?))
-        })
+        first(self.db.read(sql, vec![id(job), text(tenant)]).await?, rows::stored_run)
     }
 
     async fn result(&self, tenant: &str, job: Uuid) -> StoreResult<Option<Value>> {
@@ -349,9 +354,18 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         self.end(tx, Some(job), Change::Done(found)).await
     }
 
-    async fn generations(&self, tenant: &str, job: Uuid) -> StoreResult<Vec<GenerationSummary>> {
+    async fn generations(
+        &self,
+        tenant: &str,
+        job: Uuid,
+    ) -> StoreResult<Option<Vec<GenerationSummary>>> {
         let sql = D::STATEMENTS.generations;
-        all(self.db.read(sql, vec![id(job), text(tenant)]).await?, rows::generation_summary)
+        let found = self.db.read(sql, vec![id(job), text(tenant)]).await?;
+        // No generations: a job without any yet, or no job of this tenant.
+        if found.is_empty() && self.job(tenant, job).await?.is_none() {
+            return Ok(None);
+        }
+        all(found, rows::generation_summary).map(Some)
     }
 
     async fn front(
@@ -395,7 +409,7 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                 Some(Claimed {
                     lease,
                     job,
-                    run_document: row.json("run_document")?,
+                    run_document: rows::run_document(row)?,
                     checkpoint: row.opt_json("checkpoint")?,
                 })
             }
@@ -418,11 +432,13 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
         lease: &Lease,
         record: &GenerationRecord,
         checkpoint: &Value,
-        progress: &Value,
+        progress: &OptimizationProgress,
     ) -> StoreResult<Ack> {
         let sql = D::STATEMENTS;
+        let progress = json("progress", &Progress::Optimization(*progress))?;
+        let values = [raw_json(checkpoint), progress];
         let mut tx = self.db.begin().await?;
-        let args = fence(lease).into_iter().chain([json(checkpoint), json(progress)]).collect();
+        let args = fence(lease).into_iter().chain(values).collect();
         let ack =
             match acknowledged(self.db.run(On::Tx(&mut tx), sql.record_checkpoint, args).await?) {
                 Ok(ack) => ack,
@@ -444,8 +460,9 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
         self.end(tx, Some(lease.job), ack).await
     }
 
-    async fn record_progress(&self, lease: &Lease, progress: &Value) -> StoreResult<Ack> {
-        self.fenced(D::STATEMENTS.record_progress, lease, vec![json(progress)]).await
+    async fn record_progress(&self, lease: &Lease, progress: &Progress) -> StoreResult<Ack> {
+        let progress = json("progress", progress)?;
+        self.fenced(D::STATEMENTS.record_progress, lease, vec![progress]).await
     }
 
     async fn finish(&self, lease: &Lease, outcome: Outcome) -> StoreResult<()> {

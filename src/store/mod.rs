@@ -26,9 +26,13 @@ mod rows;
 pub mod sqlite;
 pub mod sqlite_file;
 mod tenancy;
+mod values;
 
 pub use front::{FrontError, FrontMatrix, FrontRow};
 pub use tenancy::TenantStore;
+pub use values::{
+    AccuracyRun, CountProgress, Layout, OptimizationProgress, Progress, RunDocument, StoredRun,
+};
 
 /// What a job computes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -88,11 +92,10 @@ impl JobStatus {
     }
 }
 
-/// A job as clients see it.
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+/// A job as stored (what clients see of it is `http`'s).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Job {
     pub id: Uuid,
-    #[serde(skip)]
     pub tenant: String,
     pub kind: JobKind,
     pub status: JobStatus,
@@ -102,10 +105,7 @@ pub struct Job {
     pub finished_at: Option<DateTime<Utc>>,
     /// How many times a worker has claimed the job.
     pub attempts: u32,
-    /// Optimisations: `{generation, generations, evaluations, failures, hypervolume}`;
-    /// sweeps: `{done, total, failures}`.
-    #[schema(value_type = Object)]
-    pub progress: Value,
+    pub progress: Progress,
     pub error: Option<String>,
 }
 
@@ -113,15 +113,16 @@ pub struct Job {
 #[derive(Debug, Clone)]
 pub struct NewJob {
     pub id: Uuid,
-    pub kind: JobKind,
     pub label: Option<String>,
     /// The document as submitted.
     pub document: Value,
-    /// The document the worker runs (the submitted one with references resolved).
-    pub run_document: Value,
-    /// Variables and objective names of an optimisation (to name stored fronts), else null.
-    pub layout: Value,
-    pub progress: Value,
+    /// The document the worker runs (the submitted one with references resolved); the job's
+    /// kind is its kind.
+    pub run_document: RunDocument,
+    /// An optimisation's variables and objective kinds (to name stored fronts); `None` for
+    /// other kinds.
+    pub layout: Option<Layout>,
+    pub progress: Progress,
     pub max_attempts: u32,
     /// `(Idempotency-Key, hash of the body)`.
     pub idempotency: Option<(String, String)>,
@@ -129,7 +130,13 @@ pub struct NewJob {
     pub max_queued: usize,
 }
 
-/// The outcome of [`Store::create_job`].
+impl NewJob {
+    pub fn kind(&self) -> JobKind {
+        self.run_document.kind()
+    }
+}
+
+/// The outcome of [`TenantStore::create_job`].
 #[derive(Debug, Clone)]
 pub enum Created {
     New(Job),
@@ -154,7 +161,7 @@ pub struct Lease {
 pub struct Claimed {
     pub lease: Lease,
     pub job: Job,
-    pub run_document: Value,
+    pub run_document: RunDocument,
     /// The optimiser's state after the last stored generation, if any.
     pub checkpoint: Option<Value>,
 }
@@ -370,9 +377,9 @@ pub trait WorkQueue: Send + Sync + 'static {
         lease: &Lease,
         record: &GenerationRecord,
         checkpoint: &Value,
-        progress: &Value,
+        progress: &OptimizationProgress,
     ) -> StoreResult<Ack>;
-    async fn record_progress(&self, lease: &Lease, progress: &Value) -> StoreResult<Ack>;
+    async fn record_progress(&self, lease: &Lease, progress: &Progress) -> StoreResult<Ack>;
     async fn finish(&self, lease: &Lease, outcome: Outcome) -> StoreResult<()>;
     async fn attempts(&self, job: Uuid) -> StoreResult<Vec<AttemptRecord>>;
 }

@@ -8,7 +8,7 @@ use uuid::Uuid;
 use super::dialect::{Cell, Record};
 use super::{
     AttemptRecord, FrontMatrix, GenerationRecord, GenerationSummary, Job, JobKind, JobStatus,
-    StoreError, StoreResult,
+    Layout, Progress, RunDocument, StoreError, StoreResult, StoredRun,
 };
 
 impl Record {
@@ -98,6 +98,15 @@ impl Record {
         self.opt_json(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
     }
 
+    /// A JSON column decoded into a domain type by `decode`.
+    pub fn decoded<T>(
+        &self,
+        name: &'static str,
+        decode: impl FnOnce(&str) -> serde_json::Result<T>,
+    ) -> StoreResult<T> {
+        decode(&self.text(name)?).map_err(|e| StoreError::corrupt(name, e))
+    }
+
     pub fn blob(&self, name: &'static str) -> StoreResult<&[u8]> {
         match self.cell(name)? {
             Cell::Blob(b) => Ok(b),
@@ -106,22 +115,42 @@ impl Record {
     }
 }
 
-pub(super) fn job(row: &Record) -> StoreResult<Job> {
+fn kind(row: &Record) -> StoreResult<JobKind> {
     let kind = row.text("kind")?;
+    JobKind::parse(&kind).ok_or_else(|| StoreError::corrupt("kind", &kind))
+}
+
+pub(super) fn job(row: &Record) -> StoreResult<Job> {
+    let kind = kind(row)?;
     let status = row.text("status")?;
     Ok(Job {
         id: row.id("id")?,
         tenant: row.text("tenant")?,
-        kind: JobKind::parse(&kind).ok_or_else(|| StoreError::corrupt("kind", &kind))?,
+        kind,
         status: JobStatus::parse(&status).ok_or_else(|| StoreError::corrupt("status", &status))?,
         label: row.opt_text("label")?,
         created_at: row.time("created_at")?,
         started_at: row.opt_time("started_at")?,
         finished_at: row.opt_time("finished_at")?,
         attempts: attempt(row, "attempts")?,
-        progress: row.json("progress")?,
+        progress: row.decoded("progress", |text| Progress::read(kind, text))?,
         error: row.opt_text("error")?,
     })
+}
+
+/// The run document of a job (of its kind) and, for an optimisation, its layout.
+pub(super) fn run_document(row: &Record) -> StoreResult<RunDocument> {
+    let kind = kind(row)?;
+    row.decoded("run_document", |text| RunDocument::read(kind, text))
+}
+
+pub(super) fn stored_run(row: &Record) -> StoreResult<StoredRun> {
+    let document = run_document(row)?;
+    let layout: Option<Layout> = row.decoded("layout", |text| serde_json::from_str(text))?;
+    if layout.is_none() && document.kind() == JobKind::Optimization {
+        return Err(StoreError::corrupt("layout", "null for an optimisation"));
+    }
+    Ok(StoredRun { document, layout })
 }
 
 pub(super) fn attempt(row: &Record, name: &'static str) -> StoreResult<u32> {

@@ -9,6 +9,7 @@ use uuid::Uuid;
 
 use super::{
     Change, Created, GenerationRecord, GenerationSummary, Job, JobQuery, NewJob, StoreResult,
+    StoredRun,
 };
 
 /// What a backend answers for one tenant; reached only through [`TenantStore`].
@@ -22,11 +23,15 @@ pub trait Scoped: Send + Sync {
         query: &JobQuery,
     ) -> StoreResult<(Vec<Job>, Option<i64>)>;
     async fn document(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Value>>;
-    async fn run_document(&self, tenant: &str, id: Uuid) -> StoreResult<Option<(Value, Value)>>;
+    async fn run_document(&self, tenant: &str, id: Uuid) -> StoreResult<Option<StoredRun>>;
     async fn result(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Value>>;
     async fn request_cancel(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
     async fn delete_job(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
-    async fn generations(&self, tenant: &str, id: Uuid) -> StoreResult<Vec<GenerationSummary>>;
+    async fn generations(
+        &self,
+        tenant: &str,
+        id: Uuid,
+    ) -> StoreResult<Option<Vec<GenerationSummary>>>;
     async fn front(
         &self,
         tenant: &str,
@@ -78,7 +83,7 @@ impl<'a> TenantStore<'a> {
     }
 
     /// The document the worker runs and the layout of its fronts.
-    pub async fn run_document(&self, id: Uuid) -> StoreResult<Option<(Value, Value)>> {
+    pub async fn run_document(&self, id: Uuid) -> StoreResult<Option<StoredRun>> {
         self.scoped.run_document(self.tenant, id).await
     }
 
@@ -94,8 +99,8 @@ impl<'a> TenantStore<'a> {
         self.scoped.delete_job(self.tenant, id).await
     }
 
-    /// The hypervolume history (empty for another tenant's job or one without generations).
-    pub async fn generations(&self, id: Uuid) -> StoreResult<Vec<GenerationSummary>> {
+    /// The hypervolume history, oldest first; `None` if the tenant has no such job.
+    pub async fn generations(&self, id: Uuid) -> StoreResult<Option<Vec<GenerationSummary>>> {
         self.scoped.generations(self.tenant, id).await
     }
 

@@ -186,6 +186,7 @@ async fn assert_done_once(
         .generations(id)
         .await
         .unwrap()
+        .expect("the job")
         .iter()
         .map(|g| g.generation)
         .collect();

@@ -10,9 +10,11 @@ use std::collections::HashSet;
 use std::sync::Arc;
 use std::time::Duration;
 
+use beamopt::optim::Variable;
 use beamopt::store::{
-    self, AttemptRecord, Change, Claimed, Created, FrontMatrix, FrontRow, GenerationRecord, Job,
-    JobKind, JobQuery, JobStatus, Lease, NewJob, Outcome, Store, StoreError, ANY_JOB,
+    self, AccuracyRun, AttemptRecord, Change, Claimed, CountProgress, Created, FrontMatrix,
+    FrontRow, GenerationRecord, Job, JobKind, JobQuery, JobStatus, Layout, Lease, NewJob,
+    OptimizationProgress, Outcome, Progress, RunDocument, Store, StoreError, StoredRun, ANY_JOB,
 };
 use serde_json::{json, Value};
 use sqlx::Connection;
@@ -104,6 +106,7 @@ macro_rules! on_both_stores {
 on_both_stores!(
     create_get_and_list_with_cursor_and_status,
     documents_round_trip_exactly,
+    every_kind_round_trips_its_run_document_and_progress,
     tenants_see_only_their_own_jobs,
     idempotency_key_returns_the_job_or_refuses_another_body,
     concurrent_submissions_with_one_key_create_one_job,
@@ -132,15 +135,32 @@ on_both_stores!(
 // ---------------------------------------------------------------------------------------------
 // Helpers.
 
+fn layout() -> Layout {
+    Layout {
+        variables: vec![Variable::Real { name: "t".into(), min: 1e-5, max: 2e-4 }],
+        objectives: vec!["f_shape".into(), "f_energy".into()],
+    }
+}
+
+/// An optimisation's progress at generation `k` (of 10).
+fn progress_at(k: u64) -> OptimizationProgress {
+    OptimizationProgress {
+        generation: k,
+        evaluations: 100 * k,
+        ..OptimizationProgress::start(Some(10))
+    }
+}
+
 fn new_job() -> NewJob {
     NewJob {
         id: Uuid::new_v4(),
-        kind: JobKind::Optimization,
         label: None,
         document: json!({"variables": [{"name": "t"}], "submitted": true}),
-        run_document: json!({"variables": [{"name": "t"}], "resolved": true}),
-        layout: json!({"variables": ["t"], "objectives": ["f_shape", "f_energy"]}),
-        progress: json!({"generation": 0, "generations": 10, "evaluations": 0}),
+        run_document: RunDocument::Optimization(
+            json!({"variables": [{"name": "t"}], "resolved": true}),
+        ),
+        layout: Some(layout()),
+        progress: OptimizationProgress::start(Some(10)).into(),
         max_attempts: 3,
         idempotency: None,
         max_queued: 1000,
@@ -189,7 +209,7 @@ fn checkpoint(k: u64) -> Value {
 
 async fn record(store: &Arc<dyn Store>, lease: &Lease, k: u64) -> Result<bool, StoreError> {
     store
-        .record_generation(lease, &generation(k), &checkpoint(k), &json!({"generation": k}))
+        .record_generation(lease, &generation(k), &checkpoint(k), &progress_at(k))
         .await
         .map(|ack| ack.cancel_requested)
 }
@@ -226,13 +246,18 @@ async fn create_get_and_list_with_cursor_and_status(store: Arc<dyn Store>) {
     for i in 0..5 {
         let mut new = new_job();
         new.label = Some(format!("job {i}"));
-        new.kind = if i == 4 { JobKind::Sweep } else { JobKind::Optimization };
+        if i == 4 {
+            new.run_document = RunDocument::Sweep(json!({"axes": [], "i": i}));
+            new.layout = None;
+            new.progress = CountProgress::start(12).into();
+        }
+        let progress = new.progress.clone();
         let job = create(&store, "acme", new).await;
         assert_eq!(job.status, JobStatus::Queued);
         assert_eq!(job.attempts, 0);
         assert_eq!(job.label.as_deref(), Some(format!("job {i}").as_str()));
         assert!(job.started_at.is_none() && job.finished_at.is_none());
-        assert_eq!(job.progress, new_job().progress);
+        assert_eq!(job.progress, progress);
         created.push(job);
     }
     assert_eq!(job(&store, "acme", created[2].id).await, created[2]);
@@ -279,20 +304,57 @@ async fn documents_round_trip_exactly(store: Arc<dyn Store>) {
     let mut new = new_job();
     new.document =
         json!({"z": -0.0, "a": [0.1, 1e-300, 5e-324, f64::MAX, u64::MAX, -7], "s": "é\"\\"});
-    new.run_document = json!({"resolved": [-0.0, 1.0, 2.5e-10]});
-    let layout = new.layout.clone();
-    let (document, run_document) = (new.document.clone(), new.run_document.clone());
+    let run_document = json!({"resolved": [-0.0, 1.0, 2.5e-10]});
+    new.run_document = RunDocument::Optimization(run_document.clone());
+    let document = new.document.clone();
     let id = create(&store, "acme", new).await.id;
     // As text, so -0.0 and every digit count (Value's == says -0.0 == 0.0).
     let stored = store.tenant("acme").document(id).await.unwrap().expect("the document");
     assert_eq!(stored.to_string(), document.to_string());
-    let (run, stored_layout) =
+    let StoredRun { document: run, layout: stored_layout } =
         store.tenant("acme").run_document(id).await.unwrap().expect("run document");
+    let RunDocument::Optimization(run) = run else { panic!("{run:?}") };
     assert_eq!(run.to_string(), run_document.to_string());
-    assert_eq!(stored_layout, layout);
+    assert_eq!(stored_layout, Some(layout()));
     let claimed = claim(&store, "w", LONG).await;
-    assert_eq!(claimed.run_document.to_string(), run_document.to_string());
+    let RunDocument::Optimization(claimed) = claimed.run_document else {
+        panic!("not an optimisation")
+    };
+    assert_eq!(claimed.to_string(), run_document.to_string());
     assert!(store.tenant("acme").document(Uuid::new_v4()).await.unwrap().is_none());
+}
+
+/// A sweep's and an accuracy study's run documents and progress come back as they went in, to
+/// the worker and to the client; neither has a layout.
+async fn every_kind_round_trips_its_run_document_and_progress(store: Arc<dyn Store>) {
+    let simulation = json!({"beam": {"length": 0.1}, "load": [-0.0, 5e-324]});
+    let kinds = [
+        (RunDocument::Sweep(json!({"axes": [{"pointer": "/beam/length"}]})), 12),
+        (RunDocument::Accuracy(AccuracyRun { quick: true, simulation }), 1),
+    ];
+    for (run_document, total) in kinds {
+        let kind = run_document.kind();
+        let new = NewJob {
+            run_document: run_document.clone(),
+            layout: None,
+            progress: CountProgress::start(total).into(),
+            ..new_job()
+        };
+        let created = create(&store, "acme", new).await;
+        assert_eq!(created.kind, kind);
+        assert_eq!(created.progress, Progress::Count(CountProgress::start(total)));
+        let stored = store.tenant("acme").run_document(created.id).await.unwrap().unwrap();
+        assert_eq!(stored, StoredRun { document: run_document.clone(), layout: None });
+
+        let claimed = claim(&store, "w", LONG).await;
+        assert_eq!((claimed.job.id, &claimed.run_document), (created.id, &run_document));
+        let done = CountProgress { done: total, failures: 1, total };
+        store.record_progress(&claimed.lease, &done.into()).await.unwrap();
+        assert_eq!(job(&store, "acme", created.id).await.progress, Progress::Count(done));
+        store.finish(&claimed.lease, succeeded()).await.unwrap();
+        // Not an optimisation: no generations, but the job is there.
+        assert_eq!(store.tenant("acme").generations(created.id).await.unwrap(), Some(vec![]));
+    }
 }
 
 async fn tenants_see_only_their_own_jobs(store: Arc<dyn Store>) {
@@ -314,11 +376,11 @@ async fn tenants_see_only_their_own_jobs(store: Arc<dyn Store>) {
     // Its generations and fronts too.
     record(&store, &lease, 1).await.unwrap();
     let other = store.tenant("other");
-    assert!(other.generations(id).await.unwrap().is_empty());
+    assert!(other.generations(id).await.unwrap().is_none(), "not even an empty history");
     assert!(other.front(id, None).await.unwrap().is_none());
     assert!(other.front(id, Some(1)).await.unwrap().is_none());
     assert!(other.generations_after(id, 0, 10).await.unwrap().is_empty());
-    assert_eq!(store.tenant("acme").generations(id).await.unwrap().len(), 1);
+    assert_eq!(store.tenant("acme").generations(id).await.unwrap().map(|g| g.len()), Some(1));
     assert!(store.tenant("acme").front(id, Some(1)).await.unwrap().is_some());
     store.finish(&lease, succeeded()).await.unwrap();
     assert!(store.tenant("other").result(id).await.unwrap().is_none());
@@ -498,7 +560,8 @@ async fn takeover_fences_the_old_lease(store: Arc<dyn Store>) {
 
     assert_fenced(store.renew(&old, LONG).await, "renew");
     assert_fenced(record(&store, &old, 2).await, "record_generation");
-    assert_fenced(store.record_progress(&old, &json!({"generation": 9})).await, "record_progress");
+    let late = progress_at(9).into();
+    assert_fenced(store.record_progress(&old, &late).await, "record_progress");
     assert_fenced(store.finish(&old, succeeded()).await, "finish");
     assert_fenced(store.finish(&old, Outcome::Released).await, "release");
     // The right attempt with another worker's name is no lease either.
@@ -506,12 +569,19 @@ async fn takeover_fences_the_old_lease(store: Arc<dyn Store>) {
     assert_fenced(store.renew(&forged, LONG).await, "forged renew");
 
     // Nothing of the old lease's late writes is stored.
-    let stored: Vec<u64> =
-        store.tenant("acme").generations(id).await.unwrap().iter().map(|g| g.generation).collect();
+    let stored: Vec<u64> = store
+        .tenant("acme")
+        .generations(id)
+        .await
+        .unwrap()
+        .unwrap()
+        .iter()
+        .map(|g| g.generation)
+        .collect();
     assert_eq!(stored, vec![1]);
     let current = job(&store, "acme", id).await;
     assert_eq!((current.status, current.attempts), (JobStatus::Running, 2));
-    assert_eq!(current.progress, json!({"generation": 1}));
+    assert_eq!(current.progress, Progress::from(progress_at(1)));
 
     // The new lease works.
     store.renew(&new, LONG).await.unwrap();
@@ -629,7 +699,7 @@ async fn cancel_queued_running_and_finished(store: Arc<dyn Store>) {
     }
     assert!(store.renew(&lease, LONG).await.unwrap().cancel_requested);
     assert!(record(&store, &lease, 1).await.unwrap(), "record_generation acks the cancel");
-    let ack = store.record_progress(&lease, &json!({"generation": 1})).await.unwrap();
+    let ack = store.record_progress(&lease, &progress_at(1).into()).await.unwrap();
     assert!(ack.cancel_requested);
     let partial = json!({"front": [[0.5, -0.0]], "cancelled": true});
     store.finish(&lease, Outcome::Cancelled { result: Some(partial.clone()) }).await.unwrap();
@@ -681,7 +751,7 @@ async fn delete_only_finished_jobs_and_everything_stored(store: Arc<dyn Store>) 
     }
     assert!(store.tenant("acme").job(id).await.unwrap().is_none());
     assert!(store.tenant("acme").document(id).await.unwrap().is_none());
-    assert!(store.tenant("acme").generations(id).await.unwrap().is_empty());
+    assert!(store.tenant("acme").generations(id).await.unwrap().is_none());
     assert!(store.tenant("acme").front(id, None).await.unwrap().is_none());
     assert!(store.attempts(id).await.unwrap().is_empty());
     assert_eq!(store.tenant("acme").delete_job(id).await.unwrap(), Change::NotFound);
@@ -719,8 +789,11 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         ]),
     };
     let state = checkpoint(1);
-    let progress =
-        json!({"generation": 1, "generations": 10, "hypervolume": 0.123_456_789_012_345_67});
+    let progress = OptimizationProgress {
+        hypervolume: Some(0.123_456_789_012_345_67),
+        failures: 3,
+        ..progress_at(1)
+    };
     let ack = store.record_generation(&lease, &tricky, &state, &progress).await.unwrap();
     assert!(!ack.cancel_requested);
 
@@ -738,7 +811,7 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         bits(&tricky)
     );
     assert!(store.tenant("acme").front(id, Some(2)).await.unwrap().is_none());
-    let summaries = store.tenant("acme").generations(id).await.unwrap();
+    let summaries = store.tenant("acme").generations(id).await.unwrap().expect("the job");
     assert_eq!(summaries.len(), 1);
     assert_eq!(
         (summaries[0].generation, summaries[0].evaluations, summaries[0].front_size),
@@ -746,7 +819,10 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
     );
     assert_eq!(summaries[0].hypervolume.to_bits(), tricky.hypervolume.to_bits());
     assert_eq!(summaries[0].elapsed_seconds.to_bits(), tricky.elapsed_seconds.to_bits());
-    assert_eq!(job(&store, "acme", id).await.progress, progress);
+    let stored = job(&store, "acme", id).await.progress;
+    assert_eq!(stored, Progress::Optimization(progress));
+    let Progress::Optimization(stored) = stored else { unreachable!() };
+    assert_eq!(stored.hypervolume.map(f64::to_bits), progress.hypervolume.map(f64::to_bits));
     // The checkpoint comes back, to the bit, to whoever claims next.
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.expect("the checkpoint");
@@ -757,13 +833,12 @@ async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w", LONG).await.lease;
     record(&store, &lease, 1).await.unwrap();
-    let again = store
-        .record_generation(&lease, &generation(1), &checkpoint(7), &json!({"generation": 7}))
-        .await;
+    let again =
+        store.record_generation(&lease, &generation(1), &checkpoint(7), &progress_at(7)).await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     // Refused as a whole: neither the checkpoint nor the progress of the duplicate was kept.
-    assert_eq!(store.tenant("acme").generations(id).await.unwrap().len(), 1);
-    assert_eq!(job(&store, "acme", id).await.progress, json!({"generation": 1}));
+    assert_eq!(store.tenant("acme").generations(id).await.unwrap().map(|g| g.len()), Some(1));
+    assert_eq!(job(&store, "acme", id).await.progress, Progress::from(progress_at(1)));
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.unwrap();
     assert_eq!(resumed.to_string(), checkpoint(1).to_string());
@@ -824,7 +899,7 @@ async fn changes_wake_on_writes(store: Arc<dyn Store>) {
     woken_for(&mut changes, id, "claim").await;
     record(&store, &lease, 1).await.unwrap();
     woken_for(&mut changes, id, "record_generation").await;
-    store.record_progress(&lease, &json!({"generation": 1})).await.unwrap();
+    store.record_progress(&lease, &progress_at(1).into()).await.unwrap();
     woken_for(&mut changes, id, "record_progress").await;
     store.tenant("acme").request_cancel(id).await.unwrap();
     woken_for(&mut changes, id, "request_cancel").await;
@@ -907,6 +982,7 @@ async fn killed_workers_jobs_are_finished_by_the_others_exactly_once(store: Arc<
             .generations(*id)
             .await
             .unwrap()
+            .expect("the job")
             .iter()
             .map(|g| g.generation)
             .collect();
@@ -939,8 +1015,15 @@ async fn paused_workers_late_writes_are_refused(store: Arc<dyn Store>) {
     assert_fenced(record(&store, &paused, 2).await, "late generation");
     assert_fenced(store.finish(&paused, succeeded()).await, "late finish");
     store.finish(&taker.lease, succeeded()).await.unwrap();
-    let numbers: Vec<u64> =
-        store.tenant("acme").generations(id).await.unwrap().iter().map(|g| g.generation).collect();
+    let numbers: Vec<u64> = store
+        .tenant("acme")
+        .generations(id)
+        .await
+        .unwrap()
+        .unwrap()
+        .iter()
+        .map(|g| g.generation)
+        .collect();
     assert_eq!(numbers, vec![1, 2]);
     let attempts = store.attempts(id).await.unwrap();
     assert_sequential(&attempts);

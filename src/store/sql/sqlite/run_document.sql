@@ -1,1 +1,1 @@
-SELECT run_document, layout FROM jobs WHERE id = $1 AND tenant = $2
+SELECT kind, run_document, layout FROM jobs WHERE id = $1 AND tenant = $2
