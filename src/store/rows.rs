@@ -187,3 +187,78 @@ pub(super) fn attempt_record(row: &Record) -> StoreResult<AttemptRecord> {
         outcome: row.opt_text("outcome")?,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+    use crate::store::OptimizationProgress;
+
+    fn record(cells: Vec<(&str, Cell)>) -> Record {
+        Record { columns: cells.into_iter().map(|(name, cell)| (name.to_string(), cell)).collect() }
+    }
+
+    fn text(value: &str) -> Cell {
+        Cell::Text(value.to_string())
+    }
+
+    /// A job row as an earlier beamopt wrote it into SQLite, its progress built with `json!`.
+    fn old_job_row(kind: &str, progress: &str) -> Record {
+        record(vec![
+            ("id", text("6f1c1a52-4a8e-4f59-9d4b-0a3c1e2b7d10")),
+            ("tenant", text("acme")),
+            ("kind", text(kind)),
+            ("status", text("running")),
+            ("label", Cell::Null),
+            ("created_at", Cell::Int(1_765_000_000_000)),
+            ("started_at", Cell::Int(1_765_000_001_000)),
+            ("finished_at", Cell::Null),
+            ("attempts", Cell::Int(1)),
+            ("progress", text(progress)),
+            ("error", Cell::Null),
+        ])
+    }
+
+    #[test]
+    fn an_old_job_row_decodes_into_typed_progress() {
+        let old = json!({"generation": 4, "generations": 50, "evaluations": 400, "failures": 1,
+                         "hypervolume": 0.75});
+        let job = job(&old_job_row("optimization", &old.to_string())).unwrap();
+        let expected = OptimizationProgress {
+            evaluations: 400,
+            failures: 1,
+            generation: 4,
+            generations: Some(50),
+            hypervolume: Some(0.75),
+        };
+        assert_eq!(job.progress, Progress::Optimization(expected));
+        // A sweep's row whose progress is an optimisation's is corrupt, and says which column.
+        match super::job(&old_job_row("sweep", &old.to_string())) {
+            Err(StoreError::Corrupt { what: "progress", .. }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_old_run_row_decodes_and_an_optimisation_needs_its_layout() {
+        let layout = json!({"objectives": ["f_shape"],
+                            "variables": [{"kind": "real", "max": 2e-4, "min": 1e-5, "name": "t"}]});
+        let problem = json!({"variables": [{"name": "t"}]});
+        let row = |kind: &str, layout: &Value| {
+            record(vec![
+                ("kind", text(kind)),
+                ("run_document", text(&problem.to_string())),
+                ("layout", text(&layout.to_string())),
+            ])
+        };
+        let run = stored_run(&row("optimization", &layout)).unwrap();
+        assert_eq!(run.document, RunDocument::Optimization(problem.clone()));
+        assert_eq!(run.layout.map(|l| l.objectives), Some(vec!["f_shape".to_string()]));
+        assert_eq!(stored_run(&row("sweep", &Value::Null)).unwrap().layout, None);
+        match stored_run(&row("optimization", &Value::Null)) {
+            Err(StoreError::Corrupt { what: "layout", .. }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+}
