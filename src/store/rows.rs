@@ -8,7 +8,7 @@ use uuid::Uuid;
 use super::dialect::{Cell, Record};
 use super::{
     AttemptRecord, FrontMatrix, GenerationRecord, GenerationSummary, Job, JobKind, JobStatus,
-    StoreError, StoreResult,
+    Layout, Progress, RunDocument, StoreError, StoreResult, StoredRun,
 };
 
 impl Record {
@@ -98,6 +98,15 @@ impl Record {
         self.opt_json(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
     }
 
+    /// A JSON column decoded into a domain type by `decode`.
+    pub fn decoded<T>(
+        &self,
+        name: &'static str,
+        decode: impl FnOnce(&str) -> serde_json::Result<T>,
+    ) -> StoreResult<T> {
+        decode(&self.text(name)?).map_err(|e| StoreError::corrupt(name, e))
+    }
+
     pub fn blob(&self, name: &'static str) -> StoreResult<&[u8]> {
         match self.cell(name)? {
             Cell::Blob(b) => Ok(b),
@@ -106,22 +115,42 @@ impl Record {
     }
 }
 
-pub(super) fn job(row: &Record) -> StoreResult<Job> {
+fn kind(row: &Record) -> StoreResult<JobKind> {
     let kind = row.text("kind")?;
+    JobKind::parse(&kind).ok_or_else(|| StoreError::corrupt("kind", &kind))
+}
+
+pub(super) fn job(row: &Record) -> StoreResult<Job> {
+    let kind = kind(row)?;
     let status = row.text("status")?;
     Ok(Job {
         id: row.id("id")?,
         tenant: row.text("tenant")?,
-        kind: JobKind::parse(&kind).ok_or_else(|| StoreError::corrupt("kind", &kind))?,
+        kind,
         status: JobStatus::parse(&status).ok_or_else(|| StoreError::corrupt("status", &status))?,
         label: row.opt_text("label")?,
         created_at: row.time("created_at")?,
         started_at: row.opt_time("started_at")?,
         finished_at: row.opt_time("finished_at")?,
         attempts: attempt(row, "attempts")?,
-        progress: row.json("progress")?,
+        progress: row.decoded("progress", |text| Progress::read(kind, text))?,
         error: row.opt_text("error")?,
     })
+}
+
+/// The run document of a job (of its kind) and, for an optimisation, its layout.
+pub(super) fn run_document(row: &Record) -> StoreResult<RunDocument> {
+    let kind = kind(row)?;
+    row.decoded("run_document", |text| RunDocument::read(kind, text))
+}
+
+pub(super) fn stored_run(row: &Record) -> StoreResult<StoredRun> {
+    let document = run_document(row)?;
+    let layout: Option<Layout> = row.decoded("layout", |text| serde_json::from_str(text))?;
+    if layout.is_none() && document.kind() == JobKind::Optimization {
+        return Err(StoreError::corrupt("layout", "null for an optimisation"));
+    }
+    Ok(StoredRun { document, layout })
 }
 
 pub(super) fn attempt(row: &Record, name: &'static str) -> StoreResult<u32> {
@@ -157,4 +186,79 @@ pub(super) fn attempt_record(row: &Record) -> StoreResult<AttemptRecord> {
         ended_at: row.opt_time("ended_at")?,
         outcome: row.opt_text("outcome")?,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+    use crate::store::OptimizationProgress;
+
+    fn record(cells: Vec<(&str, Cell)>) -> Record {
+        Record { columns: cells.into_iter().map(|(name, cell)| (name.to_string(), cell)).collect() }
+    }
+
+    fn text(value: &str) -> Cell {
+        Cell::Text(value.to_string())
+    }
+
+    /// A job row as an earlier beamopt wrote it into SQLite, its progress built with `json!`.
+    fn old_job_row(kind: &str, progress: &str) -> Record {
+        record(vec![
+            ("id", text("6f1c1a52-4a8e-4f59-9d4b-0a3c1e2b7d10")),
+            ("tenant", text("acme")),
+            ("kind", text(kind)),
+            ("status", text("running")),
+            ("label", Cell::Null),
+            ("created_at", Cell::Int(1_765_000_000_000)),
+            ("started_at", Cell::Int(1_765_000_001_000)),
+            ("finished_at", Cell::Null),
+            ("attempts", Cell::Int(1)),
+            ("progress", text(progress)),
+            ("error", Cell::Null),
+        ])
+    }
+
+    #[test]
+    fn an_old_job_row_decodes_into_typed_progress() {
+        let old = json!({"generation": 4, "generations": 50, "evaluations": 400, "failures": 1,
+                         "hypervolume": 0.75});
+        let job = job(&old_job_row("optimization", &old.to_string())).unwrap();
+        let expected = OptimizationProgress {
+            evaluations: 400,
+            failures: 1,
+            generation: 4,
+            generations: Some(50),
+            hypervolume: Some(0.75),
+        };
+        assert_eq!(job.progress, Progress::Optimization(expected));
+        // A sweep's row whose progress is an optimisation's is corrupt, and says which column.
+        match super::job(&old_job_row("sweep", &old.to_string())) {
+            Err(StoreError::Corrupt { what: "progress", .. }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
+
+    #[test]
+    fn an_old_run_row_decodes_and_an_optimisation_needs_its_layout() {
+        let layout = json!({"objectives": ["f_shape"],
+                            "variables": [{"kind": "real", "max": 2e-4, "min": 1e-5, "name": "t"}]});
+        let problem = json!({"variables": [{"name": "t"}]});
+        let row = |kind: &str, layout: &Value| {
+            record(vec![
+                ("kind", text(kind)),
+                ("run_document", text(&problem.to_string())),
+                ("layout", text(&layout.to_string())),
+            ])
+        };
+        let run = stored_run(&row("optimization", &layout)).unwrap();
+        assert_eq!(run.document, RunDocument::Optimization(problem.clone()));
+        assert_eq!(run.layout.map(|l| l.objectives), Some(vec!["f_shape".to_string()]));
+        assert_eq!(stored_run(&row("sweep", &Value::Null)).unwrap().layout, None);
+        match stored_run(&row("optimization", &Value::Null)) {
+            Err(StoreError::Corrupt { what: "layout", .. }) => {}
+            other => panic!("{other:?}"),
+        }
+    }
 }
