@@ -7,6 +7,7 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use super::distribution::{Distribution, Scale};
+use super::draws::Sequence;
 use crate::model::checks::kind_of;
 use crate::model::error::InputError;
 
@@ -114,6 +115,25 @@ pub struct SamplingDocument {
     pub samples: usize,
     #[serde(default)]
     pub seed: Option<u64>,
+    /// `"latin_hypercube"` (the default) or `"sobol"`.
+    #[serde(default)]
+    pub sequence: Option<SequenceName>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SequenceName {
+    LatinHypercube,
+    Sobol,
+}
+
+impl From<SequenceName> for Sequence {
+    fn from(name: SequenceName) -> Self {
+        match name {
+            SequenceName::LatinHypercube => Sequence::LatinHypercube,
+            SequenceName::Sobol => Sequence::Sobol,
+        }
+    }
 }
 
 /// A validated `uncertainty` block.
@@ -136,8 +156,8 @@ pub struct UncertainInput {
 pub enum Method {
     /// Mean = nominal, variance gᵀΣg from the adjoint sensitivities.
     FirstOrder,
-    /// `samples` Latin-hypercube draws from `seed`.
-    Sampling { samples: usize, seed: u64 },
+    /// `samples` draws from `seed`, filling the cube as `sequence` does.
+    Sampling { samples: usize, seed: u64, sequence: Sequence },
 }
 
 impl Method {
@@ -145,9 +165,9 @@ impl Method {
     pub fn to_json(self) -> Value {
         match self {
             Self::FirstOrder => Value::from("first_order"),
-            Self::Sampling { samples, seed } => {
-                serde_json::json!({"sampling": {"samples": samples, "seed": seed}})
-            }
+            Self::Sampling { samples, seed, sequence } => serde_json::json!({"sampling": {
+                "samples": samples, "seed": seed, "sequence": sequence.name()
+            }}),
         }
     }
 }
@@ -202,7 +222,11 @@ impl UncertaintyDocument {
                         format!("at most {MAX_SAMPLES} draws (got {})", s.samples),
                     ));
                 }
-                Method::Sampling { samples: s.samples, seed: s.seed.unwrap_or(DEFAULT_SEED) }
+                Method::Sampling {
+                    samples: s.samples,
+                    seed: s.seed.unwrap_or(DEFAULT_SEED),
+                    sequence: s.sequence.map(Sequence::from).unwrap_or_default(),
+                }
             }
         };
         let quantiles = match &self.quantiles {

@@ -26,6 +26,7 @@ use serde_json::Value;
 
 pub use distribution::{Distribution, Scale};
 pub use document::{Method, UncertainInput, Uncertainty, UncertaintyDocument};
+pub use draws::Sequence;
 pub use statistics::{quantile_key, Spread, StandardErrors, Statistic};
 
 use crate::cancel::CancelToken;
@@ -259,9 +260,9 @@ pub fn analyse(
             contributions,
             census: None,
         },
-        Method::Sampling { samples, seed } => {
-            let (spreads, census) =
-                inputs.sample(document, &nominal, samples, seed, limits, cancel)?;
+        Method::Sampling { samples, seed, sequence } => {
+            let draws = sequence.points(samples, uncertainty.inputs.len(), seed);
+            let (spreads, census) = inputs.sample(document, &nominal, &draws, limits, cancel)?;
             Analysis { method: uncertainty.method, spreads, first_order, contributions, census }
         }
     };
@@ -373,17 +374,16 @@ impl<'a> Inputs<'a> {
             .collect()
     }
 
-    /// Solves `samples` draws in parallel: the spreads of the outputs and the branch census.
+    /// Solves the `draws` (uniform numbers, one per input) in parallel: the spreads of the outputs and the branch census.
     fn sample(
         &self,
         document: &Value,
         nominal: &SimulationResult,
-        samples: usize,
-        seed: u64,
+        draws: &[Vec<f64>],
         limits: &Limits,
         cancel: &CancelToken,
     ) -> Result<(BTreeMap<&'static str, Spread>, Option<Census>), Error> {
-        let draws = draws::latin_hypercube(samples, self.uncertainty.inputs.len(), seed);
+        let samples = draws.len();
         let solver = DrawSolver::new(document, &self.pointers);
         let nominal_branch = Branch::of(nominal);
         let outcomes = draws
