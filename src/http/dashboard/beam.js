@@ -123,7 +123,8 @@ const fmt = (v) => v.map((x) => x.toFixed(1)).join(',');
 /**
  * An SVG of the deformed beam. `options`: `bounds` (to share a scale), `width` (px),
  * `tipPath` (points the tip went through), `marker` (a point to mark, e.g. the tip at a load step),
- * `extra` (more points the view must hold), `title`.
+ * `extra` (more points the view must hold), `title`, `tipSpread` (`{x, z, dx, dz}`: bars of
+ * ± dx and ± dz around the tip's mean (x, z), e.g. two standard deviations under scatter).
  */
 export function beamSvg(document, shape, options = {}) {
   const segments = segmentsOf(document);
@@ -216,6 +217,21 @@ export function beamSvg(document, shape, options = {}) {
   }
   if (options.tipPath?.length >= 2) {
     svg.append(h('svg:polyline', { points: options.tipPath.map((p) => fmt(screen(p))).join(' '), class: 'tip-path', fill: 'none' }));
+  }
+  const spread = options.tipSpread;
+  if (spread && [spread.x, spread.z, spread.dx, spread.dz].every(Number.isFinite)) {
+    const bars = h('svg:g', { class: 'tip-spread', 'data-testid': 'tip-spread' });
+    const [mx, mz] = screen([spread.x, spread.z]);
+    const [left, right] = [sx(spread.x - spread.dx), sx(spread.x + spread.dx)];
+    const [top, bottom] = [sz(spread.z + spread.dz), sz(spread.z - spread.dz)];
+    bars.append(
+      h('svg:title', {}, `tip under scatter: x ${num(spread.x * 1000, 4)} ± ${num(spread.dx * 1000, 3)} mm, z ${num(spread.z * 1000, 4)} ± ${num(spread.dz * 1000, 3)} mm`),
+      h('svg:line', { x1: left, x2: right, y1: mz, y2: mz }),
+      h('svg:line', { x1: mx, x2: mx, y1: top, y2: bottom }),
+      ...[left, right].map((x) => h('svg:line', { x1: x, x2: x, y1: mz - 4, y2: mz + 4 })),
+      ...[top, bottom].map((y) => h('svg:line', { x1: mx - 4, x2: mx + 4, y1: y, y2: y })),
+      h('svg:circle', { cx: mx, cy: mz, r: 3 }));
+    svg.append(bars);
   }
   if (options.marker) {
     const [mx, mz] = screen(options.marker);

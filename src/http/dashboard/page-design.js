@@ -140,12 +140,15 @@ export async function render(main, [id, k], query) {
       else { shape = lastDrawn; drawn = 'pending'; fetchShape(i); }
     }
     lastDrawn = shape;
+    // The spread of the tip belongs to the final state: shown there only.
+    const final = !step || i === steps.length - 1;
     const svg = beamSvg(doc, shape, {
       width: Math.round(Math.max(300, Math.min(900, figure.clientWidth || 640))),
       tipPath: tips.length > 1 ? tips.slice(0, i + 1) : null,
       marker: step ? tips[i] : null,
       title: `Design ${k}: deformed shape over the target${step ? `, load step ${i + 1}` : ''}`,
-      extra: tips,
+      extra: spread ? [...tips, ...spreadCorners(spread)] : tips,
+      tipSpread: final ? spread : null,
     });
     svg.dataset.step = String(i + 1);
     svg.dataset.drawn = drawn;
@@ -161,6 +164,7 @@ export async function render(main, [id, k], query) {
     }
   }
 
+  const spread = tipSpreadOf(result.uncertainty);
   const objectives = result.objectives || entry?.objectives || {};
   const tip = result.tip || entry?.tip;
   const variables = result.variables || entry?.variables || {};
@@ -218,6 +222,7 @@ export async function render(main, [id, k], query) {
         h('div', { class: 'buttons' },
           h('button', { type: 'button', class: 'quiet', onclick: () => download(`design-${k}${shownGeneration !== undefined && shownGeneration !== null ? `-g${shownGeneration}` : ''}.json`, JSON.stringify(doc, null, 2)) }, 'Download its simulation document'),
           compareButton, compareLink))),
+    result.uncertainty ? scatterSection(result.uncertainty, doc) : null,
     h('section', { class: 'card', 'aria-labelledby': 'segments-title' },
       h('h2', { id: 'segments-title' }, 'Segments and layers'),
       segmentTable(doc)),
@@ -234,6 +239,82 @@ export async function render(main, [id, k], query) {
   window.addEventListener('resize', onResize);
   cleanups.push(() => window.removeEventListener('resize', onResize));
   return () => { for (const c of cleanups) c(); };
+}
+
+/** Bars of ± two standard deviations around the tip's mean, from a result's `uncertainty`. */
+export function tipSpreadOf(uncertainty) {
+  const { x, z } = uncertainty?.tip || {};
+  if (![x?.mean, x?.std, z?.mean, z?.std].every(Number.isFinite)) return null;
+  return { x: x.mean, z: z.mean, dx: 2 * x.std, dz: 2 * z.std };
+}
+
+function spreadCorners(s) {
+  return [[s.x - s.dx, s.z - s.dz], [s.x + s.dx, s.z + s.dz]];
+}
+
+/** The method of an analysis in words: "first order" or "256 Sobol' draws (seed 1)". */
+export function methodLabel(method) {
+  const sampling = method?.sampling;
+  if (!sampling) return 'first order (adjoint sensitivities)';
+  const sequence = sampling.sequence === 'sobol' ? 'Sobol’' : 'Latin-hypercube';
+  return `${sampling.samples} ${sequence} draws (seed ${sampling.seed})`;
+}
+
+/**
+ * The input that drives the variance of an output most, and its share of gᵀΣg: for f_shape when
+ * the analysis has it, else for the first output with contributions.
+ */
+export function mainDriver(uncertainty) {
+  const contributions = uncertainty?.contributions || {};
+  const output = ['shape', 'tip.angle_deg', 'tip.z', 'tip.x'].find((o) => contributions[o])
+    || Object.keys(contributions)[0];
+  if (!output) return null;
+  const [input, share] = Object.entries(contributions[output]).sort((a, b) => b[1] - a[1])[0] || [];
+  return input === undefined ? null : { output, input, share, shares: contributions[output] };
+}
+
+const OUTPUT_LABELS = { 'tip.x': 'tip x (mm)', 'tip.z': 'tip z (mm)', 'tip.angle_deg': 'tip angle (°)' };
+
+/** The design under fabrication scatter: the spread of its tip and objectives, the probability
+ * of another branch, and the input that drives the variance. */
+export function scatterSection(uncertainty, doc) {
+  const levels = (statistic) => Object.keys(statistic?.quantiles || {}).sort((a, b) => Number(a) - Number(b));
+  const rows = [
+    ...['x', 'z', 'angle_deg'].map((c) => [`tip.${c}`, uncertainty.tip?.[c], c === 'angle_deg' ? 1 : 1000]),
+    ...orderedObjectives(uncertainty.objectives || {}, doc).map(([name, s]) => [name, s, 1]),
+  ].filter(([, s]) => s);
+  const quantileLevels = levels(rows[0]?.[1]);
+  const cell = (v, f, se) => h('td', { class: 'num' }, Number.isFinite(v) ? num(v * f, 4) : '—',
+    Number.isFinite(se) ? h('span', { class: 'muted' }, ` ± ${num(se * f, 2)}`) : null);
+  const probability = uncertainty.branch_change_probability;
+  const driver = mainDriver(uncertainty);
+  const outputName = (o) => OUTPUT_LABELS[o] || axisLabel(o);
+  return h('section', { class: 'card', 'aria-labelledby': 'scatter-title', 'data-testid': 'scatter' },
+    h('h2', { id: 'scatter-title' }, 'Under fabrication scatter'),
+    h('p', {}, `The job’s problem scatters ${(doc?.uncertainty?.inputs || []).length || 'some'} input${(doc?.uncertainty?.inputs || []).length === 1 ? '' : 's'}; estimated by ${methodLabel(uncertainty.method)}. The shape’s bars span ± 2 standard deviations of the tip.`),
+    h('p', { 'data-testid': 'branch-change' },
+      h('strong', {}, 'Branch-change probability: '),
+      Number.isFinite(probability)
+        ? [`${num(100 * probability, 3)} %`, Number.isFinite(uncertainty.branch_change_standard_error) ? ` ± ${num(100 * uncertainty.branch_change_standard_error, 2)} %` : '',
+          uncertainty.failed ? ` (${uncertainty.failed} draws failed)` : '']
+        : 'not estimated (first order sees no branch; sampling counts them).'),
+    driver
+      ? h('p', { 'data-testid': 'main-driver' }, h('strong', {}, 'Drives the variance most: '),
+        `${driver.input}, ${num(100 * driver.share, 3)} % of the variance of ${outputName(driver.output)} (its share of gᵀΣg).`)
+      : null,
+    driver
+      ? h('table', { class: 'kv' }, h('caption', {}, `Shares of the variance of ${outputName(driver.output)}`), h('tbody', {},
+        Object.entries(driver.shares).sort((a, b) => b[1] - a[1]).map(([input, share]) => h('tr', {},
+          h('th', { scope: 'row' }, input),
+          h('td', { class: 'num' }, h('span', { class: 'share-bar', style: `width: ${(6 * share).toFixed(2)}em` }), `${num(100 * share, 3)} %`)))))
+      : null,
+    h('div', { class: 'table-wrap' }, h('table', {},
+      h('thead', {}, h('tr', {}, ['Output', 'Mean', 'Standard deviation', ...quantileLevels.map((q) => `q ${q}`)].map((c) => h('th', { scope: 'col' }, c)))),
+      h('tbody', {}, rows.map(([name, s, f]) => h('tr', {},
+        h('th', { scope: 'row' }, outputName(name)),
+        cell(s.mean, f, s.standard_error?.mean),
+        cell(s.std, f, s.standard_error?.std),
+        ...quantileLevels.map((q) => cell(s.quantiles?.[q], f, s.standard_error?.quantiles?.[q]))))))));
 }
 
 function segmentTable(doc) {
