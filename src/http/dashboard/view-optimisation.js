@@ -9,7 +9,7 @@
 // whole fronts works too: the front of the latest generation is then kept from its event.
 
 import { h, append, clear, num, count, errorBox, throttle, objectiveKinds, axisLabel, FINISHED, designHref } from './util.js';
-import { getJson, ApiError } from './api.js';
+import { getJson, postJson, ApiError } from './api.js';
 import { plotFront, plotHypervolume, hasWebGL } from './plots.js';
 import { parallelPlot } from './plot-parallel.js';
 import { designTable } from './front-table.js';
@@ -20,6 +20,26 @@ import { stat, liveNote, setLive } from './live.js';
 
 /** Fronts kept in memory (each may be megabytes at population 10,000). */
 const FRONTS_KEPT = 4;
+
+/** The parallel plot's robustness axis: f_shape's standard deviation under the problem's scatter. */
+const ROBUSTNESS = 'σ(f_shape)';
+
+/**
+ * The standard deviation of f_shape (else of the first objective) of a design under its
+ * document's scatter, by first order (one solve); by the document's own method where first
+ * order cannot differentiate an input.
+ */
+async function spreadOf(document) {
+  let result;
+  try {
+    result = await postJson('/v1/simulations', { ...document, uncertainty: { ...document.uncertainty, method: 'first_order' } });
+  } catch (e) {
+    if (!(e instanceof ApiError) || e.status !== 422) throw e;
+    result = await postJson('/v1/simulations', document);
+  }
+  const objectives = result.uncertainty?.objectives || {};
+  return (objectives.shape || Object.values(objectives)[0])?.std;
+}
 
 export function optimisationView(body, job, base, query, { navigate }) {
   const history = new Map(); // generation -> {generation, evaluations, hypervolume, front_size, elapsed_seconds}
@@ -52,6 +72,10 @@ export function optimisationView(body, job, base, query, { navigate }) {
   const parallelEl = h('div', { class: 'plot plot-parallel', 'data-testid': 'parallel-coordinates', role: 'img', 'aria-label': 'Parallel coordinates of the shown front: drag along an axis to keep a range' });
   const colourBy = h('select', { id: 'parallel-colour' });
   const clearBrushes = h('button', { type: 'button', class: 'quiet', 'data-testid': 'clear-brushes' }, 'Clear the brushed ranges');
+  // Shown when the job's problem has an uncertainty block: one analysis per design, on request.
+  const robustButton = h('button', { type: 'button', class: 'quiet', 'data-testid': 'colour-robustness', hidden: true, title: 'Analyse every design of the shown front under the problem’s scatter (first order, one simulation each) and add its σ(f_shape) as an axis' }, 'Colour by robustness');
+  const robustness = new Map(); // generation -> Map(k -> σ(f_shape))
+  let uncertaintyChecked = false;
   const hvChart = h('div', { class: 'plot plot-hv', 'data-testid': 'hypervolume-chart', role: 'img', 'aria-label': 'Hypervolume against generation' });
   const tableWrap = h('div', {});
   const compareBar = h('div', { class: 'compare-bar' });
@@ -87,7 +111,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
       grid),
     h('section', { 'aria-labelledby': 'parallel-title' },
       h('h2', { id: 'parallel-title' }, 'Objectives and variables in parallel'),
-      h('div', { class: 'controls' }, h('label', { for: 'parallel-colour' }, 'Colour by '), colourBy, ' ', clearBrushes),
+      h('div', { class: 'controls' }, h('label', { for: 'parallel-colour' }, 'Colour by '), colourBy, ' ', clearBrushes, ' ', robustButton),
       h('p', { class: 'help' }, 'One axis per objective and per variable. Drag along an axis to keep only the designs in that range (again on another axis to narrow it further, click the axis outside the range to drop it): the plots above and the table below follow. The ranked short list is drawn in red on top.'),
       parallelEl),
     h('section', { 'aria-labelledby': 'priorities-title' },
@@ -111,6 +135,28 @@ export function optimisationView(body, job, base, query, { navigate }) {
   });
   clearBrushes.addEventListener('click', () => parallel.clear());
   colourBy.addEventListener('change', () => drawParallel());
+  robustButton.addEventListener('click', async () => {
+    const { generation, designs } = current;
+    robustButton.disabled = true;
+    const values = new Map();
+    try {
+      const g = generation !== null ? `?generation=${generation}` : '';
+      for (const [i, d] of designs.entries()) {
+        robustButton.textContent = `Analysing design ${i + 1} of ${designs.length}…`;
+        values.set(d.k, await spreadOf(await getJson(`${base}/designs/${d.k}/document${g}`)));
+      }
+      robustness.set(generation, values);
+      if (![...colourBy.options].some((o) => o.value === ROBUSTNESS)) colourBy.append(h('option', { value: ROBUSTNESS }, ROBUSTNESS));
+      colourBy.value = ROBUSTNESS;
+      robustButton.textContent = `Coloured by robustness (generation ${generation})`;
+      await drawParallel();
+    } catch (e) {
+      robustButton.textContent = 'Colour by robustness';
+      clear(frontError, errorBox(e, { title: 'The designs could not be analysed under scatter' }));
+    } finally {
+      robustButton.disabled = false;
+    }
+  });
 
   const priorities = prioritiesForm(prioritiesEl, {
     jobId: job.id, base, generation: () => shown,
@@ -214,8 +260,20 @@ export function optimisationView(body, job, base, query, { navigate }) {
   async function drawParallel() {
     if (!current.designs.length && current.generation === null) return;
     if (current.designs.length) {
+      if (!uncertaintyChecked) {
+        uncertaintyChecked = true;
+        const g = current.generation !== null ? `?generation=${current.generation}` : '';
+        getJson(`${base}/designs/${current.designs[0].k}/document${g}`)
+          .then((doc) => { robustButton.hidden = !doc?.uncertainty; })
+          .catch(() => {});
+      }
+      // With robustness analysed for this generation, one more axis: σ(f_shape) under scatter.
+      const spreads = robustness.get(current.generation);
+      const designs = spreads
+        ? current.designs.map((d) => ({ ...d, objectives: { ...d.objectives, [ROBUSTNESS]: spreads.get(d.k) } }))
+        : current.designs;
       performance.mark('parallel');
-      visible = parallel.draw(current.designs, kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight() });
+      visible = parallel.draw(designs, spreads ? [...kinds, ROBUSTNESS] : kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight() });
       performance.measure(`parallel coordinates (${current.designs.length} lines)`, 'parallel');
     } else {
       visible = null;
