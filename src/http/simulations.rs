@@ -72,13 +72,18 @@ async fn simulate(
     // solve stops at its next limit check instead of burning a thread for nothing.
     let _stop_when_dropped = cancel.cancel_on_drop();
     let limits = state.limits.jobs.documents;
-    let result = on_rayon(Some(&state.admission.simulation_pool), move || {
+    let computation = cancel.clone();
+    let solve = on_rayon(Some(&state.admission.simulation_pool), move || {
         let _permit = permit;
-        model::simulate_json_cancellable(&document, &limits, &cancel).map(serde_json::to_value)
-    })
-    .await
-    .map_err(ApiError::Internal)?;
-    match result {
+        model::simulate_json_cancellable(&document, &limits, &computation).map(serde_json::to_value)
+    });
+    // The time limit bounds the whole request: `solver.time_limit_ms` bounds each solve, and an
+    // uncertainty analysis by sampling is many solves.
+    let Ok(result) = tokio::time::timeout(state.limits.simulation_time, solve).await else {
+        cancel.cancel();
+        return Err(over_time_limit(limit_ms));
+    };
+    match result.map_err(ApiError::Internal)? {
         Ok(Ok(value)) => Ok(Json(value)),
         Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),
         Err(ModelError::Input(input)) => Err(ApiError::invalid(input.path, input.message)),
@@ -90,6 +95,20 @@ async fn simulate(
                 detail: solve.to_string(),
             })
         }
+    }
+}
+
+/// The answer of a simulation that ran past the service's time limit as a whole (a sampling
+/// analysis's draws, each within its own limit, add up).
+fn over_time_limit(limit_ms: u64) -> ApiError {
+    ApiError::Unsolved {
+        kind: "time_limit".into(),
+        detail: format!(
+            "the simulation took longer than this service's time limit of {limit_ms} ms for \
+             POST /v1/simulations (--simulation-time-limit-ms), which bounds the whole request, \
+             every draw of an uncertainty analysis included; ask for fewer samples, or run \
+             `beamopt simulate` for a longer analysis"
+        ),
     }
 }
 

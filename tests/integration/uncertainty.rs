@@ -160,17 +160,52 @@ fn first_order_agrees_with_sampling_at_small_scatter() {
 
 #[test]
 fn sampling_is_the_same_whatever_the_number_of_threads() {
-    let document = m_shape_with(small_scatter(json!({"sampling": {"samples": 24, "seed": 9}})));
-    let run = |threads: usize| {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
-        pool.install(|| serde_json::to_value(analyse(&document)).expect("JSON"))
+    for sequence in ["latin_hypercube", "sobol"] {
+        let document = m_shape_with(small_scatter(
+            json!({"sampling": {"samples": 24, "seed": 9, "sequence": sequence}}),
+        ));
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            pool.install(|| serde_json::to_value(analyse(&document)).expect("JSON"))
+        };
+        let one = run(1);
+        assert_eq!(one["method"]["sampling"]["sequence"], json!(sequence), "echoed");
+        assert_eq!(one, run(3), "{sequence}");
+        assert_eq!(one, run(2), "{sequence}");
+        let mut other_seed = document.clone();
+        other_seed["uncertainty"]["method"]["sampling"]["seed"] = json!(10);
+        assert_ne!(serde_json::to_value(analyse(&other_seed)).expect("JSON"), one, "{sequence}");
+    }
+}
+
+#[test]
+fn sobol_estimates_the_linear_mean_at_least_as_well_as_the_latin_hypercube() {
+    // The arc's angle is linear in the coefficient, so its mean is the nominal angle exactly.
+    // Over several seeds, the root-mean-square error of each sequence's 64-draw mean: both must
+    // beat plain Monte Carlo (σ/√N) by far, and Sobol' must not lose to the Latin hypercube.
+    let angle = simulate_json(&electric_arc(2.0e-18)).expect("solves").tip.angle_deg;
+    let (relative, samples) = (0.05, 64);
+    let rms_error = |sequence: &str| {
+        let squares: f64 = (1..=8)
+            .map(|seed| {
+                let mut document = electric_arc(2.0e-18);
+                document["uncertainty"] = json!({
+                    "inputs": [{"paths": ["/beam/materials/eap/electrostriction/coefficient"],
+                                "distribution": "normal", "relative_std": relative}],
+                    "method": {"sampling": {"samples": samples, "seed": seed,
+                                            "sequence": sequence}}
+                });
+                (analyse(&document).tip["angle_deg"].mean - angle).powi(2)
+            })
+            .sum();
+        (squares / 8.0).sqrt()
     };
-    let one = run(1);
-    assert_eq!(one, run(3));
-    assert_eq!(one, run(2));
-    let mut other_seed = document.clone();
-    other_seed["uncertainty"]["method"]["sampling"]["seed"] = json!(10);
-    assert_ne!(serde_json::to_value(analyse(&other_seed)).expect("JSON"), one);
+    let monte_carlo = relative * angle.abs() / (samples as f64).sqrt();
+    let (sobol, latin) = (rms_error("sobol"), rms_error("latin_hypercube"));
+    assert!(sobol > 0.0, "the draws are not the nominal");
+    assert!(sobol < 0.25 * monte_carlo, "sobol {sobol} vs Monte Carlo {monte_carlo}");
+    assert!(latin < 0.25 * monte_carlo, "latin {latin} vs Monte Carlo {monte_carlo}");
+    assert!(sobol <= 1.5 * latin, "sobol {sobol} vs latin hypercube {latin}");
 }
 
 /// One MAE layer along the beam in an antiparallel field at `fraction` of the buckling field
@@ -362,6 +397,12 @@ fn every_field_of_the_block_is_validated_by_name() {
             "unknown field `seeds`",
         ),
         (
+            with(json!({"inputs": [input],
+                        "method": {"sampling": {"samples": 8, "sequence": "halton"}}})),
+            "uncertainty.method.sampling.sequence",
+            "unknown variant `halton`",
+        ),
+        (
             with(json!({"inputs": [input], "method": {"sampling": {"samples": 8}, "x": 1}})),
             "uncertainty.method",
             "one method only",
@@ -517,4 +558,44 @@ fn robust_objectives_and_constraints_are_validated_by_name() {
     document["base"]["uncertainty"]["inputs"][0]["relative_std"] = json!(-1);
     let err = error(&document);
     assert!(err.starts_with("base.uncertainty.inputs[0].relative_std: "), "{err}");
+}
+
+#[tokio::test(flavor = "multi_thread")]
+async fn the_services_time_limit_bounds_the_whole_sampling() {
+    use crate::support::server::{self, Server};
+    // Each draw solves within the limit; 4,096 of them do not. One simulation at a time, so the
+    // place coming back shows that the draws stopped with the answer.
+    let limit_ms = 400;
+    let dir = common::temp_dir("uncertainty-time-limit");
+    let service = Server::in_process(&dir, |config| {
+        config.limits.simulation_time = std::time::Duration::from_millis(limit_ms);
+        config.limits.simulations_per_tenant = 1;
+        config.limits.simulations_total = 1;
+    });
+    let url = service.url("/v1/simulations");
+    let long =
+        m_shape_with(small_scatter(json!({"sampling": {"samples": 4096, "sequence": "sobol"}})));
+    let (status, problem) = server::post_json(&url, &long).await;
+    assert_eq!((status, problem["kind"].as_str()), (422, Some("time_limit")), "{problem}");
+    let detail = problem["detail"].as_str().expect("a detail");
+    assert!(detail.contains(&format!("{limit_ms} ms")), "names the limit: {detail}");
+    assert!(detail.contains("fewer samples"), "says what to do: {detail}");
+    // The place comes back once the draws have stopped: a small analysis is then admitted.
+    let mut short = electric_arc(2.0e-18);
+    short["uncertainty"] = json!({
+        "inputs": [{"paths": ["/scene/electric_field"], "distribution": "normal",
+                    "relative_std": 0.01}],
+        "method": {"sampling": {"samples": 2}}
+    });
+    let mut answer = server::post_json(&url, &short).await;
+    for _ in 0..100 {
+        if answer.0 != 429 {
+            break;
+        }
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+        answer = server::post_json(&url, &short).await;
+    }
+    assert_eq!(answer.0, 200, "the stopped analysis gave its place back: {}", answer.1);
+    assert_eq!(answer.1["uncertainty"]["method"]["sampling"]["samples"], json!(2));
+    service.stop().expect("stops");
 }
