@@ -15,6 +15,7 @@ use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 use crate::http::{self, AppState, ServiceLimits, Tokens};
+use crate::jobs::designs::DesignCache;
 use crate::jobs::worker::default_name;
 use crate::jobs::{Worker, WorkerConfig};
 use crate::store::{self, Store};
@@ -36,6 +37,9 @@ pub struct Config {
     pub tokens: Option<Arc<Tokens>>,
     pub limits: ServiceLimits,
     pub connections: ConnectionLimits,
+    /// The cache of simulated designs the API reads through (shared, so that a caller can see
+    /// how many simulations reads cost).
+    pub designs: Arc<DesignCache>,
 }
 
 impl Config {
@@ -47,6 +51,7 @@ impl Config {
             tokens: None,
             limits: ServiceLimits::default(),
             connections: ConnectionLimits::default(),
+            designs: Arc::default(),
         }
     }
 }
@@ -106,7 +111,7 @@ impl Service {
             store: store.clone(),
             tokens: config.tokens.clone(),
             limits: Arc::new(config.limits.clone()),
-            designs: Arc::default(),
+            designs: config.designs.clone(),
             wake_workers: wake.clone(),
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),

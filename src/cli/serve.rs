@@ -215,6 +215,7 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
             header_read: positive("--header-read-timeout", args.header_read_timeout)?,
             max_connections: args.max_connections,
         },
+        designs: Default::default(),
     })
 }
 

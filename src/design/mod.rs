@@ -26,6 +26,6 @@ pub mod variables;
 pub mod verify;
 
 pub use error::Error;
-pub use problem::{DesignProblem, DesignReport};
+pub use problem::{tip_from_outputs, tip_outputs, DesignProblem, DesignReport};
 pub use simulation::{SimulatedDesign, SimulationFailure, Tip};
 pub use sweep::{Sweep, SweepDesign, SweepProgress, SweepResult};

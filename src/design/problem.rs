@@ -15,7 +15,7 @@ use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
 use super::pointer::dotted_path;
 use super::simulation::{
     analyse_with_model, simulate_prepared, simulate_with_model, validate_with_model,
-    SimulatedDesign, SimulationFailure, Simulator, Validator,
+    SimulatedDesign, SimulationFailure, Simulator, Tip, Validator,
 };
 use super::uncertainty::{branch_change_probability, RobustPlan};
 use super::variables::{deserialize, VariableSet};
@@ -446,6 +446,29 @@ impl optim::Problem for DesignProblem {
     /// Newton iteration, not one evaluation.
     fn evaluate_cancellable(&self, x: &[f64], cancel: &CancelToken) -> Result<Evaluation, String> {
         self.outcome(x, cancel).map(|(_, evaluation)| evaluation)
+    }
+
+    /// The tip, as [`tip_outputs`] lays it out: what a front's design shows without simulating.
+    fn evaluate_with_outputs(
+        &self,
+        x: &[f64],
+        cancel: &CancelToken,
+    ) -> Result<(Evaluation, Vec<f64>), String> {
+        self.outcome(x, cancel).map(|(design, evaluation)| (evaluation, tip_outputs(&design.tip)))
+    }
+}
+
+/// The outputs a design problem keeps with each evaluated design: its tip `[x, z, angle_deg]`
+/// (the layout [`tip_from_outputs`] reads).
+pub fn tip_outputs(tip: &Tip) -> Vec<f64> {
+    vec![tip.x, tip.z, tip.angle_deg]
+}
+
+/// The tip kept in a design's outputs, if they hold one.
+pub fn tip_from_outputs(outputs: &[f64]) -> Option<Tip> {
+    match *outputs {
+        [x, z, angle_deg] => Some(Tip { x, z, angle_deg }),
+        _ => None,
     }
 }
 

@@ -21,7 +21,8 @@ use super::jobs::find_job;
 use super::params::{DesignIndex, JobId, QueryParams};
 use super::AppState;
 use crate::design::choose::{self, Method, Priorities, PriorityText};
-use crate::design::{csv, figures};
+use crate::design::simulation::Tip;
+use crate::design::{self, csv, figures};
 use crate::jobs::designs::JobDesigns;
 use crate::jobs::{on_rayon, Layout};
 use crate::store::{GenerationRecord, JobKind};
@@ -237,20 +238,34 @@ async fn front_document(
             .map_err(|e| ApiError::invalid(e.parameter, e.message))?,
         ),
     };
-    let points = front.record.front.rows.iter().map(|r| r.x.clone()).collect();
-    let reports = front.designs.reports(points).await.map_err(ApiError::Internal)?;
-    let mut designs: Vec<Value> = front
-        .record
-        .front
-        .rows
+    let rows = &front.record.front.rows;
+    let simulate = || {
+        let points = rows.iter().map(|r| r.x.clone()).collect();
+        front.designs.reports(points)
+    };
+    // Tips are stored with the front: only shapes, and fronts stored before tips were, simulate.
+    let mut reports = None;
+    let tips: Vec<Tip> = match rows.iter().map(|r| design::tip_from_outputs(&r.outputs)).collect() {
+        Some(stored) => stored,
+        None => {
+            let simulated = reports.insert(simulate().await.map_err(ApiError::Internal)?);
+            simulated.iter().map(|r| r.tip).collect()
+        }
+    };
+    let shapes = match (with_shape, reports) {
+        (false, _) => None,
+        (true, Some(simulated)) => Some(simulated),
+        (true, None) => Some(simulate().await.map_err(ApiError::Internal)?),
+    };
+    let mut designs: Vec<Value> = rows
         .iter()
-        .zip(reports)
+        .zip(tips)
         .enumerate()
-        .map(|(k, (row, report))| {
+        .map(|(k, (row, tip))| {
             let mut design = front.layout.design(k, row);
-            design["tip"] = json!(report.tip);
-            if with_shape {
-                design["shape"] = json!(report.shape);
+            design["tip"] = json!(tip);
+            if let Some(shapes) = &shapes {
+                design["shape"] = json!(shapes[k].shape);
             }
             design
         })

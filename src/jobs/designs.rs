@@ -1,10 +1,11 @@
-//! Designs of stored fronts, simulated again on demand (fronts are stored without shapes): the
-//! job's problem is parsed once and kept, and each design's report (tip, shape, objectives) is
-//! kept by its exact point, so a front that changes by a few designs per generation costs a few
-//! simulations, not a hundred. Simulations run on rayon's global pool, apart from the workers'
+//! Designs of stored fronts, simulated again on demand for what is not stored (shapes, and the
+//! tips of fronts stored before tips were): the job's problem is parsed once and kept, and each
+//! design's report (tip, shape, objectives) is kept by its exact point, so a front that changes
+//! by a few designs per generation costs a few simulations, not a hundred. Simulations run on rayon's global pool, apart from the workers'
 //! pools, so reading a running job does not wait for its generation to end.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
 use serde_json::Value;
@@ -23,6 +24,8 @@ const MAX_REPORTS: usize = 4096;
 #[derive(Default)]
 pub struct DesignCache {
     problems: Mutex<HashMap<Uuid, Arc<JobDesigns>>>,
+    /// Designs simulated so far, by every job's reports: what a read cost.
+    simulated: Arc<AtomicU64>,
 }
 
 /// One job's problem and the reports of its designs seen so far.
@@ -33,6 +36,7 @@ pub struct JobDesigns {
     /// for one computation instead of each simulating the same designs (which, under load,
     /// queued work faster than the cores could do it).
     computing: tokio::sync::Mutex<()>,
+    simulated: Arc<AtomicU64>,
 }
 
 /// The points whose reports are not kept yet.
@@ -60,6 +64,7 @@ impl DesignCache {
             problem,
             reports: Mutex::default(),
             computing: tokio::sync::Mutex::new(()),
+            simulated: self.simulated.clone(),
         });
         let mut problems = self.problems.lock().expect("cache lock");
         if problems.len() >= MAX_PROBLEMS {
@@ -67,6 +72,11 @@ impl DesignCache {
         }
         problems.insert(job, designs.clone());
         Ok(designs)
+    }
+
+    /// How many designs the cache has simulated since it was made.
+    pub fn simulations(&self) -> u64 {
+        self.simulated.load(Ordering::Relaxed)
     }
 
     /// Forgets a deleted job.
@@ -89,6 +99,7 @@ impl JobDesigns {
             missing = missing_points(self, &points);
         }
         if !missing.is_empty() {
+            self.simulated.fetch_add(missing.len() as u64, Ordering::Relaxed);
             let this = self.clone();
             let computed = on_rayon(None, move || {
                 use rayon::prelude::*;
@@ -110,7 +121,10 @@ impl JobDesigns {
             match reports.get(&key(x)) {
                 Some(report) => found.push(report.clone()),
                 // Evicted between the two locks: simulate this one directly.
-                None => found.push(Arc::new(self.problem.report(x)?)),
+                None => {
+                    self.simulated.fetch_add(1, Ordering::Relaxed);
+                    found.push(Arc::new(self.problem.report(x)?));
+                }
             }
         }
         Ok(found)

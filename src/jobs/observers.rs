@@ -19,13 +19,18 @@ pub(super) enum Message {
     Finished(Result<Value, String>),
 }
 
-/// The stored front of a generation: its feasible first-front designs.
+/// The stored front of a generation: its feasible first-front designs, with their outputs
+/// (the tips), so that reading the front simulates nothing.
 pub(super) fn record(generation: &Generation) -> GenerationRecord {
     let rows = generation
         .front
         .iter()
         .filter(|i| i.failure.is_none())
-        .map(|i| FrontRow { x: i.x.clone(), objectives: i.objectives.clone() })
+        .map(|i| FrontRow {
+            x: i.x.clone(),
+            objectives: i.objectives.clone(),
+            outputs: i.outputs.clone(),
+        })
         .collect();
     GenerationRecord {
         generation: generation.generation as u64,

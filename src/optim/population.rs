@@ -16,6 +16,10 @@ pub struct Individual {
     pub x: Vec<f64>,
     pub objectives: Vec<f64>,
     pub constraints: Vec<f64>,
+    /// [`Problem::evaluate_with_outputs`]'s outputs (empty for a failed evaluation, and in
+    /// checkpoints written before they were kept).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub outputs: Vec<f64>,
     /// Σ max(g, 0) over the constraints; 0 is feasible, `f64::MAX` a failed evaluation.
     pub violation: f64,
     /// Why the evaluation failed; its objectives and constraints are then `f64::MAX`.
@@ -33,6 +37,9 @@ pub(crate) const FAILED: f64 = f64::MAX;
 /// (`Checkpoint::failed_evaluations`), so a run where most designs fail keeps a bounded state.
 pub const KEPT_FAILURES: usize = 100;
 
+/// An evaluation with its outputs, or why it failed.
+type Outcome = Result<(Evaluation, Vec<f64>), String>;
+
 /// Evaluates `points` of generation `generation` in parallel; results keep the order of
 /// `points`. `None` when `cancel` was raised before every point was evaluated: the caller
 /// abandons the generation. Failures are recorded in `state`.
@@ -43,29 +50,31 @@ pub(crate) fn evaluate<P: Problem>(
     cancel: &CancelToken,
     state: &mut Checkpoint,
 ) -> Option<Vec<Individual>> {
-    let results: Vec<Option<Result<Evaluation, String>>> = points
+    let results: Vec<Option<Outcome>> = points
         .par_iter()
         .map(|x| {
             if cancel.is_cancelled() {
                 return None;
             }
-            let result = catch_unwind(AssertUnwindSafe(|| problem.evaluate_cancellable(x, cancel)))
-                .unwrap_or_else(|_| Err("the evaluation panicked".to_string()));
+            let result =
+                catch_unwind(AssertUnwindSafe(|| problem.evaluate_with_outputs(x, cancel)))
+                    .unwrap_or_else(|_| Err("the evaluation panicked".to_string()));
             // An evaluation the token interrupted failed for that reason only: not recorded.
             (!cancel.is_cancelled()).then_some(result)
         })
         .collect();
-    let results: Vec<Result<Evaluation, String>> = results.into_iter().collect::<Option<_>>()?;
+    let results: Vec<Outcome> = results.into_iter().collect::<Option<_>>()?;
     let individuals = points
         .into_iter()
         .zip(results)
         .map(|(x, result)| match result.and_then(|e| check_evaluation(problem, e)) {
-            Ok(Evaluation { objectives, constraints }) => {
+            Ok((Evaluation { objectives, constraints }, outputs)) => {
                 let violation = constraints.iter().map(|g| g.max(0.0)).sum::<f64>().min(FAILED);
                 Individual {
                     x,
                     objectives,
                     constraints,
+                    outputs,
                     violation,
                     failure: None,
                     rank: 0,
@@ -78,6 +87,7 @@ pub(crate) fn evaluate<P: Problem>(
                     x,
                     objectives: vec![FAILED; problem.objective_count()],
                     constraints: vec![FAILED; problem.constraint_count()],
+                    outputs: Vec::new(),
                     violation: FAILED,
                     failure: Some(reason),
                     rank: 0,
@@ -97,7 +107,7 @@ fn record_failure(state: &mut Checkpoint, failure: Failure) {
     }
 }
 
-fn check_evaluation<P: Problem>(problem: &P, e: Evaluation) -> Result<Evaluation, String> {
+fn check_evaluation<P: Problem>(problem: &P, (e, outputs): (Evaluation, Vec<f64>)) -> Outcome {
     let (m, c) = (problem.objective_count(), problem.constraint_count());
     if e.objectives.len() != m || e.constraints.len() != c {
         return Err(format!(
@@ -112,5 +122,9 @@ fn check_evaluation<P: Problem>(problem: &P, e: Evaluation) -> Result<Evaluation
     if let Some(k) = e.constraints.iter().position(|v| !v.is_finite()) {
         return Err(format!("constraint {k} is not finite ({})", e.constraints[k]));
     }
-    Ok(e)
+    // Outputs are stored and checkpointed as JSON numbers: finite too.
+    if let Some(k) = outputs.iter().position(|v| !v.is_finite()) {
+        return Err(format!("output {k} is not finite ({})", outputs[k]));
+    }
+    Ok((e, outputs))
 }

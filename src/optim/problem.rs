@@ -57,6 +57,16 @@ pub trait Problem: Sync {
         let _ = cancel;
         self.evaluate(x)
     }
+    /// As [`evaluate_cancellable`](Self::evaluate_cancellable), with the design's outputs: a few
+    /// numbers the problem wants kept with each design (stored with the fronts, so that reading
+    /// them needs no evaluation). The default has none.
+    fn evaluate_with_outputs(
+        &self,
+        x: &[f64],
+        cancel: &CancelToken,
+    ) -> Result<(Evaluation, Vec<f64>), String> {
+        self.evaluate_cancellable(x, cancel).map(|e| (e, Vec::new()))
+    }
     /// A fingerprint of the problem's definition, stored in checkpoints: a checkpoint is resumed
     /// only on a problem with the same fingerprint. `None` (the default) skips the check.
     fn fingerprint(&self) -> Option<String> {

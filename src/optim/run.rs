@@ -671,6 +671,48 @@ mod tests {
         assert_eq!(run.checkpoint().evaluations, 0);
     }
 
+    /// Zdt1 that keeps, as outputs, the sum of its objectives and its first variable.
+    struct WithOutputs(Zdt1);
+    impl Problem for WithOutputs {
+        fn variables(&self) -> &[crate::optim::Variable] {
+            self.0.variables()
+        }
+        fn objective_count(&self) -> usize {
+            2
+        }
+        fn evaluate(&self, x: &[f64]) -> Result<Evaluation, String> {
+            self.0.evaluate(x)
+        }
+        fn evaluate_with_outputs(
+            &self,
+            x: &[f64],
+            _: &CancelToken,
+        ) -> Result<(Evaluation, Vec<f64>), String> {
+            let e = self.0.evaluate(x)?;
+            let outputs = vec![e.objectives[0] + e.objectives[1], x[0]];
+            Ok((e, outputs))
+        }
+    }
+
+    #[test]
+    fn outputs_follow_their_designs_through_survival_and_a_resumed_checkpoint() {
+        let problem = WithOutputs(Zdt1::new(3).unwrap());
+        let expected = |i: &Individual| vec![i.objectives[0] + i.objectives[1], i.x[0]];
+        let stopped = optimize(&problem, &config(3), |_| Control::Continue).unwrap();
+        assert!(stopped.population.iter().all(|i| i.outputs == expected(i)));
+        // Through the checkpoint's JSON, as the service stores it.
+        let text = serde_json::to_string(&stopped.checkpoint).unwrap();
+        let checkpoint: Checkpoint = serde_json::from_str(&text).unwrap();
+        let resumed =
+            resume(&problem, checkpoint, config(6).termination, |_| Control::Continue).unwrap();
+        let fresh = optimize(&problem, &config(6), |_| Control::Continue).unwrap();
+        let with_outputs = |population: &[Individual]| -> Vec<Vec<u64>> {
+            population.iter().map(|i| i.outputs.iter().map(|v| v.to_bits()).collect()).collect()
+        };
+        assert_eq!(with_outputs(&resumed.population), with_outputs(&fresh.population));
+        assert!(resumed.front.iter().all(|i| i.outputs == expected(i)));
+    }
+
     fn bits(population: &[Individual]) -> Vec<Vec<u64>> {
         population
             .iter()

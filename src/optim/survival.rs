@@ -189,6 +189,7 @@ mod tests {
             x: vec![],
             objectives: objectives.to_vec(),
             constraints: vec![],
+            outputs: vec![],
             violation,
             failure: None,
             rank: 0,

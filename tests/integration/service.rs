@@ -489,3 +489,65 @@ async fn designs_simulations_sweeps_and_pictures() {
     let (status, _) = get_json(&server.url(&format!("/v1/jobs/{id}/front"))).await;
     assert_eq!(status, 409, "a sweep has no front");
 }
+
+/// The worker stores each front design's tip with its generation: reading fronts simulates
+/// nothing, and the stored tips are those a new simulation of the design gives, bit for bit.
+/// Shapes are not stored: asking for them simulates each design once.
+#[tokio::test(flavor = "multi_thread")]
+async fn stored_fronts_are_read_without_simulating_and_keep_the_simulated_tips() {
+    use beamopt::design::DesignProblem;
+    use beamopt::jobs::designs::DesignCache;
+    use std::sync::Arc;
+
+    let dir = temp_dir("stored-tips");
+    let cache = Arc::new(DesignCache::default());
+    let served = cache.clone();
+    let server = Server::in_process(&dir, move |config| config.designs = served);
+    let document = small_problem(12, 3);
+    let id = submit(&server, &document).await;
+    let job = wait_for(&server, &id, LONG, finished).await;
+    assert_eq!(job["status"], "succeeded", "{job}");
+
+    let mut fronts = Vec::new();
+    for generation in 1..=3 {
+        let url = server.url(&format!("/v1/jobs/{id}/front?generation={generation}"));
+        let (status, front) = get_json(&url).await;
+        assert_eq!(status, 200, "{front}");
+        let (_, generations) = get_json(&server.url(&format!("/v1/jobs/{id}/generations"))).await;
+        assert_eq!(generations.as_array().unwrap().len(), 3);
+        fronts.push(front);
+    }
+    assert_eq!(cache.simulations(), 0, "reading stored fronts simulated designs");
+
+    let url = server.url(&format!("/v1/jobs/{id}/front?include=shape"));
+    let (status, front) = get_json(&url).await;
+    assert_eq!(status, 200, "{front}");
+    let count = front["designs"].as_array().unwrap().len() as u64;
+    assert_eq!(cache.simulations(), count, "each shape simulated once");
+    let _ = get_json(&url).await;
+    assert_eq!(cache.simulations(), count, "shapes seen before come from the cache");
+    server.stop().unwrap();
+
+    // Each served tip is what simulating the stored point again gives.
+    let store = beamopt::store::open(&database_url(&dir)).await.unwrap();
+    let problem = DesignProblem::from_json(&document).expect("a valid problem");
+    let job_id: uuid::Uuid = id.parse().unwrap();
+    let mut designs_compared = 0;
+    for (generation, front) in (1..=3).zip(&fronts) {
+        let stored = store.tenant("default").front(job_id, Some(generation)).await.unwrap();
+        let rows = stored.expect("a stored generation").front.rows;
+        let designs = front["designs"].as_array().unwrap();
+        assert_eq!(designs.len(), rows.len());
+        for (design, row) in designs.iter().zip(&rows) {
+            let simulated = problem.report(&row.x).unwrap().tip;
+            let served = &design["tip"];
+            let bits = |v: &Value| v.as_f64().expect("a number").to_bits();
+            assert_eq!(bits(&served["x"]), simulated.x.to_bits(), "{design}");
+            assert_eq!(bits(&served["z"]), simulated.z.to_bits(), "{design}");
+            assert_eq!(bits(&served["angle_deg"]), simulated.angle_deg.to_bits(), "{design}");
+            designs_compared += 1;
+        }
+    }
+    assert!(designs_compared > 0);
+    store.close().await;
+}

@@ -168,8 +168,8 @@ async fn job(store: &Arc<dyn Store>, tenant: &str, id: Uuid) -> Job {
 
 fn front(seed: f64) -> FrontMatrix {
     FrontMatrix::new(vec![
-        FrontRow { x: vec![seed, 1.0 / 3.0], objectives: vec![0.5 + seed, 2.0] },
-        FrontRow { x: vec![-0.0, 1e-300], objectives: vec![0.25 + seed, 4.0] },
+        FrontRow { x: vec![seed, 1.0 / 3.0], objectives: vec![0.5 + seed, 2.0], outputs: vec![] },
+        FrontRow { x: vec![-0.0, 1e-300], objectives: vec![0.25 + seed, 4.0], outputs: vec![] },
     ])
 }
 
@@ -714,8 +714,16 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         hypervolume: 0.123_456_789_012_345_67,
         elapsed_seconds: 1.0 / 3.0,
         front: FrontMatrix::new(vec![
-            FrontRow { x: vec![-0.0, 5e-324, f64::MAX], objectives: vec![0.1, -1e-300] },
-            FrontRow { x: vec![1.0 / 3.0, f64::MIN_POSITIVE, -2.5], objectives: vec![0.3, 7.0] },
+            FrontRow {
+                x: vec![-0.0, 5e-324, f64::MAX],
+                objectives: vec![0.1, -1e-300],
+                outputs: vec![1.5, -0.0, 45.0],
+            },
+            FrontRow {
+                x: vec![1.0 / 3.0, f64::MIN_POSITIVE, -2.5],
+                objectives: vec![0.3, 7.0],
+                outputs: vec![5e-324, 2.0, -90.0],
+            },
         ]),
     };
     let state = checkpoint(1);
@@ -726,9 +734,12 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
 
     let bits = |g: &GenerationRecord| -> Vec<u64> {
         let rows = g.front.rows.iter();
-        rows.flat_map(|r| r.x.iter().chain(&r.objectives).map(|v| v.to_bits()).collect::<Vec<_>>())
-            .chain([g.hypervolume.to_bits(), g.elapsed_seconds.to_bits()])
-            .collect()
+        rows.flat_map(|r| {
+            let numbers = r.x.iter().chain(&r.objectives).chain(&r.outputs);
+            numbers.map(|v| v.to_bits()).collect::<Vec<_>>()
+        })
+        .chain([g.hypervolume.to_bits(), g.elapsed_seconds.to_bits()])
+        .collect()
     };
     let latest = store.tenant("acme").front(id, None).await.unwrap().expect("the latest front");
     assert_eq!(latest, tricky);
