@@ -209,10 +209,11 @@ impl Follower {
         let store = self.state.store.tenant(&self.tenant.0);
         match self.detail {
             FrontDetail::None => {
-                // Summaries are small: every one after the last sent, in one read.
-                let Ok(summaries) = store.generations(self.id).await else { return true };
-                let after = self.after;
-                for summary in summaries.into_iter().filter(|s| s.generation > after) {
+                // Summaries are small: every one after the last sent, in one read of new rows.
+                let Ok(summaries) = store.summaries_after(self.id, self.after).await else {
+                    return true;
+                };
+                for summary in summaries {
                     self.after = summary.generation;
                     let generation = summary.generation.to_string();
                     self.pending.push_back(event("generation", &summary).id(generation));

@@ -349,9 +349,14 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         self.end(tx, Some(job), Change::Done(found)).await
     }
 
-    async fn generations(&self, tenant: &str, job: Uuid) -> StoreResult<Vec<GenerationSummary>> {
-        let sql = D::STATEMENTS.generations;
-        all(self.db.read(sql, vec![id(job), text(tenant)]).await?, rows::generation_summary)
+    async fn generations(
+        &self,
+        tenant: &str,
+        job: Uuid,
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>> {
+        let args = vec![id(job), text(tenant), int(after)];
+        all(self.db.read(D::STATEMENTS.generations, args).await?, rows::generation_summary)
     }
 
     async fn front(

@@ -26,7 +26,12 @@ pub trait Scoped: Send + Sync {
     async fn result(&self, tenant: &str, id: Uuid) -> StoreResult<Option<Value>>;
     async fn request_cancel(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
     async fn delete_job(&self, tenant: &str, id: Uuid) -> StoreResult<Change>;
-    async fn generations(&self, tenant: &str, id: Uuid) -> StoreResult<Vec<GenerationSummary>>;
+    async fn generations(
+        &self,
+        tenant: &str,
+        id: Uuid,
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>>;
     async fn front(
         &self,
         tenant: &str,
@@ -96,7 +101,17 @@ impl<'a> TenantStore<'a> {
 
     /// The hypervolume history (empty for another tenant's job or one without generations).
     pub async fn generations(&self, id: Uuid) -> StoreResult<Vec<GenerationSummary>> {
-        self.scoped.generations(self.tenant, id).await
+        self.scoped.generations(self.tenant, id, 0).await
+    }
+
+    /// The summaries of the generations after `after`, oldest first: what a stream that sent
+    /// generation `after` has not sent yet, read without the rows it has.
+    pub async fn summaries_after(
+        &self,
+        id: Uuid,
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>> {
+        self.scoped.generations(self.tenant, id, after).await
     }
 
     /// Generation `generation`, or the latest stored one.

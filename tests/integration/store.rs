@@ -123,6 +123,7 @@ on_both_stores!(
     record_generation_round_trips_front_checkpoint_and_progress,
     a_generation_is_stored_once,
     generations_after_pages_in_order,
+    summaries_after_read_only_newer_generations,
     changes_wake_on_writes,
     counts_jobs_by_status_and_live_leases,
     killed_workers_jobs_are_finished_by_the_others_exactly_once,
@@ -1039,4 +1040,26 @@ async fn unreachable_postgres_is_named_without_password() {
     };
     assert!(error.contains("postgres://ann@127.0.0.1:1/jobs"), "{error}");
     assert!(!error.contains("s3cret"), "{error}");
+}
+
+async fn summaries_after_read_only_newer_generations(store: Arc<dyn Store>) {
+    let id = create_for(&store, "acme").await.id;
+    let lease = claim(&store, "w", LONG).await.lease;
+    for k in 1..=4 {
+        record(&store, &lease, k).await.unwrap();
+    }
+    let numbers = |after: u64| {
+        let store = store.clone();
+        async move {
+            let summaries = store.tenant("acme").summaries_after(id, after).await.unwrap();
+            summaries.iter().map(|s| s.generation).collect::<Vec<u64>>()
+        }
+    };
+    assert_eq!(numbers(0).await, vec![1, 2, 3, 4]);
+    assert_eq!(numbers(2).await, vec![3, 4]);
+    assert!(numbers(4).await.is_empty());
+    // The same rows as the whole history, from where the reader stopped.
+    let all = store.tenant("acme").generations(id).await.unwrap();
+    assert_eq!(store.tenant("acme").summaries_after(id, 3).await.unwrap(), all[3..]);
+    assert!(store.tenant("other").summaries_after(id, 0).await.unwrap().is_empty());
 }
