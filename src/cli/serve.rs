@@ -216,6 +216,7 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
             max_connections: args.max_connections,
             ..ConnectionLimits::default()
         },
+        designs: Default::default(),
     })
 }
 

@@ -358,14 +358,10 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         &self,
         tenant: &str,
         job: Uuid,
-    ) -> StoreResult<Option<Vec<GenerationSummary>>> {
-        let sql = D::STATEMENTS.generations;
-        let found = self.db.read(sql, vec![id(job), text(tenant)]).await?;
-        // No generations: a job without any yet, or no job of this tenant.
-        if found.is_empty() && self.job(tenant, job).await?.is_none() {
-            return Ok(None);
-        }
-        all(found, rows::generation_summary).map(Some)
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>> {
+        let args = vec![id(job), text(tenant), int(after)];
+        all(self.db.read(D::STATEMENTS.generations, args).await?, rows::generation_summary)
     }
 
     async fn front(

@@ -31,7 +31,8 @@ pub trait Scoped: Send + Sync {
         &self,
         tenant: &str,
         id: Uuid,
-    ) -> StoreResult<Option<Vec<GenerationSummary>>>;
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>>;
     async fn front(
         &self,
         tenant: &str,
@@ -101,7 +102,22 @@ impl<'a> TenantStore<'a> {
 
     /// The hypervolume history, oldest first; `None` if the tenant has no such job.
     pub async fn generations(&self, id: Uuid) -> StoreResult<Option<Vec<GenerationSummary>>> {
-        self.scoped.generations(self.tenant, id).await
+        let found = self.scoped.generations(self.tenant, id, 0).await?;
+        // No generations: a job without any yet, or no job of this tenant.
+        if found.is_empty() && self.job(id).await?.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(found))
+    }
+
+    /// The summaries of the generations after `after`, oldest first: what a stream that sent
+    /// generation `after` has not sent yet, read without the rows it has.
+    pub async fn summaries_after(
+        &self,
+        id: Uuid,
+        after: u64,
+    ) -> StoreResult<Vec<GenerationSummary>> {
+        self.scoped.generations(self.tenant, id, after).await
     }
 
     /// Generation `generation`, or the latest stored one.

@@ -126,6 +126,7 @@ on_both_stores!(
     record_generation_round_trips_front_checkpoint_and_progress,
     a_generation_is_stored_once,
     generations_after_pages_in_order,
+    summaries_after_read_only_newer_generations,
     changes_wake_on_writes,
     counts_jobs_by_status_and_live_leases,
     killed_workers_jobs_are_finished_by_the_others_exactly_once,
@@ -188,8 +189,8 @@ async fn job(store: &Arc<dyn Store>, tenant: &str, id: Uuid) -> Job {
 
 fn front(seed: f64) -> FrontMatrix {
     FrontMatrix::new(vec![
-        FrontRow { x: vec![seed, 1.0 / 3.0], objectives: vec![0.5 + seed, 2.0] },
-        FrontRow { x: vec![-0.0, 1e-300], objectives: vec![0.25 + seed, 4.0] },
+        FrontRow { x: vec![seed, 1.0 / 3.0], objectives: vec![0.5 + seed, 2.0], outputs: vec![] },
+        FrontRow { x: vec![-0.0, 1e-300], objectives: vec![0.25 + seed, 4.0], outputs: vec![] },
     ])
 }
 
@@ -784,8 +785,16 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         hypervolume: 0.123_456_789_012_345_67,
         elapsed_seconds: 1.0 / 3.0,
         front: FrontMatrix::new(vec![
-            FrontRow { x: vec![-0.0, 5e-324, f64::MAX], objectives: vec![0.1, -1e-300] },
-            FrontRow { x: vec![1.0 / 3.0, f64::MIN_POSITIVE, -2.5], objectives: vec![0.3, 7.0] },
+            FrontRow {
+                x: vec![-0.0, 5e-324, f64::MAX],
+                objectives: vec![0.1, -1e-300],
+                outputs: vec![1.5, -0.0, 45.0],
+            },
+            FrontRow {
+                x: vec![1.0 / 3.0, f64::MIN_POSITIVE, -2.5],
+                objectives: vec![0.3, 7.0],
+                outputs: vec![5e-324, 2.0, -90.0],
+            },
         ]),
     };
     let state = checkpoint(1);
@@ -799,9 +808,12 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
 
     let bits = |g: &GenerationRecord| -> Vec<u64> {
         let rows = g.front.rows.iter();
-        rows.flat_map(|r| r.x.iter().chain(&r.objectives).map(|v| v.to_bits()).collect::<Vec<_>>())
-            .chain([g.hypervolume.to_bits(), g.elapsed_seconds.to_bits()])
-            .collect()
+        rows.flat_map(|r| {
+            let numbers = r.x.iter().chain(&r.objectives).chain(&r.outputs);
+            numbers.map(|v| v.to_bits()).collect::<Vec<_>>()
+        })
+        .chain([g.hypervolume.to_bits(), g.elapsed_seconds.to_bits()])
+        .collect()
     };
     let latest = store.tenant("acme").front(id, None).await.unwrap().expect("the latest front");
     assert_eq!(latest, tricky);
@@ -1111,4 +1123,26 @@ async fn unreachable_postgres_is_named_without_password() {
     };
     assert!(error.contains("postgres://ann@127.0.0.1:1/jobs"), "{error}");
     assert!(!error.contains("s3cret"), "{error}");
+}
+
+async fn summaries_after_read_only_newer_generations(store: Arc<dyn Store>) {
+    let id = create_for(&store, "acme").await.id;
+    let lease = claim(&store, "w", LONG).await.lease;
+    for k in 1..=4 {
+        record(&store, &lease, k).await.unwrap();
+    }
+    let numbers = |after: u64| {
+        let store = store.clone();
+        async move {
+            let summaries = store.tenant("acme").summaries_after(id, after).await.unwrap();
+            summaries.iter().map(|s| s.generation).collect::<Vec<u64>>()
+        }
+    };
+    assert_eq!(numbers(0).await, vec![1, 2, 3, 4]);
+    assert_eq!(numbers(2).await, vec![3, 4]);
+    assert!(numbers(4).await.is_empty());
+    // The same rows as the whole history, from where the reader stopped.
+    let all = store.tenant("acme").generations(id).await.unwrap().expect("the job");
+    assert_eq!(store.tenant("acme").summaries_after(id, 3).await.unwrap(), all[3..]);
+    assert!(store.tenant("other").summaries_after(id, 0).await.unwrap().is_empty());
 }
