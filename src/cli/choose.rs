@@ -153,7 +153,12 @@ fn chosen_svg(
         let x = problem.point_from_named(&Value::Object(design.variables.clone()), "front")?;
         let report = problem.report(&x)?;
         let title = format!("{}. (k = {})", ranked.rank, feasible[ranked.index]);
-        entries.push((title, design.objective_vector(kinds), problem.document(&x)?, report.shape));
+        entries.push((
+            title,
+            design.objective_vector(kinds),
+            problem.document(&x).map_err(|e| e.to_string())?,
+            report.shape,
+        ));
     }
     let title = format!("Ranked by {}", ranking.method.name());
     Ok(figures::design_shapes(kinds, &entries, &title))

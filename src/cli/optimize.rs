@@ -317,7 +317,12 @@ fn shapes_svg(problem: &DesignProblem, document: &ResultDocument) -> Result<Stri
         let design = &document.front[index];
         let x = problem.point_from_named(&Value::Object(design.variables.clone()), "front")?;
         let simulated = design.shape.clone().unwrap_or_default();
-        designs.push((title, design.objective_vector(kinds), problem.document(&x)?, simulated));
+        designs.push((
+            title,
+            design.objective_vector(kinds),
+            problem.document(&x).map_err(|e| e.to_string())?,
+            simulated,
+        ));
     }
     Ok(figures::design_shapes(kinds, &designs, "Designs of the front"))
 }

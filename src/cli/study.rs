@@ -49,7 +49,7 @@ fn accuracy_study(
         Some(path) => vec![subject_from_file(path)?],
         None => vec![Subject::case_study(), Subject::elastica()],
     };
-    let report = study(&subjects, quick, |_| {})?;
+    let report = study(&subjects, quick, |_| {}).map_err(|e| e.to_string())?;
     let svg = beamopt::design::svg::accuracy::render(&report.studies);
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let svg_path = out.join("accuracy.svg");

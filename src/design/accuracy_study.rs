@@ -10,6 +10,7 @@ use serde_json::Value;
 use crate::model::accuracy::{self, Plan, Row, Subject, SubjectStudy, SHAPE_POINTS};
 use crate::model::config::SolverConfig;
 use crate::model::document::Simulation;
+use crate::model::error::{InputError, SolveError};
 use crate::model::objectives::{Objective, Target};
 
 /// Tip-error bounds (relative to L) the suggested presets must meet.
@@ -45,13 +46,22 @@ pub struct Suggestion {
     pub row: Option<Row>,
 }
 
+/// A subject whose reference solution the solver could not find.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{subject}: the reference solution failed: {source}")]
+pub struct StudyError {
+    pub subject: String,
+    #[source]
+    pub source: SolveError,
+}
+
 /// Runs the study on every subject: the full grid, or with `quick` a small one with one timing
 /// run per cell (a smoke test; times are not medians). `progress` is called after each subject.
 pub fn study(
     subjects: &[Subject],
     quick: bool,
     mut progress: impl FnMut(usize),
-) -> Result<AccuracyReport, String> {
+) -> Result<AccuracyReport, StudyError> {
     let started = Instant::now();
     let plan = if quick { Plan::quick() } else { Plan::full() };
     let mut studies = Vec::new();
@@ -59,7 +69,7 @@ pub fn study(
     let mut suggestions = Vec::new();
     for (done, subject) in subjects.iter().enumerate() {
         let study = accuracy::run(subject, &plan)
-            .map_err(|e| format!("{}: the reference solution failed: {e}", subject.name))?;
+            .map_err(|source| StudyError { subject: subject.name.clone(), source })?;
         for name in SolverConfig::PRESETS {
             let Some(preset) = SolverConfig::preset(name) else { continue };
             let row = accuracy::measure_preset(subject, &preset, &study.reference, plan.timing);
@@ -93,8 +103,8 @@ pub fn study(
 
 /// The subject of a simulation document: its beam, scene and solver settings, and its shape
 /// objective's target (the M-shape with 100 points if it has none). Errors name the field.
-pub fn subject_from_document(document: &Value, name: &str) -> Result<Subject, String> {
-    let simulation = Simulation::from_json(document).map_err(|e| e.to_string())?;
+pub fn subject_from_document(document: &Value, name: &str) -> Result<Subject, InputError> {
+    let simulation = Simulation::from_json(document)?;
     let (target, shape_points) = simulation
         .objectives
         .iter()

@@ -6,6 +6,7 @@
 
 use serde_json::{Map, Value};
 
+use super::error::Error;
 use super::problem::DesignProblem;
 
 /// Settings the command line may override.
@@ -21,12 +22,12 @@ pub const TERMINATION_KEYS: [&str; 4] =
     ["generations", "evaluations", "time_limit_seconds", "stall"];
 
 /// The optimiser configuration (`optim::Nsga2Config` as JSON) for `problem`.
-pub fn config_document(problem: &DesignProblem, overrides: &Overrides) -> Result<Value, String> {
+pub fn config_document(problem: &DesignProblem, overrides: &Overrides) -> Result<Value, Error> {
     let mut config: Map<String, Value> = problem.algorithm.clone();
     let mut termination = match config.remove("termination") {
         None => Map::new(),
         Some(Value::Object(map)) => map,
-        Some(_) => return Err("algorithm.termination: must be an object".into()),
+        Some(_) => return Err(Error::input("algorithm.termination", "must be an object")),
     };
     for key in TERMINATION_KEYS {
         if let Some(value) = config.remove(key) {
@@ -54,34 +55,41 @@ pub fn config_document(problem: &DesignProblem, overrides: &Overrides) -> Result
     if !problem.initial.is_empty() {
         config.insert(
             "initial".into(),
-            serde_json::to_value(&problem.initial).map_err(|e| e.to_string())?,
+            serde_json::to_value(&problem.initial).map_err(|e| {
+                Error::Internal(format!("the initial designs do not serialise: {e}"))
+            })?,
         );
     }
     Ok(Value::Object(config))
 }
 
 /// `{"shape": 100, "cost": 5, "work": 0}` or `[100, 5, 0]` → the list in objective order.
-fn reference_in_order(kinds: &[String], reference: &Value) -> Result<Value, String> {
+fn reference_in_order(kinds: &[String], reference: &Value) -> Result<Value, Error> {
     let field = "algorithm.hypervolume_reference";
     match reference {
         Value::Array(list) if list.len() == kinds.len() => Ok(reference.clone()),
-        Value::Array(list) => {
-            Err(format!("{field}: has {} numbers for {} objectives", list.len(), kinds.len()))
-        }
+        Value::Array(list) => Err(Error::input(
+            field,
+            format!("has {} numbers for {} objectives", list.len(), kinds.len()),
+        )),
         Value::Object(map) => {
             if let Some(unknown) = map.keys().find(|k| !kinds.contains(k)) {
-                return Err(format!(
-                    "{field}.{unknown}: not one of the objectives ({})",
-                    kinds.join(", ")
+                return Err(Error::input(
+                    format!("{field}.{unknown}"),
+                    format!("not one of the objectives ({})", kinds.join(", ")),
                 ));
             }
             kinds
                 .iter()
-                .map(|k| map.get(k).cloned().ok_or_else(|| format!("{field}.{k}: missing")))
+                .map(|k| {
+                    map.get(k)
+                        .cloned()
+                        .ok_or_else(|| Error::input(format!("{field}.{k}"), "missing"))
+                })
                 .collect::<Result<Vec<_>, _>>()
                 .map(Value::Array)
         }
-        _ => Err(format!("{field}: must be an object by objective or a list")),
+        _ => Err(Error::input(field, "must be an object by objective or a list")),
     }
 }
 
@@ -100,7 +108,7 @@ mod tests {
         })
     }
 
-    fn problem(algorithm: Value) -> Result<DesignProblem, String> {
+    fn problem(algorithm: Value) -> Result<DesignProblem, Error> {
         let doc = json!({
             "base": {"m": 0.1},
             "variables": [{"name": "m", "path": "/m", "min": 0, "max": 1}],
@@ -129,9 +137,7 @@ mod tests {
     fn a_reference_must_cover_the_objectives() {
         let p = problem(json!({"hypervolume_reference": {"shape": 1, "work": 0}})).unwrap();
         let err = config_document(&p, &Overrides::default()).unwrap_err();
-        assert_eq!(
-            err,
-            "algorithm.hypervolume_reference.work: not one of the objectives (shape, cost)"
-        );
+        assert_eq!(err.field(), Some("algorithm.hypervolume_reference.work"));
+        assert_eq!(err.message(), "not one of the objectives (shape, cost)");
     }
 }

@@ -28,19 +28,6 @@ impl Error {
         Self::Limit { field: field.into(), message: message.into() }
     }
 
-    /// From the `field: message` text of the validation helpers (fields never contain `: `).
-    pub(crate) fn from_text(text: String) -> Self {
-        match text.split_once(": ") {
-            Some((field, message)) => Self::input(field, message),
-            None => Self::input("(document)", text),
-        }
-    }
-
-    /// A message about the document as a whole.
-    pub(crate) fn input_text(text: String) -> Self {
-        Self::input("(document)", text)
-    }
-
     /// The field the error is about (`None` for internal errors).
     pub fn field(&self) -> Option<&str> {
         match self {

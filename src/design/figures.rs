@@ -116,8 +116,11 @@ pub fn sweep_shapes(sweep: &Sweep, result: &SweepResult, count: usize) -> Result
         a.objective_values.as_ref().unwrap()[0].total_cmp(&b.objective_values.as_ref().unwrap()[0])
     });
     ranked.truncate(count);
-    let documents: Vec<Value> =
-        ranked.iter().map(|d| sweep.document(&d.index)).collect::<Result<_, _>>()?;
+    let documents: Vec<Value> = ranked
+        .iter()
+        .map(|d| sweep.document(&d.index))
+        .collect::<Result<_, _>>()
+        .map_err(|e| e.to_string())?;
     // The result keeps the shapes of non-dominated designs only; the others are simulated again.
     let shapes: Vec<Vec<[f64; 2]>> = ranked
         .iter()

@@ -5,6 +5,7 @@
 use serde::Deserialize;
 use serde_json::Value;
 
+use super::error::Error;
 use super::simulation::{SimulatedDesign, OBJECTIVE_KINDS};
 use super::uncertainty::{ObjectiveStatistic, BRANCH_CHANGE};
 
@@ -20,23 +21,32 @@ pub struct ObjectiveList {
 impl ObjectiveList {
     /// Checks `objectives` (the field name used in errors): a non-empty list of objects with distinct
     /// `kind`s among `shape`, `cost`, `work`.
-    pub fn parse(specs: &[Value], field: &str) -> Result<Self, String> {
+    pub fn parse(specs: &[Value], field: &str) -> Result<Self, Error> {
         if specs.is_empty() {
-            return Err(format!("{field}: at least one objective is needed"));
+            return Err(Error::input(field, "at least one objective is needed"));
         }
         let mut kinds: Vec<String> = Vec::with_capacity(specs.len());
         for (i, spec) in specs.iter().enumerate() {
             let kind = spec.get("kind").and_then(Value::as_str).ok_or_else(|| {
-                format!("{field}[{i}].kind: missing (one of {})", OBJECTIVE_KINDS.join(", "))
+                Error::input(
+                    format!("{field}[{i}].kind"),
+                    format!("missing (one of {})", OBJECTIVE_KINDS.join(", ")),
+                )
             })?;
             if !OBJECTIVE_KINDS.contains(&kind) {
-                return Err(format!(
-                    "{field}[{i}].kind: unknown objective {kind:?} (expected one of {})",
-                    OBJECTIVE_KINDS.join(", ")
+                return Err(Error::input(
+                    format!("{field}[{i}].kind"),
+                    format!(
+                        "unknown objective {kind:?} (expected one of {})",
+                        OBJECTIVE_KINDS.join(", ")
+                    ),
                 ));
             }
             if kinds.iter().any(|k| k == kind) {
-                return Err(format!("{field}[{i}].kind: objective {kind} is listed twice"));
+                return Err(Error::input(
+                    format!("{field}[{i}].kind"),
+                    format!("objective {kind} is listed twice"),
+                ));
             }
             kinds.push(kind.to_string());
         }
@@ -48,7 +58,7 @@ impl ObjectiveList {
     pub fn parse_with_statistics(
         specs: &[Value],
         field: &str,
-    ) -> Result<(Self, Vec<ObjectiveStatistic>), String> {
+    ) -> Result<(Self, Vec<ObjectiveStatistic>), Error> {
         let mut plain = specs.to_vec();
         let mut statistics = Vec::with_capacity(specs.len());
         for (i, spec) in plain.iter_mut().enumerate() {
@@ -91,34 +101,43 @@ impl Constraint {
         doc: ConstraintDocument,
         field: &str,
         objectives: &ObjectiveList,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, Error> {
         let known = TIP_QUANTITIES.contains(&doc.quantity.as_str())
             || objectives.kinds.contains(&doc.quantity)
             || doc.quantity == BRANCH_CHANGE;
         if !known {
-            return Err(format!(
-                "{field}.quantity: {:?} is neither one of the objectives ({}) nor tip.x, tip.z, \
+            return Err(Error::input(
+                format!("{field}.quantity"),
+                format!(
+                    "{:?} is neither one of the objectives ({}) nor tip.x, tip.z, \
                  tip.angle_deg, {BRANCH_CHANGE}",
-                doc.quantity,
-                objectives.kinds.join(", ")
+                    doc.quantity,
+                    objectives.kinds.join(", ")
+                ),
             ));
         }
         match (doc.min, doc.max) {
-            (None, None) => return Err(format!("{field}: give min, max or both")),
+            (None, None) => return Err(Error::input(field, "give min, max or both")),
             (Some(min), Some(max)) if min > max => {
-                return Err(format!("{field}.max: must be ≥ min (got min {min}, max {max})"))
+                return Err(Error::input(
+                    format!("{field}.max"),
+                    format!("must be ≥ min (got min {min}, max {max})"),
+                ))
             }
             _ => {}
         }
         for (name, bound) in [("min", doc.min), ("max", doc.max)] {
             if bound.is_some_and(|b| !b.is_finite()) {
-                return Err(format!("{field}.{name}: must be finite"));
+                return Err(Error::input(format!("{field}.{name}"), "must be finite"));
             }
         }
         if doc.quantity == BRANCH_CHANGE {
             for (name, bound) in [("min", doc.min), ("max", doc.max)] {
                 if bound.is_some_and(|b| !(0.0..=1.0).contains(&b)) {
-                    return Err(format!("{field}.{name}: a probability lies in [0, 1]"));
+                    return Err(Error::input(
+                        format!("{field}.{name}"),
+                        "a probability lies in [0, 1]",
+                    ));
                 }
             }
         }
@@ -182,9 +201,10 @@ mod tests {
         let err =
             ObjectiveList::parse(&[json!({"kind": "cost"}), json!({"kind": "cost"})], "objectives")
                 .unwrap_err();
-        assert_eq!(err, "objectives[1].kind: objective cost is listed twice");
+        assert_eq!(err.to_string(), "objectives[1].kind: objective cost is listed twice");
         let err = ObjectiveList::parse(&[json!({"kind": "speed"})], "objectives").unwrap_err();
-        assert!(err.starts_with("objectives[0].kind: unknown objective \"speed\""), "{err}");
+        assert_eq!(err.field(), Some("objectives[0].kind"));
+        assert!(err.message().starts_with("unknown objective \"speed\""), "{err}");
         assert!(ObjectiveList::parse(&[], "objectives").is_err());
     }
 
@@ -205,6 +225,6 @@ mod tests {
         assert!((g[0] - (-0.04)).abs() < 1e-12 && (g[1] - 0.01).abs() < 1e-12, "{g:?}");
         let bad = ConstraintDocument { quantity: "work".into(), min: None, max: Some(0.0) };
         let err = Constraint::validate(bad, "constraints[1]", &objectives).unwrap_err();
-        assert!(err.starts_with("constraints[1].quantity:"), "{err}");
+        assert_eq!(err.field(), Some("constraints[1].quantity"));
     }
 }

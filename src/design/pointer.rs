@@ -6,25 +6,44 @@ use serde_json::Value;
 
 use crate::model::checks::kind_of;
 
+/// Why a number could not be read or written through a pointer. The field that holds the
+/// pointer is the caller's to name.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PointerError {
+    #[error("{0} is not a JSON pointer (it must start with '/')")]
+    NotAPointer(String),
+    #[error("{0} is not a finite number")]
+    NotFinite(String),
+    #[error("{pointer} does not resolve to a number in base (found {found})")]
+    NotANumber { pointer: String, found: &'static str },
+    #[error("{0} does not resolve to a number in base")]
+    Missing(String),
+    #[error("{pointer}: cannot write the non-finite value {value}")]
+    NonFiniteValue { pointer: String, value: f64 },
+    #[error("{0} does not resolve in the document")]
+    Unresolved(String),
+    #[error("a point has {got} numbers, the variables need {expected}")]
+    Width { got: usize, expected: usize },
+}
+
 /// Checks that `pointer` resolves to a number in `base`; the error says what was found instead.
-pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, String> {
+pub fn resolve_number(base: &Value, pointer: &str) -> Result<f64, PointerError> {
     if !pointer.is_empty() && !pointer.starts_with('/') {
-        return Err(format!("{pointer} is not a JSON pointer (it must start with '/')"));
+        return Err(PointerError::NotAPointer(pointer.to_string()));
     }
     match base.pointer(pointer) {
         Some(Value::Number(n)) => {
-            n.as_f64().ok_or_else(|| format!("{pointer} is not a finite number"))
+            n.as_f64().ok_or_else(|| PointerError::NotFinite(pointer.to_string()))
         }
-        Some(other) => Err(format!(
-            "{pointer} does not resolve to a number in base (found {})",
-            kind_of(other)
-        )),
-        None => Err(format!("{pointer} does not resolve to a number in base")),
+        Some(other) => {
+            Err(PointerError::NotANumber { pointer: pointer.to_string(), found: kind_of(other) })
+        }
+        None => Err(PointerError::Missing(pointer.to_string())),
     }
 }
 
 /// Writes `value` at `pointer`, which was checked by [`resolve_number`] on the same base.
-pub fn write_number(document: &mut Value, pointer: &str, value: f64) -> Result<(), String> {
+pub fn write_number(document: &mut Value, pointer: &str, value: f64) -> Result<(), PointerError> {
     check_writable(pointer, value)?;
     let number = serde_json::Number::from_f64(value).expect("a finite number");
     match document.pointer_mut(pointer) {
@@ -32,16 +51,16 @@ pub fn write_number(document: &mut Value, pointer: &str, value: f64) -> Result<(
             *slot = Value::Number(number);
             Ok(())
         }
-        None => Err(format!("{pointer} does not resolve in the document")),
+        None => Err(PointerError::Unresolved(pointer.to_string())),
     }
 }
 
 /// Refuses a number JSON cannot hold (what [`write_number`] would refuse at `pointer`).
-pub fn check_writable(pointer: &str, value: f64) -> Result<(), String> {
+pub fn check_writable(pointer: &str, value: f64) -> Result<(), PointerError> {
     if value.is_finite() {
         Ok(())
     } else {
-        Err(format!("{pointer}: cannot write the non-finite value {value}"))
+        Err(PointerError::NonFiniteValue { pointer: pointer.to_string(), value })
     }
 }
 
@@ -72,10 +91,13 @@ mod tests {
         let base = json!({"beam": {"segments": [{"length": 0.01, "layers": []}]}});
         assert_eq!(resolve_number(&base, "/beam/segments/0/length"), Ok(0.01));
         let err = resolve_number(&base, "/beam/segments/0/layers").unwrap_err();
-        assert!(err.contains("found an array"), "{err}");
+        assert!(err.to_string().contains("found an array"), "{err}");
         let err = resolve_number(&base, "/beam/segments/9/length").unwrap_err();
-        assert_eq!(err, "/beam/segments/9/length does not resolve to a number in base");
-        assert!(resolve_number(&base, "beam").unwrap_err().contains("must start with '/'"));
+        assert_eq!(err.to_string(), "/beam/segments/9/length does not resolve to a number in base");
+        assert!(resolve_number(&base, "beam")
+            .unwrap_err()
+            .to_string()
+            .contains("must start with '/'"));
     }
 
     #[test]

@@ -12,7 +12,7 @@ use super::algorithm::TERMINATION_KEYS;
 use super::documents::DocumentPool;
 use super::error::Error;
 use super::objectives::{Constraint, ConstraintDocument, ObjectiveList};
-use super::pointer::dotted_path;
+use super::pointer::{dotted_path, PointerError};
 use super::simulation::{
     analyse_with_model, simulate_prepared, simulate_with_model, validate_with_model,
     SimulatedDesign, SimulationFailure, Simulator, Validator,
@@ -74,9 +74,9 @@ pub struct DesignReport {
 }
 
 impl DesignProblem {
-    /// Parses and validates a problem document under the default [`Limits`] (the error as text).
-    pub fn from_json(document: &Value) -> Result<Self, String> {
-        Self::from_json_with(document, &Limits::default()).map_err(String::from)
+    /// Parses and validates a problem document under the default [`Limits`].
+    pub fn from_json(document: &Value) -> Result<Self, Error> {
+        Self::from_json_with(document, &Limits::default())
     }
 
     /// Parses and validates a problem document under `limits`. Every design variable is checked
@@ -93,15 +93,16 @@ impl DesignProblem {
     }
 
     /// Parses a document given as text.
-    pub fn from_text(text: &str) -> Result<Self, String> {
-        let value: Value = serde_json::from_str(text).map_err(|e| format!("(document): {e}"))?;
+    pub fn from_text(text: &str) -> Result<Self, Error> {
+        let value: Value =
+            serde_json::from_str(text).map_err(|e| Error::input("(document)", e.to_string()))?;
         Self::from_json(&value)
     }
 
     /// As [`from_json`](Self::from_json), with another simulator (tests); designs are checked
     /// by simulating them.
-    pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, String> {
-        Self::build(document, simulator, None, &Limits::default()).map_err(String::from)
+    pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, Error> {
+        Self::build(document, simulator, None, &Limits::default())
     }
 
     fn build(
@@ -110,14 +111,13 @@ impl DesignProblem {
         validator: Option<Validator>,
         limits: &Limits,
     ) -> Result<Self, Error> {
-        let doc: ProblemDocument = deserialize(document, "").map_err(Error::from_text)?;
+        let doc: ProblemDocument = deserialize(document, "")?;
         if !doc.base.is_object() {
             return Err(Error::input("base", "must be a simulation document (an object)"));
         }
-        let variables = VariableSet::parse(&doc.variables, &doc.base).map_err(Error::from_text)?;
+        let variables = VariableSet::parse(&doc.variables, &doc.base)?;
         let (objectives, statistics) =
-            ObjectiveList::parse_with_statistics(&doc.objectives, "objectives")
-                .map_err(Error::from_text)?;
+            ObjectiveList::parse_with_statistics(&doc.objectives, "objectives")?;
         let constraints = doc
             .constraints
             .iter()
@@ -127,12 +127,11 @@ impl DesignProblem {
                 let parsed: ConstraintDocument = deserialize(c, &field)?;
                 Constraint::validate(parsed, &field, &objectives)
             })
-            .collect::<Result<Vec<_>, String>>()
-            .map_err(Error::from_text)?;
+            .collect::<Result<Vec<_>, Error>>()?;
         let branch_bound = constraints.iter().position(Constraint::bounds_branch_change);
         let robust = RobustPlan { statistics, bounds_branch_change: branch_bound.is_some() };
         let bound_field = branch_bound.map(|i| format!("constraints[{i}]"));
-        robust.check(&doc.base, bound_field.as_deref()).map_err(Error::from_text)?;
+        robust.check(&doc.base, bound_field.as_deref())?;
         let mut algorithm = doc.algorithm;
         let initial = match algorithm.remove("initial") {
             None => Vec::new(),
@@ -142,8 +141,7 @@ impl DesignProblem {
                 .map(|(i, entry)| {
                     variables.point_from_named(entry, &format!("algorithm.initial[{i}]"))
                 })
-                .collect::<Result<_, _>>()
-                .map_err(Error::from_text)?,
+                .collect::<Result<_, _>>()?,
             Some(_) => return Err(Error::input("algorithm.initial", "must be a list of designs")),
         };
         let fingerprint = fingerprint(document);
@@ -177,7 +175,7 @@ impl DesignProblem {
         validator: Option<Validator>,
         limits: &Limits,
     ) -> Result<(), Error> {
-        let document = self.document(x).map_err(Error::input_text)?;
+        let document = self.document(x).map_err(|e| Error::input("(document)", e.to_string()))?;
         let outcome = match validator {
             Some(validate) => validate(&document, limits),
             None => (self.simulator)(&document, &CancelToken::default()).map(|_| ()),
@@ -215,7 +213,7 @@ impl DesignProblem {
     }
 
     /// The complete simulation document of a design.
-    pub fn document(&self, x: &[f64]) -> Result<Value, String> {
+    pub fn document(&self, x: &[f64]) -> Result<Value, PointerError> {
         let mut document = self.base.clone();
         self.variables.apply(x, &mut document)?;
         document["objectives"] = self.objectives.specs.clone();
@@ -233,14 +231,16 @@ impl DesignProblem {
         cancel: &CancelToken,
     ) -> Result<SimulatedDesign, SimulationFailure> {
         if let Some(prepared) = &self.prepared {
-            self.variables.check(x).map_err(SimulationFailure::Solve)?;
+            self.variables.check(x).map_err(|e| SimulationFailure::Solve(e.to_string()))?;
             return simulate_prepared(prepared, x, cancel);
         }
         // As `document(x)`, on a pooled copy of the base: every pointer is overwritten each time.
         self.documents.with(
             || self.base.clone(),
             |document| {
-                self.variables.apply(x, document).map_err(SimulationFailure::Solve)?;
+                self.variables
+                    .apply(x, document)
+                    .map_err(|e| SimulationFailure::Solve(e.to_string()))?;
                 document["objectives"] = self.objectives.specs.clone();
                 (self.simulator)(document, cancel)
             },
@@ -256,13 +256,13 @@ impl DesignProblem {
         x: &[f64],
     ) -> Result<(SimulationResult, Sensitivities), String> {
         if let Some(prepared) = &self.prepared {
-            self.variables.check(x)?;
+            self.variables.check(x).map_err(|e| e.to_string())?;
             return prepared
                 .simulate_with_sensitivities(x, &Limits::default(), &CancelToken::default())
                 .map_err(|e| e.to_string());
         }
         let pointers: Vec<String> = self.variables.pointers.iter().flatten().cloned().collect();
-        let mut document = self.document(x)?;
+        let mut document = self.document(x).map_err(|e| e.to_string())?;
         if !document.get("output").is_some_and(Value::is_object) {
             document["output"] = Value::Object(Map::new());
         }
@@ -294,7 +294,7 @@ impl DesignProblem {
     }
 
     /// A flat point from a design given by name (`field` names it in errors).
-    pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, String> {
+    pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, Error> {
         self.variables.point_from_named(named, field)
     }
 
@@ -333,8 +333,8 @@ impl DesignProblem {
             }
             return Ok((design, Evaluation { objectives, constraints }));
         }
-        self.variables.check(x)?;
-        let document = self.document(x)?;
+        self.variables.check(x).map_err(|e| e.to_string())?;
+        let document = self.document(x).map_err(|e| e.to_string())?;
         let (design, analysis) =
             analyse_with_model(&document, cancel).map_err(|f| self.describe(f))?;
         let nominal = design.objective_values(&self.objectives.kinds)?;
@@ -545,13 +545,16 @@ mod tests {
         let mut doc = document();
         doc["objectives"] = json!([{"kind": "shape", "target": {"points": [[0, 0], [1, 0]]}}]);
         let err = DesignProblem::with_simulator(&doc, fake).unwrap_err();
-        assert_eq!(err, "objectives[0].target: the target is 1 m long, the beam 0.03 m");
+        assert_eq!(
+            err,
+            Error::input("objectives[0].target", "the target is 1 m long, the beam 0.03 m")
+        );
         let mut doc = document();
         doc["base"]["beam"]["segments"][0]["length"] = json!(-1.0);
         doc["variables"].as_array_mut().unwrap().pop();
         doc["algorithm"] = json!({});
         let err = DesignProblem::with_simulator(&doc, fake).unwrap_err();
-        assert_eq!(err, "base.beam.segments[0].length: must be ≥ 0");
+        assert_eq!(err, Error::input("base.beam.segments[0].length", "must be ≥ 0"));
     }
 
     #[test]
@@ -559,11 +562,8 @@ mod tests {
         let mut doc = document();
         doc["objective"] = json!([]);
         let err = DesignProblem::with_simulator(&doc, fake).unwrap_err();
-        assert!(
-            err.starts_with("objective: unknown field `objective`")
-                || err.contains("unknown field `objective`"),
-            "{err}"
-        );
+        assert_eq!(err.field(), Some("objective"), "{err}");
+        assert!(err.message().starts_with("unknown field `objective`"), "{err}");
     }
 
     #[test]

@@ -22,9 +22,9 @@ pub struct PreparedRun {
 
 impl PreparedRun {
     /// Validates `document` and builds the optimiser configuration from its `algorithm` section,
-    /// under the default [`Limits`] (the error as text).
-    pub fn from_json(document: &Value, overrides: &Overrides) -> Result<Self, String> {
-        Self::from_json_with(document, overrides, &Limits::default()).map_err(String::from)
+    /// under the default [`Limits`].
+    pub fn from_json(document: &Value, overrides: &Overrides) -> Result<Self, Error> {
+        Self::from_json_with(document, overrides, &Limits::default())
     }
 
     /// Validates `document` under `limits` and builds the optimiser configuration, checked in
@@ -36,8 +36,8 @@ impl PreparedRun {
         limits: &Limits,
     ) -> Result<Self, Error> {
         let problem = DesignProblem::from_json_with(document, limits)?;
-        let config_document = config_document(&problem, overrides).map_err(Error::from_text)?;
-        let config = parse_config(&config_document).map_err(Error::from_text)?;
+        let config_document = config_document(&problem, overrides)?;
+        let config = parse_config(&config_document)?;
         check_budget(&config, limits)?;
         optim::check(&problem, &config)?;
         Ok(Self { problem, config })
@@ -87,33 +87,44 @@ pub fn check_budget(config: &Nsga2Config, limits: &Limits) -> Result<(), Error> 
 }
 
 /// The optimiser configuration from its JSON form, errors named as in the problem document.
-pub fn parse_config(config: &Value) -> Result<Nsga2Config, String> {
+pub fn parse_config(config: &Value) -> Result<Nsga2Config, Error> {
     serde_path_to_error::deserialize(Strict(config)).map_err(|e| {
         let path = e.path().to_string();
         let path = path.strip_prefix("termination.").unwrap_or(&path).to_string();
+        let message = e.into_inner().to_string();
         if path == "." || path.is_empty() {
-            format!("algorithm: {}", e.into_inner())
+            Error::input("algorithm", message)
         } else {
-            format!("algorithm.{path}: {}", e.into_inner())
+            Error::input(format!("algorithm.{path}"), message)
         }
     })
 }
 
+/// Why a stored or given checkpoint cannot be resumed from.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckpointError {
+    /// Written by another layout version of beamopt.
+    #[error(
+        "checkpoint.version: this checkpoint has layout version {found}, this beamopt reads \
+         version {} only (start the run again)",
+        optim::CHECKPOINT_VERSION
+    )]
+    Version { found: u64 },
+    #[error("not a checkpoint: {0}")]
+    Malformed(#[source] serde_json::Error),
+}
+
 /// A checkpoint from JSON: a checkpoint itself, or a result document that carries one. A
 /// checkpoint of another layout version is refused with a message that says so.
-pub fn parse_checkpoint(mut value: Value) -> Result<Checkpoint, String> {
+pub fn parse_checkpoint(mut value: Value) -> Result<Checkpoint, CheckpointError> {
     if let Some(inner) = value.get_mut("checkpoint") {
         value = inner.take();
     }
     let version = value.get("version").and_then(Value::as_u64);
-    if let Some(version) = version.filter(|&v| v != u64::from(optim::CHECKPOINT_VERSION)) {
-        return Err(format!(
-            "checkpoint.version: this checkpoint has layout version {version}, this beamopt reads \
-             version {} only (start the run again)",
-            optim::CHECKPOINT_VERSION
-        ));
+    if let Some(found) = version.filter(|&v| v != u64::from(optim::CHECKPOINT_VERSION)) {
+        return Err(CheckpointError::Version { found });
     }
-    serde_json::from_value(value).map_err(|e| format!("not a checkpoint: {e}"))
+    serde_json::from_value(value).map_err(CheckpointError::Malformed)
 }
 
 /// The result document of an optimisation.

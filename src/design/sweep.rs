@@ -8,7 +8,7 @@ use serde_json::{Map, Value};
 
 use super::error::Error;
 use super::objectives::ObjectiveList;
-use super::pointer::{dotted_path, resolve_number, write_number};
+use super::pointer::{dotted_path, resolve_number, write_number, PointerError};
 use super::simulation::{
     simulate_with_model, validate_with_model, SimulatedDesign, SimulationFailure, Simulator, Tip,
     Validator,
@@ -103,9 +103,9 @@ pub struct SweepResult {
 }
 
 impl Sweep {
-    /// Parses and validates a sweep document under the default [`Limits`] (the error as text).
-    pub fn from_json(document: &Value) -> Result<Self, String> {
-        Self::from_json_with(document, &Limits::default()).map_err(String::from)
+    /// Parses and validates a sweep document under the default [`Limits`].
+    pub fn from_json(document: &Value) -> Result<Self, Error> {
+        Self::from_json_with(document, &Limits::default())
     }
 
     /// Parses and validates a sweep document under `limits`: at most `limits.sweep_designs`
@@ -115,15 +115,16 @@ impl Sweep {
         Self::build(document, simulate_with_model, Some(validate_with_model), limits)
     }
 
-    pub fn from_text(text: &str) -> Result<Self, String> {
-        let value: Value = serde_json::from_str(text).map_err(|e| format!("(document): {e}"))?;
+    pub fn from_text(text: &str) -> Result<Self, Error> {
+        let value: Value =
+            serde_json::from_str(text).map_err(|e| Error::input("(document)", e.to_string()))?;
         Self::from_json(&value)
     }
 
     /// As [`from_json`](Self::from_json), with another simulator (tests); designs are checked by
     /// simulating them.
-    pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, String> {
-        Self::build(document, simulator, None, &Limits::default()).map_err(String::from)
+    pub fn with_simulator(document: &Value, simulator: Simulator) -> Result<Self, Error> {
+        Self::build(document, simulator, None, &Limits::default())
     }
 
     fn build(
@@ -132,19 +133,17 @@ impl Sweep {
         validator: Option<Validator>,
         limits: &Limits,
     ) -> Result<Self, Error> {
-        let doc: SweepDocument = deserialize(document, "").map_err(Error::from_text)?;
+        let doc: SweepDocument = deserialize(document, "")?;
         if !doc.base.is_object() {
             return Err(Error::input("base", "must be a simulation document (an object)"));
         }
         if doc.axes.is_empty() {
             return Err(Error::input("axes", "at least one axis is needed"));
         }
-        let objectives =
-            ObjectiveList::parse(&doc.objectives, "objectives").map_err(Error::from_text)?;
+        let objectives = ObjectiveList::parse(&doc.objectives, "objectives")?;
         let mut axes: Vec<Axis> = Vec::with_capacity(doc.axes.len());
         for (i, axis) in doc.axes.iter().enumerate() {
-            let axis =
-                parse_axis(axis, &doc.base, &format!("axes[{i}]")).map_err(Error::from_text)?;
+            let axis = parse_axis(axis, &doc.base, &format!("axes[{i}]"))?;
             if axes.iter().any(|a| a.name == axis.name) {
                 return Err(Error::input(
                     format!("axes[{i}].name"),
@@ -193,7 +192,8 @@ impl Sweep {
         validator: Option<Validator>,
         limits: &Limits,
     ) -> Result<(), Error> {
-        let document = self.document(index).map_err(Error::input_text)?;
+        let document =
+            self.document(index).map_err(|e| Error::input("(document)", e.to_string()))?;
         let outcome = match validator {
             Some(validate) => validate(&document, limits),
             None => (self.simulator)(&document, &CancelToken::default()).map(|_| ()),
@@ -279,7 +279,7 @@ impl Sweep {
     }
 
     /// The complete simulation document of the design at `index`.
-    pub fn document(&self, index: &[usize]) -> Result<Value, String> {
+    pub fn document(&self, index: &[usize]) -> Result<Value, PointerError> {
         let mut document = self.base.clone();
         for (axis, &i) in self.axes.iter().zip(index) {
             for (path, value) in axis.paths.iter().zip(&axis.numbers[i]) {
@@ -301,7 +301,7 @@ impl Sweep {
         index: &[usize],
         cancel: &CancelToken,
     ) -> Result<SimulatedDesign, SimulationFailure> {
-        let document = self.document(index).map_err(SimulationFailure::Solve)?;
+        let document = self.document(index).map_err(|e| SimulationFailure::Solve(e.to_string()))?;
         (self.simulator)(&document, cancel)
     }
 
@@ -373,16 +373,17 @@ impl Sweep {
     }
 }
 
-fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, String> {
+fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Error> {
     let doc: AxisDocument = deserialize(document, field)?;
     if doc.paths.is_empty() {
-        return Err(format!("{field}.paths: at least one path is needed"));
+        return Err(Error::input(format!("{field}.paths"), "at least one path is needed"));
     }
     if doc.values.is_empty() {
-        return Err(format!("{field}.values: at least one value is needed"));
+        return Err(Error::input(format!("{field}.values"), "at least one value is needed"));
     }
     for (k, path) in doc.paths.iter().enumerate() {
-        resolve_number(base, path).map_err(|e| format!("{field}.paths[{k}]: {e}"))?;
+        resolve_number(base, path)
+            .map_err(|e| Error::input(format!("{field}.paths[{k}]"), e.to_string()))?;
     }
     let mut numbers = Vec::with_capacity(doc.values.len());
     for (k, value) in doc.values.iter().enumerate() {
@@ -390,32 +391,36 @@ fn parse_axis(document: &Value, base: &Value, field: &str) -> Result<Axis, Strin
             Value::Number(n) => vec![n.as_f64().unwrap_or(f64::NAN); doc.paths.len()],
             Value::Array(list) => {
                 if list.len() != doc.paths.len() {
-                    return Err(format!(
-                        "{field}.values[{k}]: has {} entries for {} paths",
-                        list.len(),
-                        doc.paths.len()
+                    return Err(Error::input(
+                        format!("{field}.values[{k}]"),
+                        format!("has {} entries for {} paths", list.len(), doc.paths.len()),
                     ));
                 }
                 list.iter()
                     .map(|v| {
-                        v.as_f64()
-                            .ok_or_else(|| format!("{field}.values[{k}]: entries must be numbers"))
+                        v.as_f64().ok_or_else(|| {
+                            Error::input(format!("{field}.values[{k}]"), "entries must be numbers")
+                        })
                     })
                     .collect::<Result<_, _>>()?
             }
-            _ => return Err(format!("{field}.values[{k}]: must be a number or a list of numbers")),
+            _ => {
+                return Err(Error::input(
+                    format!("{field}.values[{k}]"),
+                    "must be a number or a list of numbers",
+                ))
+            }
         };
         if entry.iter().any(|v| !v.is_finite()) {
-            return Err(format!("{field}.values[{k}]: must be finite"));
+            return Err(Error::input(format!("{field}.values[{k}]"), "must be finite"));
         }
         numbers.push(entry);
     }
     let labels = match doc.labels {
         Some(labels) if labels.len() != doc.values.len() => {
-            return Err(format!(
-                "{field}.labels: has {} labels for {} values",
-                labels.len(),
-                doc.values.len()
+            return Err(Error::input(
+                format!("{field}.labels"),
+                format!("has {} labels for {} values", labels.len(), doc.values.len()),
             ))
         }
         Some(labels) => labels,
@@ -544,18 +549,18 @@ mod tests {
         doc["axes"][1]["values"][0] = json!([1, 2, 3]);
         assert_eq!(
             Sweep::with_simulator(&doc, fake).unwrap_err(),
-            "axes[1].values[0]: has 3 entries for 2 paths"
+            Error::input("axes[1].values[0]", "has 3 entries for 2 paths")
         );
         let mut doc = document();
         doc["axes"][0]["paths"][0] = json!("/c");
         assert_eq!(
             Sweep::with_simulator(&doc, fake).unwrap_err(),
-            "axes[0].paths[0]: /c does not resolve to a number in base"
+            Error::input("axes[0].paths[0]", "/c does not resolve to a number in base")
         );
         let mut doc = document();
         doc["axes"][0]["steps"] = json!(3);
-        assert!(Sweep::with_simulator(&doc, fake)
-            .unwrap_err()
-            .starts_with("axes[0].steps: unknown field"));
+        let err = Sweep::with_simulator(&doc, fake).unwrap_err();
+        assert_eq!(err.field(), Some("axes[0].steps"));
+        assert!(err.message().starts_with("unknown field"), "{err}");
     }
 }

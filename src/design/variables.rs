@@ -6,7 +6,8 @@
 use serde::Deserialize;
 use serde_json::{Map, Value};
 
-use super::pointer::{check_writable, resolve_number, write_number};
+use super::error::Error;
+use super::pointer::{check_writable, resolve_number, write_number, PointerError};
 use crate::model::strict::Strict;
 use crate::optim::Variable;
 
@@ -50,7 +51,7 @@ pub fn named_value(variable: &Variable, values: &[f64]) -> Value {
 
 impl VariableSet {
     /// Parses `variables` against `base`: every pointer must resolve to a number in it.
-    pub fn parse(documents: &[Value], base: &Value) -> Result<Self, String> {
+    pub fn parse(documents: &[Value], base: &Value) -> Result<Self, Error> {
         let mut set = Self { variables: Vec::new(), pointers: Vec::new() };
         for (i, document) in documents.iter().enumerate() {
             let field = format!("variables[{i}]");
@@ -60,21 +61,24 @@ impl VariableSet {
                 parse_real(document, base, &field)?
             };
             if set.variables.iter().any(|v| v.name() == variable.name()) {
-                return Err(format!(
-                    "{field}.name: {:?} is used by another variable",
-                    variable.name()
+                return Err(Error::input(
+                    format!("{field}.name"),
+                    format!("{:?} is used by another variable", variable.name()),
                 ));
             }
             for pointer in &pointers {
                 if set.pointers.iter().flatten().any(|p| p == pointer) {
-                    return Err(format!("{field}: {pointer} is already bound by another variable"));
+                    return Err(Error::input(
+                        field,
+                        format!("{pointer} is already bound by another variable"),
+                    ));
                 }
             }
             set.variables.push(variable);
             set.pointers.push(pointers);
         }
         if set.variables.is_empty() {
-            return Err("variables: at least one variable is needed".into());
+            return Err(Error::input("variables", "at least one variable is needed"));
         }
         Ok(set)
     }
@@ -85,7 +89,7 @@ impl VariableSet {
     }
 
     /// Writes the point `x` into `document`.
-    pub fn apply(&self, x: &[f64], document: &mut Value) -> Result<(), String> {
+    pub fn apply(&self, x: &[f64], document: &mut Value) -> Result<(), PointerError> {
         self.check(x)?;
         for (pointer, value) in self.pointers.iter().flatten().zip(x) {
             write_number(document, pointer, *value)?;
@@ -95,13 +99,9 @@ impl VariableSet {
 
     /// What [`apply`](Self::apply) refuses, without a document: a point of the wrong width or
     /// with a number JSON cannot hold.
-    pub fn check(&self, x: &[f64]) -> Result<(), String> {
+    pub fn check(&self, x: &[f64]) -> Result<(), PointerError> {
         if x.len() != self.width() {
-            return Err(format!(
-                "a point has {} numbers, the variables need {}",
-                x.len(),
-                self.width()
-            ));
+            return Err(PointerError::Width { got: x.len(), expected: self.width() });
         }
         for (pointer, value) in self.pointers.iter().flatten().zip(x) {
             check_writable(pointer, *value)?;
@@ -173,26 +173,31 @@ impl VariableSet {
 
     /// A design given by name (`{"M2": 0.3, "lengths": [1, 3, 1, 3]}`) as a flat point. Simplex
     /// entries are proportions, rescaled to the total, so fractions and lengths both work.
-    pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, String> {
+    pub fn point_from_named(&self, named: &Value, field: &str) -> Result<Vec<f64>, Error> {
         let object = named
             .as_object()
-            .ok_or_else(|| format!("{field}: must be an object of variable values"))?;
+            .ok_or_else(|| Error::input(field, "must be an object of variable values"))?;
         if let Some(unknown) =
             object.keys().find(|k| !self.variables.iter().any(|v| v.name() == k.as_str()))
         {
-            return Err(format!("{field}.{unknown}: no variable of that name"));
+            return Err(Error::input(format!("{field}.{unknown}"), "no variable of that name"));
         }
         let mut x = Vec::with_capacity(self.width());
         for variable in &self.variables {
             let name = variable.name();
-            let value = object.get(name).ok_or_else(|| format!("{field}.{name}: missing"))?;
+            let value = object
+                .get(name)
+                .ok_or_else(|| Error::input(format!("{field}.{name}"), "missing"))?;
             match variable {
                 Variable::Real { min, max, .. } => {
-                    let v = value
-                        .as_f64()
-                        .ok_or_else(|| format!("{field}.{name}: must be a number"))?;
+                    let v = value.as_f64().ok_or_else(|| {
+                        Error::input(format!("{field}.{name}"), "must be a number")
+                    })?;
                     if !(*min..=*max).contains(&v) {
-                        return Err(format!("{field}.{name}: {v} is outside [{min}, {max}]"));
+                        return Err(Error::input(
+                            format!("{field}.{name}"),
+                            format!("{v} is outside [{min}, {max}]"),
+                        ));
                     }
                     x.push(v);
                 }
@@ -201,26 +206,29 @@ impl VariableSet {
                         .as_array()
                         .and_then(|a| a.iter().map(Value::as_f64).collect::<Option<Vec<_>>>())
                         .ok_or_else(|| {
-                            format!("{field}.{name}: must be a list of {size} numbers")
+                            Error::input(
+                                format!("{field}.{name}"),
+                                format!("must be a list of {size} numbers"),
+                            )
                         })?;
                     if shares.len() != *size {
-                        return Err(format!(
-                            "{field}.{name}: has {} numbers, the simplex has {size}",
-                            shares.len()
+                        return Err(Error::input(
+                            format!("{field}.{name}"),
+                            format!("has {} numbers, the simplex has {size}", shares.len()),
                         ));
                     }
                     let sum: f64 = shares.iter().sum();
                     if shares.iter().any(|s| !s.is_finite() || *s < 0.0) || sum <= 0.0 {
-                        return Err(format!(
-                            "{field}.{name}: shares must be ≥ 0 with a positive sum"
+                        return Err(Error::input(
+                            format!("{field}.{name}"),
+                            "shares must be ≥ 0 with a positive sum",
                         ));
                     }
                     for (k, share) in shares.iter().enumerate() {
                         let fraction = share / sum;
                         if fraction < min_fraction * (1.0 - 1e-9) {
-                            return Err(format!(
-                                "{field}.{name}[{k}]: share {fraction:.4} of the total is below min_fraction {min_fraction}"
-                            ));
+                            return Err(Error::input(format!("{field}.{name}[{k}]"), format!("share {fraction:.4} of the total is below min_fraction {min_fraction}"
+                            )));
                         }
                         x.push(fraction * total);
                     }
@@ -235,24 +243,31 @@ fn parse_real(
     document: &Value,
     base: &Value,
     field: &str,
-) -> Result<(Variable, Vec<String>), String> {
+) -> Result<(Variable, Vec<String>), Error> {
     let doc: RealDocument = deserialize(document, field)?;
     if !doc.min.is_finite() || !doc.max.is_finite() {
-        return Err(format!(
-            "{field}.min: bounds must be finite (got min {}, max {})",
-            doc.min, doc.max
+        return Err(Error::input(
+            format!("{field}.min"),
+            format!("bounds must be finite (got min {}, max {})", doc.min, doc.max),
         ));
     }
     if doc.max <= doc.min {
-        return Err(format!("{field}.max: must be > min (got min {}, max {})", doc.min, doc.max));
-    }
-    if !(doc.max - doc.min).is_finite() {
-        return Err(format!(
-            "{field}.max: the range max − min must be a finite number (got min {}, max {})",
-            doc.min, doc.max
+        return Err(Error::input(
+            format!("{field}.max"),
+            format!("must be > min (got min {}, max {})", doc.min, doc.max),
         ));
     }
-    resolve_number(base, &doc.path).map_err(|e| format!("{field}.path: {e}"))?;
+    if !(doc.max - doc.min).is_finite() {
+        return Err(Error::input(
+            format!("{field}.max"),
+            format!(
+                "the range max − min must be a finite number (got min {}, max {})",
+                doc.min, doc.max
+            ),
+        ));
+    }
+    resolve_number(base, &doc.path)
+        .map_err(|e| Error::input(format!("{field}.path"), e.to_string()))?;
     Ok((Variable::Real { name: doc.name, min: doc.min, max: doc.max }, vec![doc.path]))
 }
 
@@ -260,31 +275,40 @@ fn parse_simplex(
     document: &Value,
     base: &Value,
     field: &str,
-) -> Result<(Variable, Vec<String>), String> {
+) -> Result<(Variable, Vec<String>), Error> {
     let doc: SimplexDocument = deserialize(document, field)?;
     let size = doc.simplex.len();
     if size < 2 {
-        return Err(format!("{field}.simplex: needs at least two pointers (got {size})"));
+        return Err(Error::input(
+            format!("{field}.simplex"),
+            format!("needs at least two pointers (got {size})"),
+        ));
     }
     let mut base_sum = 0.0;
     for (k, pointer) in doc.simplex.iter().enumerate() {
-        base_sum +=
-            resolve_number(base, pointer).map_err(|e| format!("{field}.simplex[{k}]: {e}"))?;
+        base_sum += resolve_number(base, pointer)
+            .map_err(|e| Error::input(format!("{field}.simplex[{k}]"), e.to_string()))?;
     }
     let total = doc.total.unwrap_or(base_sum);
     if !(total.is_finite() && total > 0.0) {
-        return Err(format!("{field}.total: must be > 0 (got {total})"));
+        return Err(Error::input(format!("{field}.total"), format!("must be > 0 (got {total})")));
     }
     let min_fraction = doc.min_fraction;
     if !(min_fraction.is_finite() && min_fraction >= 0.0) {
-        return Err(format!("{field}.min_fraction: must be ≥ 0 (got {min_fraction})"));
+        return Err(Error::input(
+            format!("{field}.min_fraction"),
+            format!("must be ≥ 0 (got {min_fraction})"),
+        ));
     }
     let reserved = size as f64 * min_fraction;
     if reserved >= 1.0 {
         let verb = if reserved > 1.0 { "exceed" } else { "use up" };
-        return Err(format!(
-            "{field}.min_fraction: the minimum fractions ({size} × {min_fraction} = {}) {verb} the total 1",
-            round_for_display(reserved)
+        return Err(Error::input(
+            format!("{field}.min_fraction"),
+            format!(
+                "the minimum fractions ({size} × {min_fraction} = {}) {verb} the total 1",
+                round_for_display(reserved)
+            ),
         ));
     }
     Ok((Variable::Simplex { name: doc.name, size, total, min_fraction }, doc.simplex))
@@ -296,19 +320,16 @@ fn round_for_display(value: f64) -> f64 {
 }
 
 /// Deserialises `value` with errors prefixed by `field` and the path inside it.
-pub fn deserialize<T: serde::de::DeserializeOwned>(
-    value: &Value,
-    field: &str,
-) -> Result<T, String> {
+pub fn deserialize<T: serde::de::DeserializeOwned>(value: &Value, field: &str) -> Result<T, Error> {
     serde_path_to_error::deserialize(Strict(value)).map_err(|e| {
         let inner = e.path().to_string();
         let message = e.into_inner().to_string();
         if inner == "." || inner.is_empty() {
-            format!("{field}: {message}")
+            Error::input(field, message)
         } else if field.is_empty() {
-            format!("{inner}: {message}")
+            Error::input(inner, message)
         } else {
-            format!("{field}.{inner}: {message}")
+            Error::input(format!("{field}.{inner}"), message)
         }
     })
 }
@@ -346,7 +367,7 @@ mod tests {
             ),
         ];
         for (doc, expected) in cases {
-            let err = VariableSet::parse(&[doc], &base()).unwrap_err();
+            let err = VariableSet::parse(&[doc], &base()).unwrap_err().to_string();
             assert!(err.starts_with(expected), "{err}\n  expected {expected}");
         }
     }
@@ -378,9 +399,10 @@ mod tests {
         let err = set
             .point_from_named(&json!({"M": 0.9, "l": [1, 1]}), "algorithm.initial[1]")
             .unwrap_err();
-        assert_eq!(err, "algorithm.initial[1].M: 0.9 is outside [0, 0.6]");
+        assert_eq!(err.field(), Some("algorithm.initial[1].M"));
+        assert_eq!(err.to_string(), "algorithm.initial[1].M: 0.9 is outside [0, 0.6]");
         let err = set.point_from_named(&json!({"M": 0.1}), "algorithm.initial[0]").unwrap_err();
-        assert_eq!(err, "algorithm.initial[0].l: missing");
+        assert_eq!(err.to_string(), "algorithm.initial[0].l: missing");
     }
 
     #[test]
@@ -391,6 +413,7 @@ mod tests {
             json!({"name": "b", "path": p, "min": 0, "max": 1}),
         ];
         let err = VariableSet::parse(&docs, &base()).unwrap_err();
-        assert!(err.starts_with("variables[1]: /beam/segments/0/length is already bound"), "{err}");
+        assert_eq!(err.field(), Some("variables[1]"));
+        assert!(err.message().starts_with("/beam/segments/0/length is already bound"), "{err}");
     }
 }

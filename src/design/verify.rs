@@ -54,7 +54,8 @@ pub fn verify_front(problem: &DesignProblem, document: &mut ResultDocument) -> V
         .map(|design| {
             let values = problem
                 .point_from_named(&Value::Object(design.variables.clone()), "front")
-                .and_then(|x| problem.document(&x))
+                .map_err(|e| e.to_string())
+                .and_then(|x| problem.document(&x).map_err(|e| e.to_string()))
                 .and_then(|doc| simulate_at_preset(doc, &kinds));
             match values {
                 Ok(objectives) => Verified {

@@ -10,7 +10,9 @@ use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
 use serde::Serialize;
 
+use crate::jobs::designs::DesignsError;
 use crate::jobs::submit::Refusal;
+use crate::jobs::ComputeError;
 use crate::store::StoreError;
 
 pub const PROBLEM_JSON: &str = "application/problem+json";
@@ -164,6 +166,20 @@ impl From<Refusal> for ApiError {
             Refusal::Store(error) => error.into(),
             Refusal::Internal(d) => Self::Internal(d),
         }
+    }
+}
+
+/// A computation that panicked or was dropped: a bug.
+impl From<ComputeError> for ApiError {
+    fn from(error: ComputeError) -> Self {
+        Self::Internal(error.to_string())
+    }
+}
+
+/// A stored job whose designs no longer validate or simulate: a bug, not the client's fault.
+impl From<DesignsError> for ApiError {
+    fn from(error: DesignsError) -> Self {
+        Self::Internal(error.to_string())
     }
 }
 

@@ -129,7 +129,7 @@ async fn stored_front(
             None => format!("job {id} has no stored generation yet"),
         })
     })?;
-    let designs = state.designs.job(id, &run_document).await.map_err(ApiError::Internal)?;
+    let designs = state.designs.job(id, &run_document).await?;
     Ok(StoredFront { layout, record, designs })
 }
 
@@ -238,7 +238,7 @@ async fn front_document(
         ),
     };
     let points = front.record.front.rows.iter().map(|r| r.x.clone()).collect();
-    let reports = front.designs.reports(points).await.map_err(ApiError::Internal)?;
+    let reports = front.designs.reports(points).await?;
     let mut designs: Vec<Value> = front
         .record
         .front
@@ -261,8 +261,7 @@ async fn front_document(
             front.record.front.rows.iter().map(|r| r.objectives.clone()).collect();
         // Knee points compare every design with every other: CPU work, off the runtime.
         let ranked = on_rayon(None, move || choose::rank(&objectives, &priorities))
-            .await
-            .map_err(ApiError::Internal)?
+            .await?
             .map_err(|e| ApiError::Internal(format!("job {id}: stored front: {e}")))?;
         designs = ranked.annotate(&kinds, &designs);
         ranking = Some(ranked.summary(&kinds));
@@ -329,7 +328,8 @@ async fn design_document(
             count.saturating_sub(1)
         )));
     };
-    let document = front.designs.problem.document(&row.x).map_err(ApiError::Internal)?;
+    let document =
+        front.designs.problem.document(&row.x).map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok((front, k, document))
 }
 
@@ -356,8 +356,7 @@ async fn get_design(
     document["output"]["every_step"] = json!(true);
     let simulated =
         on_rayon(None, move || crate::model::simulate_json(&document).map(serde_json::to_value))
-            .await
-            .map_err(ApiError::Internal)?
+            .await?
             .map_err(|e| {
                 ApiError::Internal(format!("design {k} of job {id} no longer simulates: {e}"))
             })?
@@ -416,7 +415,7 @@ async fn get_design_svg(
 ) -> Result<Response, ApiError> {
     let (front, k, document) = design_document(&state, &tenant, id, k, query.generation).await?;
     let row = front.record.front.rows[k].clone();
-    let report = front.designs.reports(vec![row.x.clone()]).await.map_err(ApiError::Internal)?;
+    let report = front.designs.reports(vec![row.x.clone()]).await?;
     let kinds = front.layout.objectives.clone();
     let title = format!("Design {k} of generation {}", front.record.generation);
     let entry = (title.clone(), row.objectives.clone(), document, report[0].shape.clone());

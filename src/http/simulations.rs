@@ -76,8 +76,7 @@ async fn simulate(
         let _permit = permit;
         model::simulate_json_cancellable(&document, &limits, &cancel).map(serde_json::to_value)
     })
-    .await
-    .map_err(ApiError::Internal)?;
+    .await?;
     match result {
         Ok(Ok(value)) => Ok(Json(value)),
         Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),

@@ -10,8 +10,9 @@ use std::sync::{Arc, Mutex};
 use serde_json::Value;
 use uuid::Uuid;
 
-use super::on_rayon;
+use super::{on_rayon, ComputeError};
 use crate::design::algorithm::Overrides;
+use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::{DesignProblem, DesignReport};
 
@@ -45,9 +46,26 @@ fn key(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 
+/// Why a stored job's designs could not be reported: the stored document no longer validates,
+/// or a stored design no longer simulates. Either is a bug, never the client's fault.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignsError {
+    #[error(transparent)]
+    Problem(#[from] DesignError),
+    /// Why the design failed to simulate, as the optimiser records a failed evaluation.
+    #[error("a stored design no longer simulates: {0}")]
+    Report(String),
+    #[error(transparent)]
+    Compute(#[from] ComputeError),
+}
+
 impl DesignCache {
     /// The job's problem, parsed from its run document on first use.
-    pub async fn job(&self, job: Uuid, run_document: &Value) -> Result<Arc<JobDesigns>, String> {
+    pub async fn job(
+        &self,
+        job: Uuid,
+        run_document: &Value,
+    ) -> Result<Arc<JobDesigns>, DesignsError> {
         if let Some(found) = self.problems.lock().expect("cache lock").get(&job) {
             return Ok(found.clone());
         }
@@ -80,7 +98,7 @@ impl JobDesigns {
     pub async fn reports(
         self: &Arc<Self>,
         points: Vec<Vec<f64>>,
-    ) -> Result<Vec<Arc<DesignReport>>, String> {
+    ) -> Result<Vec<Arc<DesignReport>>, DesignsError> {
         let _computing;
         let mut missing = missing_points(self, &points);
         if !missing.is_empty() {
@@ -97,7 +115,8 @@ impl JobDesigns {
                     .map(|x| this.problem.report(x).map(|r| (key(x), Arc::new(r))))
                     .collect::<Result<Vec<_>, String>>()
             })
-            .await??;
+            .await?
+            .map_err(DesignsError::Report)?;
             let mut reports = self.reports.lock().expect("cache lock");
             if reports.len() + computed.len() > MAX_REPORTS {
                 reports.clear();
@@ -110,7 +129,7 @@ impl JobDesigns {
             match reports.get(&key(x)) {
                 Some(report) => found.push(report.clone()),
                 // Evicted between the two locks: simulate this one directly.
-                None => found.push(Arc::new(self.problem.report(x)?)),
+                None => found.push(Arc::new(self.problem.report(x).map_err(DesignsError::Report)?)),
             }
         }
         Ok(found)

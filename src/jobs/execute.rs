@@ -16,7 +16,7 @@ use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
 use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, Progress};
-use super::panic_message;
+use super::{panic_message, ComputeError, RunError};
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
 use crate::design::algorithm::Overrides;
@@ -86,7 +86,7 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
         JobKind::Accuracy => spawn_accuracy(context, &claimed, send),
     };
     if let Err(error) = spawned {
-        finish(context, &lease, Outcome::Failed { error }).await;
+        finish(context, &lease, Outcome::Failed { error: error.to_string() }).await;
         return;
     }
     let heartbeat = Heartbeat::start(
@@ -108,7 +108,7 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
         }
         (Stop::Cancelled, Err(_)) => Outcome::Cancelled { result: None },
         (Stop::Running, Ok(result)) => Outcome::Succeeded { result },
-        (Stop::Running, Err(error)) => Outcome::Failed { error },
+        (Stop::Running, Err(error)) => Outcome::Failed { error: error.to_string() },
     };
     finish(context, &lease, outcome).await;
 }
@@ -127,7 +127,7 @@ async fn record(
     lease: &Lease,
     stop: &StopFlag,
     mut receive: mpsc::Receiver<Message>,
-) -> Result<Value, String> {
+) -> Result<Value, RunError> {
     let mut changes = Some(context.store.changes());
     let mut check_at: Option<tokio::time::Instant> = None;
     loop {
@@ -160,7 +160,7 @@ async fn record(
             }
         };
         let Some(message) = message else {
-            return Err("internal error: the computation ended without a result".into());
+            return Err(RunError::Internal("the computation ended without a result".into()));
         };
         let written = match message {
             Message::Finished(result) => return result,
@@ -287,11 +287,11 @@ fn spawn_on(pool: &Option<Arc<rayon::ThreadPool>>, work: impl FnOnce() + Send + 
 fn spawn_computation(
     context: &Context,
     send: mpsc::Sender<Message>,
-    work: impl FnOnce(&mpsc::Sender<Message>) -> Result<Value, String> + Send + 'static,
+    work: impl FnOnce(&mpsc::Sender<Message>) -> Result<Value, RunError> + Send + 'static,
 ) {
     spawn_on(&context.pool, move || {
         let result = catch_unwind(AssertUnwindSafe(|| work(&send)))
-            .unwrap_or_else(|panic| Err(format!("internal error: {}", panic_message(&*panic))));
+            .unwrap_or_else(|panic| Err(ComputeError::Panicked(panic_message(&*panic)).into()));
         let _ = send.blocking_send(Message::Finished(result));
     });
 }
@@ -301,7 +301,7 @@ fn spawn_optimization(
     claimed: &Claimed,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let document = claimed.run_document.clone();
     let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
     let fresh = checkpoint.is_none();
@@ -327,7 +327,7 @@ fn spawn_optimization(
         let elapsed = run.checkpoint.elapsed_seconds.max(started.elapsed().as_secs_f64());
         let mut document = result_document(&problem, run, elapsed);
         document.checkpoint = None;
-        serde_json::to_value(&document).map_err(|e| format!("internal error: {e}"))
+        serde_json::to_value(&document).map_err(|e| RunError::Internal(e.to_string()))
     });
     Ok(())
 }
@@ -337,7 +337,7 @@ fn spawn_sweep(
     claimed: &Claimed,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let document = claimed.run_document.clone();
     spawn_computation(context, send, move |send| {
         let sweep = Sweep::from_json(&document)?;
@@ -351,9 +351,9 @@ fn spawn_sweep(
         };
         match sweep.run_with(on_progress, &stop.token()) {
             Some(result) => {
-                serde_json::to_value(&result).map_err(|e| format!("internal error: {e}"))
+                serde_json::to_value(&result).map_err(|e| RunError::Internal(e.to_string()))
             }
-            None => Err("stopped".into()),
+            None => Err(RunError::Stopped),
         }
     });
     Ok(())
@@ -363,7 +363,7 @@ fn spawn_accuracy(
     context: &Context,
     claimed: &Claimed,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     // See `submit::accuracy_document`.
     let document = claimed.run_document["simulation"].clone();
     let quick = claimed.run_document["quick"].as_bool().unwrap_or(false);
@@ -373,7 +373,7 @@ fn spawn_accuracy(
             let _ = send
                 .blocking_send(Message::Progress(json!({"done": done, "total": 1, "failures": 0})));
         })?;
-        serde_json::to_value(&report).map_err(|e| format!("internal error: {e}"))
+        serde_json::to_value(&report).map_err(|e| RunError::Internal(e.to_string()))
     });
     Ok(())
 }

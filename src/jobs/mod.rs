@@ -18,12 +18,61 @@ pub use worker::{Worker, WorkerConfig};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 
+use crate::design::accuracy_study::StudyError;
+use crate::design::run::CheckpointError;
+use crate::{design, model, optim};
+
+/// Why a computation handed to rayon gave no value: always a bug, never the input's fault.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ComputeError {
+    #[error("internal error: {0}")]
+    Panicked(String),
+    #[error("internal error: the computation was dropped")]
+    Dropped,
+}
+
+/// Why a job's attempt ended without a result. `Display` is the text stored as the job's
+/// `error` (and logged): `field: message` for a refused document, as the CLI prints it.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    /// The run document was refused when the run started (submission validated it, so this
+    /// takes a document stored by another version of beamopt).
+    #[error(transparent)]
+    Input(#[from] design::Error),
+    /// The stored checkpoint cannot be resumed from.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+    /// The solver found no answer the run needs (an accuracy study's reference solution).
+    #[error(transparent)]
+    Unsolved(#[from] StudyError),
+    /// A bug, never the input's fault.
+    #[error(transparent)]
+    Compute(#[from] ComputeError),
+    #[error("internal error: {0}")]
+    Internal(String),
+    /// A sweep stopped before its end (cancel, shutdown or a lost lease).
+    #[error("stopped")]
+    Stopped,
+}
+
+impl From<optim::Error> for RunError {
+    fn from(error: optim::Error) -> Self {
+        Self::Input(error.into())
+    }
+}
+
+impl From<model::InputError> for RunError {
+    fn from(error: model::InputError) -> Self {
+        Self::Input(error.into())
+    }
+}
+
 /// Runs `work` on `pool` (rayon's global pool if `None`) and awaits its value. A panic becomes
 /// an error instead of taking the service down.
 pub async fn on_rayon<T: Send + 'static>(
     pool: Option<&Arc<rayon::ThreadPool>>,
     work: impl FnOnce() -> T + Send + 'static,
-) -> Result<T, String> {
+) -> Result<T, ComputeError> {
     let (send, receive) = tokio::sync::oneshot::channel();
     let job = move || {
         let _ = send.send(catch_unwind(AssertUnwindSafe(work)));
@@ -34,8 +83,8 @@ pub async fn on_rayon<T: Send + 'static>(
     }
     match receive.await {
         Ok(Ok(value)) => Ok(value),
-        Ok(Err(panic)) => Err(format!("internal error: {}", panic_message(&panic))),
-        Err(_) => Err("internal error: the computation was dropped".into()),
+        Ok(Err(panic)) => Err(ComputeError::Panicked(panic_message(&panic))),
+        Err(_) => Err(ComputeError::Dropped),
     }
 }
 

@@ -9,6 +9,7 @@ use std::time::Instant;
 use serde_json::{json, Value};
 use tokio::sync::mpsc;
 
+use super::RunError;
 use crate::optim::{Checkpoint, Control, Generation};
 use crate::store::{FrontMatrix, FrontRow, GenerationRecord};
 
@@ -16,7 +17,7 @@ use crate::store::{FrontMatrix, FrontRow, GenerationRecord};
 pub(super) enum Message {
     Generation { record: GenerationRecord, checkpoint: Value, progress: Value },
     Progress(Value),
-    Finished(Result<Value, String>),
+    Finished(Result<Value, RunError>),
 }
 
 /// The stored front of a generation: its feasible first-front designs.

@@ -8,13 +8,14 @@ use std::sync::Arc;
 use serde_json::{json, Value};
 use uuid::Uuid;
 
-use super::{on_rayon, Layout};
+use super::{on_rayon, ComputeError, Layout};
 use crate::design::accuracy_study::subject_from_document;
 use crate::design::algorithm::Overrides;
 use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::Sweep;
 use crate::limits::{projected_storage, Limits, ProjectedJob};
+use crate::model::InputError;
 use crate::store::{JobKind, JobStatus, NewJob, Store, StoreError};
 
 /// Bounds on what jobs may ask for: the documents' limits (population, evaluations, sweep
@@ -47,40 +48,37 @@ impl Refusal {
     fn invalid(field: &str, message: impl Into<String>) -> Self {
         Self::Invalid { field: field.to_string(), message: message.into() }
     }
+}
 
-    /// From a core error `"field.path: message"`.
-    pub fn from_core(error: &str) -> Self {
-        let (field, message) = split_field(error);
-        Self::Invalid { field, message }
-    }
-
-    /// From the design layer's typed error: input and limit errors are the client's (422);
-    /// an internal one is not.
-    pub fn from_design(error: DesignError) -> Self {
-        match error.field() {
-            Some(field) if error.is_input() => Self::invalid(field, error.message()),
-            _ => Self::Internal(error.to_string()),
+/// The design layer's typed error: input and limit errors are the client's (422); an internal
+/// one is not.
+impl From<DesignError> for Refusal {
+    fn from(error: DesignError) -> Self {
+        match error {
+            DesignError::Input { field, message } | DesignError::Limit { field, message } => {
+                Self::Invalid { field, message }
+            }
+            internal @ DesignError::Internal(_) => Self::Internal(internal.to_string()),
         }
+    }
+}
+
+/// The model's input error (a simulation document), over a limit or not: 422.
+impl From<InputError> for Refusal {
+    fn from(error: InputError) -> Self {
+        Self::Invalid { field: error.path, message: error.message }
+    }
+}
+
+impl From<ComputeError> for Refusal {
+    fn from(error: ComputeError) -> Self {
+        Self::Internal(error.to_string())
     }
 }
 
 impl From<StoreError> for Refusal {
     fn from(error: StoreError) -> Self {
         Self::Store(error)
-    }
-}
-
-/// Splits a core error `"beam.segments[3].length: must be > 0"` into field and message; a
-/// message without a field is about the whole document.
-pub fn split_field(error: &str) -> (String, String) {
-    match error.split_once(": ") {
-        Some((field, message))
-            if !field.is_empty() && !field.contains(char::is_whitespace)
-                || field.starts_with("variables[") =>
-        {
-            (field.to_string(), message.to_string())
-        }
-        _ => ("(document)".to_string(), error.to_string()),
     }
 }
 
@@ -147,10 +145,7 @@ pub async fn job_document(
 pub async fn accuracy_document(document: &Value, quick: bool) -> Result<Submission, Refusal> {
     let run_document = json!({"simulation": document, "quick": quick});
     let checked = document.clone();
-    on_rayon(None, move || subject_from_document(&checked, "design").map(|_| ()))
-        .await
-        .map_err(Refusal::Internal)?
-        .map_err(|e| Refusal::from_core(&e))?;
+    on_rayon(None, move || subject_from_document(&checked, "design").map(|_| ())).await??;
     Ok(Submission {
         kind: JobKind::Accuracy,
         run_document,
@@ -166,9 +161,7 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
     let prepared = on_rayon(None, move || {
         PreparedRun::from_json_with(&checked, &Overrides::default(), &limits.documents)
     })
-    .await
-    .map_err(Refusal::Internal)?
-    .map_err(Refusal::from_design)?;
+    .await??;
     let config = &prepared.config;
     let names = Layout::of(&prepared.problem);
     let population = config.population as u64;
@@ -201,10 +194,8 @@ async fn optimization(run_document: Value, limits: JobLimits) -> Result<Submissi
 
 async fn sweep(document: Value, limits: JobLimits) -> Result<Submission, Refusal> {
     let checked = document.clone();
-    let sweep = on_rayon(None, move || Sweep::from_json_with(&checked, &limits.documents))
-        .await
-        .map_err(Refusal::Internal)?
-        .map_err(Refusal::from_design)?;
+    let sweep =
+        on_rayon(None, move || Sweep::from_json_with(&checked, &limits.documents)).await??;
     let total = sweep.size();
     Ok(Submission {
         kind: JobKind::Sweep,
@@ -263,18 +254,56 @@ async fn resolve_initial(
 
 #[cfg(test)]
 mod tests {
-    use super::split_field;
+    use super::*;
+
+    /// The base simulation of the ramp example, with `edit` applied.
+    fn ramp_simulation(edit: impl FnOnce(&mut Value)) -> Value {
+        let example: Value =
+            serde_json::from_str(include_str!("../../examples/ramp.json")).unwrap();
+        let mut simulation = example["base"].clone();
+        edit(&mut simulation);
+        simulation
+    }
+
+    fn refused_field(refusal: Refusal) -> (String, String) {
+        match refusal {
+            Refusal::Invalid { field, message } => (field, message),
+            other => panic!("expected an invalid document, got {other:?}"),
+        }
+    }
+
+    #[tokio::test]
+    async fn a_bad_accuracy_document_names_the_models_field() {
+        let document = ramp_simulation(|s| s["beam"]["segments"][1]["length"] = json!(-0.001));
+        let refusal = accuracy_document(&document, true).await.err().expect("refused");
+        let (field, message) = refused_field(refusal);
+        assert_eq!(field, "beam.segments[1].length");
+        assert!(message.contains("-0.001"), "{message}");
+    }
+
+    #[tokio::test]
+    async fn a_field_with_spaces_in_its_message_keeps_its_message_whole() {
+        // The message is never split at a `: ` of its own.
+        let document = ramp_simulation(|s| s["beam"]["width"] = json!("wide"));
+        let (field, message) =
+            refused_field(accuracy_document(&document, true).await.err().expect("refused"));
+        assert_eq!(field, "beam.width");
+        assert!(!message.is_empty() && !message.starts_with("beam.width"), "{message}");
+    }
 
     #[test]
-    fn core_errors_split_into_field_and_message() {
+    fn design_errors_keep_their_field_and_internal_ones_are_not_the_clients() {
+        let refusal = Refusal::from(DesignError::limit("algorithm.population", "at most 10"));
+        assert_eq!(refused_field(refusal), ("algorithm.population".into(), "at most 10".into()));
+        let refusal =
+            Refusal::from(DesignError::input("variables[0] (/beam/x)", "must be ≥ 0: got -1"));
         assert_eq!(
-            split_field("beam.segments[3].layers[1].thickness: must be > 0 (got -3e-05)"),
-            ("beam.segments[3].layers[1].thickness".into(), "must be > 0 (got -3e-05)".into())
+            refused_field(refusal),
+            ("variables[0] (/beam/x)".into(), "must be ≥ 0: got -1".into())
         );
-        assert_eq!(
-            split_field("variables[0] (/beam/x): must be a number"),
-            ("variables[0] (/beam/x)".into(), "must be a number".into())
-        );
-        assert_eq!(split_field("no field here"), ("(document)".into(), "no field here".into()));
+        assert!(matches!(
+            Refusal::from(DesignError::Internal("a bug".into())),
+            Refusal::Internal(_)
+        ));
     }
 }

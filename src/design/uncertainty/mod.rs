@@ -7,6 +7,7 @@
 
 use serde_json::Value;
 
+use super::error::Error;
 use crate::model::uncertainty::{Analysis, Method, Spread};
 
 /// The quantity a constraint names to bound the branch-change probability.
@@ -27,22 +28,26 @@ pub enum ObjectiveStatistic {
 impl ObjectiveStatistic {
     /// Parses `statistic` (reported as `field`): `"mean"`, `{"mean_plus_std": k}` or
     /// `{"quantile": q}`.
-    pub fn parse(value: &Value, field: &str) -> Result<Self, String> {
+    pub fn parse(value: &Value, field: &str) -> Result<Self, Error> {
         const EXPECTED: &str = "\"mean\", {\"mean_plus_std\": k} or {\"quantile\": q}";
         let one_entry = value.as_object().filter(|map| map.len() == 1);
         match (value, one_entry.and_then(|m| m.iter().next())) {
             (Value::String(name), _) if name == "mean" => Ok(Self::Mean),
             (_, Some((key, k))) if key == "mean_plus_std" => match k.as_f64() {
                 Some(k) if k.is_finite() => Ok(Self::MeanPlusStd(k)),
-                _ => Err(format!("{field}.mean_plus_std: must be a finite number (got {k})")),
+                _ => Err(Error::input(
+                    format!("{field}.mean_plus_std"),
+                    format!("must be a finite number (got {k})"),
+                )),
             },
             (_, Some((key, q))) if key == "quantile" => match q.as_f64() {
                 Some(q) if q > 0.0 && q < 1.0 => Ok(Self::Quantile(q)),
-                _ => Err(format!(
-                    "{field}.quantile: a quantile level must lie strictly between 0 and 1 (got {q})"
+                _ => Err(Error::input(
+                    format!("{field}.quantile"),
+                    format!("a quantile level must lie strictly between 0 and 1 (got {q})"),
                 )),
             },
-            _ => Err(format!("{field}: expected {EXPECTED} (got {value})")),
+            _ => Err(Error::input(field, format!("expected {EXPECTED} (got {value})"))),
         }
     }
 
@@ -74,7 +79,7 @@ impl RobustPlan {
 
     /// Checks the plan against the base document: a statistic needs its `uncertainty` block, and
     /// a bound on branch changes needs sampling (first order sees no branch).
-    pub fn check(&self, base: &Value, constraint_field: Option<&str>) -> Result<(), String> {
+    pub fn check(&self, base: &Value, constraint_field: Option<&str>) -> Result<(), Error> {
         if !self.is_robust() {
             return Ok(());
         }
@@ -84,15 +89,19 @@ impl RobustPlan {
                 Some(i) => format!("objectives[{i}].statistic"),
                 None => constraint_field.unwrap_or("constraints").to_string(),
             };
-            return Err(format!(
-                "{field}: a statistic needs base.uncertainty, the inputs that scatter"
+            return Err(Error::input(
+                field,
+                "a statistic needs base.uncertainty, the inputs that scatter",
             ));
         };
         if self.bounds_branch_change && block.pointer("/method/sampling").is_none() {
             let field = constraint_field.unwrap_or("constraints");
-            return Err(format!(
-                "{field}.quantity: {BRANCH_CHANGE} needs base.uncertainty.method to be \
+            return Err(Error::input(
+                format!("{field}.quantity"),
+                format!(
+                    "{BRANCH_CHANGE} needs base.uncertainty.method to be \
                  {{\"sampling\": …}} (first order sees no branch)"
+                ),
             ));
         }
         Ok(())
@@ -121,13 +130,17 @@ mod tests {
         assert_eq!(parse(json!({"mean_plus_std": 2})), Ok(ObjectiveStatistic::MeanPlusStd(2.0)));
         assert_eq!(parse(json!({"quantile": 0.9})), Ok(ObjectiveStatistic::Quantile(0.9)));
         let err = parse(json!({"quantile": 1.5})).unwrap_err();
-        assert!(err.starts_with("objectives[1].statistic.quantile: "), "{err}");
+        assert_eq!(err.field(), Some("objectives[1].statistic.quantile"));
+        assert!(err.message().starts_with("a quantile level must lie strictly"), "{err}");
         let err = parse(json!({"mean_plus_std": "2"})).unwrap_err();
-        assert!(err.starts_with("objectives[1].statistic.mean_plus_std: "), "{err}");
+        assert_eq!(err.field(), Some("objectives[1].statistic.mean_plus_std"));
+        assert!(err.message().starts_with("must be a finite number"), "{err}");
         let err = parse(json!("median")).unwrap_err();
-        assert!(err.starts_with("objectives[1].statistic: expected "), "{err}");
+        assert_eq!(err.field(), Some("objectives[1].statistic"));
+        assert!(err.message().starts_with("expected "), "{err}");
         let err = parse(json!({"quantile": 0.5, "mean": 1})).unwrap_err();
-        assert!(err.starts_with("objectives[1].statistic: expected "), "{err}");
+        assert_eq!(err.field(), Some("objectives[1].statistic"));
+        assert!(err.message().starts_with("expected "), "{err}");
     }
 
     #[test]
@@ -146,11 +159,13 @@ mod tests {
             bounds_branch_change: false,
         };
         let err = plan.check(&json!({}), None).unwrap_err();
-        assert!(err.starts_with("objectives[1].statistic: a statistic needs base.uncertainty"));
+        assert_eq!(err.field(), Some("objectives[1].statistic"));
+        assert!(err.message().starts_with("a statistic needs base.uncertainty"));
         assert!(plan.check(&json!({"uncertainty": {"inputs": []}}), None).is_ok());
         let plan = RobustPlan { bounds_branch_change: true, ..plan };
         let err = plan.check(&json!({"uncertainty": {}}), Some("constraints[0]")).unwrap_err();
-        assert!(err.starts_with("constraints[0].quantity: branch_change_probability needs"));
+        assert_eq!(err.field(), Some("constraints[0].quantity"));
+        assert!(err.message().starts_with("branch_change_probability needs"));
         assert!(!RobustPlan::default().is_robust());
     }
 }
