@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::error::Error;
 use super::operators::Layout;
 
 /// Settings of a run; every field has a default (see [`Nsga2Config::default`]).
@@ -84,25 +85,31 @@ pub(crate) fn validate(
     config: &Nsga2Config,
     layout: &Layout,
     objectives: usize,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     if objectives == 0 {
-        return Err("problem: needs at least one objective".into());
+        return Err(Error::invalid("problem", "needs at least one objective"));
     }
     if config.population < 4 {
-        return Err(format!("algorithm.population: must be at least 4, got {}", config.population));
+        return Err(Error::invalid(
+            "algorithm.population",
+            format!("must be at least 4, got {}", config.population),
+        ));
     }
     let index = |name: &str, v: f64| {
         if v.is_finite() && v >= 0.0 {
             Ok(())
         } else {
-            Err(format!("algorithm.{name}: must be a finite number ≥ 0, got {v}"))
+            Err(Error::invalid(
+                format!("algorithm.{name}"),
+                format!("must be a finite number ≥ 0, got {v}"),
+            ))
         }
     };
     let probability = |name: &str, v: f64| {
         if (0.0..=1.0).contains(&v) {
             Ok(())
         } else {
-            Err(format!("algorithm.{name}: must be in [0, 1], got {v}"))
+            Err(Error::invalid(format!("algorithm.{name}"), format!("must be in [0, 1], got {v}")))
         }
     };
     index("crossover_eta", config.crossover_eta)?;
@@ -117,41 +124,52 @@ pub(crate) fn validate(
         && t.time_limit_seconds.is_none()
         && t.stall.is_none()
     {
-        return Err("algorithm.termination: set at least one of generations, evaluations, time_limit_seconds, stall".into());
+        return Err(Error::invalid(
+            "algorithm.termination",
+            "set at least one of generations, evaluations, time_limit_seconds, stall",
+        ));
     }
     if t.generations == Some(0) {
-        return Err("algorithm.termination.generations: must be at least 1".into());
+        return Err(Error::invalid("algorithm.termination.generations", "must be at least 1"));
     }
     if let Some(s) = t.time_limit_seconds {
         if !(s.is_finite() && s > 0.0) {
-            return Err(format!(
-                "algorithm.termination.time_limit_seconds: must be positive, got {s}"
+            return Err(Error::invalid(
+                "algorithm.termination.time_limit_seconds",
+                format!("must be positive, got {s}"),
             ));
         }
     }
     if let Some(stall) = &t.stall {
         if stall.generations == 0 {
-            return Err("algorithm.termination.stall.generations: must be at least 1".into());
+            return Err(Error::invalid(
+                "algorithm.termination.stall.generations",
+                "must be at least 1",
+            ));
         }
         if !(stall.tolerance.is_finite() && stall.tolerance >= 0.0) {
-            return Err(format!(
-                "algorithm.termination.stall.tolerance: must be a finite number ≥ 0, got {}",
-                stall.tolerance
+            return Err(Error::invalid(
+                "algorithm.termination.stall.tolerance",
+                format!("must be a finite number ≥ 0, got {}", stall.tolerance),
             ));
         }
     }
     if let Some(reference) = &config.hypervolume_reference {
         if reference.len() != objectives || reference.iter().any(|v| !v.is_finite()) {
-            return Err(format!(
-                "algorithm.hypervolume_reference: expected {objectives} finite numbers, got {reference:?}"
+            return Err(Error::invalid(
+                "algorithm.hypervolume_reference",
+                format!("expected {objectives} finite numbers, got {reference:?}"),
             ));
         }
     }
     if config.initial.len() > config.population {
-        return Err(format!(
-            "algorithm.initial: {} designs, more than the population of {}",
-            config.initial.len(),
-            config.population
+        return Err(Error::invalid(
+            "algorithm.initial",
+            format!(
+                "{} designs, more than the population of {}",
+                config.initial.len(),
+                config.population
+            ),
         ));
     }
     for (i, x) in config.initial.iter().enumerate() {

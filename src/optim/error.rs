@@ -13,14 +13,6 @@ impl Error {
         Self::Invalid { field: field.into(), message: message.into() }
     }
 
-    /// From the `field: message` text the validation helpers build.
-    pub(crate) fn from_text(text: String) -> Self {
-        match text.split_once(": ") {
-            Some((field, message)) => Self::invalid(field, message),
-            None => Self::invalid("algorithm", text),
-        }
-    }
-
     pub fn field(&self) -> &str {
         match self {
             Self::Invalid { field, .. } => field,

@@ -11,6 +11,7 @@ use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::error::Error;
 use super::problem::Variable;
 
 /// Relative tolerance on a simplex group's sum and lower bounds when checking supplied points.
@@ -41,7 +42,7 @@ struct SimplexGroup {
 
 impl Layout {
     /// Checks the variables (errors name `variables[i]`) and lays out their genes.
-    pub fn new(variables: &[Variable]) -> Result<Self, String> {
+    pub fn new(variables: &[Variable]) -> Result<Self, Error> {
         let mut layout =
             Layout { lower: vec![], upper: vec![], groups: vec![], names: vec![], starts: vec![] };
         for (i, variable) in variables.iter().enumerate() {
@@ -51,25 +52,32 @@ impl Layout {
             match *variable {
                 Variable::Real { min, max, .. } => {
                     if !(min.is_finite() && max.is_finite() && min <= max) {
-                        return Err(format!("{field}: needs finite min ≤ max, got [{min}, {max}]"));
+                        return Err(Error::invalid(
+                            field,
+                            format!("needs finite min ≤ max, got [{min}, {max}]"),
+                        ));
                     }
                     layout.lower.push(min);
                     layout.upper.push(max);
                 }
                 Variable::Simplex { size, total, min_fraction, .. } => {
                     if size == 0 {
-                        return Err(format!("{field}: size must be at least 1"));
+                        return Err(Error::invalid(field, "size must be at least 1"));
                     }
                     if !(total.is_finite() && total > 0.0) {
-                        return Err(format!(
-                            "{field}: total must be positive and finite, got {total}"
+                        return Err(Error::invalid(
+                            field,
+                            format!("total must be positive and finite, got {total}"),
                         ));
                     }
                     let reserved = size as f64 * min_fraction;
                     if !(min_fraction >= 0.0 && reserved <= 1.0 + SIMPLEX_TOLERANCE) {
-                        return Err(format!(
-                            "{field}: min_fraction must be in [0, 1/size] = [0, {}], got {min_fraction}",
-                            1.0 / size as f64
+                        return Err(Error::invalid(
+                            field,
+                            format!(
+                                "min_fraction must be in [0, 1/size] = [0, {}], got {min_fraction}",
+                                1.0 / size as f64
+                            ),
                         ));
                     }
                     let span = (total * (1.0 - reserved)).max(0.0);
@@ -98,12 +106,15 @@ impl Layout {
     }
 
     /// Checks a user-supplied point; errors start with `field`.
-    pub fn check_point(&self, x: &[f64], field: &str) -> Result<(), String> {
+    pub fn check_point(&self, x: &[f64], field: &str) -> Result<(), Error> {
         if x.len() != self.width() {
-            return Err(format!("{field}: expected {} numbers, got {}", self.width(), x.len()));
+            return Err(Error::invalid(
+                field,
+                format!("expected {} numbers, got {}", self.width(), x.len()),
+            ));
         }
         if let Some(k) = x.iter().position(|v| !v.is_finite()) {
-            return Err(format!("{field}[{k}]: not a finite number"));
+            return Err(Error::invalid(format!("{field}[{k}]"), "not a finite number"));
         }
         let mut in_group = vec![false; self.width()];
         for g in &self.groups {
@@ -112,17 +123,18 @@ impl Layout {
             let tolerance = SIMPLEX_TOLERANCE * g.total;
             let sum: f64 = values.iter().sum();
             if (sum - g.total).abs() > tolerance {
-                return Err(format!(
-                    "{field}: simplex '{name}' must sum to {}, got {sum}",
-                    g.total
+                return Err(Error::invalid(
+                    field,
+                    format!("simplex '{name}' must sum to {}, got {sum}", g.total),
                 ));
             }
             if let Some(k) = values.iter().position(|&v| v < g.floor - tolerance) {
-                return Err(format!(
-                    "{field}[{}]: simplex '{name}' component {} is below its minimum {}",
-                    g.start + k,
-                    values[k],
-                    g.floor
+                return Err(Error::invalid(
+                    format!("{field}[{}]", g.start + k),
+                    format!(
+                        "simplex '{name}' component {} is below its minimum {}",
+                        values[k], g.floor
+                    ),
                 ));
             }
             in_group[g.start..g.start + g.size].iter_mut().for_each(|b| *b = true);
@@ -130,9 +142,12 @@ impl Layout {
         for (k, &v) in x.iter().enumerate() {
             if !in_group[k] && !(self.lower[k]..=self.upper[k]).contains(&v) {
                 let variable = self.starts.iter().rposition(|&s| s <= k).unwrap_or(0);
-                return Err(format!(
-                    "{field}[{k}]: '{}' = {v} is outside [{}, {}]",
-                    self.names[variable], self.lower[k], self.upper[k]
+                return Err(Error::invalid(
+                    format!("{field}[{k}]"),
+                    format!(
+                        "'{}' = {v} is outside [{}, {}]",
+                        self.names[variable], self.lower[k], self.upper[k]
+                    ),
                 ));
             }
         }
@@ -399,13 +414,19 @@ mod tests {
             min_fraction: 0.3,
         }])
         .unwrap_err();
-        assert!(err.starts_with("variables[0] (l): min_fraction"), "{err}");
+        assert_eq!(err.field(), "variables[0] (l)");
+        assert!(err.message().starts_with("min_fraction"), "{err}");
         let layout = mixed();
-        assert_eq!(layout.check_point(&[0.0; 5], "p").unwrap_err(), "p: expected 6 numbers, got 5");
+        assert_eq!(
+            layout.check_point(&[0.0; 5], "p").unwrap_err(),
+            Error::invalid("p", "expected 6 numbers, got 5")
+        );
         let err = layout.check_point(&[0.0, 1.0, 1.0, 0.5, 0.5, 3.0], "p").unwrap_err();
-        assert!(err.starts_with("p[5]: 'b' = 3 is outside"), "{err}");
+        assert_eq!(err.field(), "p[5]");
+        assert!(err.message().starts_with("'b' = 3 is outside"), "{err}");
         let err = layout.check_point(&[0.0, 1.0, 1.0, 0.5, 0.4, 0.5], "p").unwrap_err();
-        assert!(err.contains("must sum to 3"), "{err}");
+        assert_eq!(err.field(), "p");
+        assert!(err.message().contains("must sum to 3"), "{err}");
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 use std::f64::consts::PI;
 
+use super::error::Error;
 use super::problem::{Evaluation, Problem, Variable};
 
 /// A test problem with a known Pareto front.
@@ -46,9 +47,12 @@ fn reals(count: usize, first: (f64, f64), rest: (f64, f64)) -> Vec<Variable> {
         .collect()
 }
 
-fn check_size(problem: &str, variables: usize, minimum: usize) -> Result<(), String> {
+fn check_size(problem: &str, variables: usize, minimum: usize) -> Result<(), Error> {
     if variables < minimum {
-        return Err(format!("{problem}: needs at least {minimum} variables, got {variables}"));
+        return Err(Error::invalid(
+            problem,
+            format!("needs at least {minimum} variables, got {variables}"),
+        ));
     }
     Ok(())
 }
@@ -82,7 +86,7 @@ macro_rules! zdt_struct {
             variables: Vec<Variable>,
         }
         impl $name {
-            pub fn new(variables: usize) -> Result<Self, String> {
+            pub fn new(variables: usize) -> Result<Self, Error> {
                 check_size(stringify!($name), variables, 2)?;
                 Ok(Self { variables: reals(variables, $first, $rest) })
             }
@@ -287,9 +291,12 @@ pub struct Dtlz2 {
 }
 
 impl Dtlz2 {
-    pub fn new(variables: usize, objectives: usize) -> Result<Self, String> {
+    pub fn new(variables: usize, objectives: usize) -> Result<Self, Error> {
         if objectives < 2 {
-            return Err(format!("dtlz2: needs at least 2 objectives, got {objectives}"));
+            return Err(Error::invalid(
+                "dtlz2",
+                format!("needs at least 2 objectives, got {objectives}"),
+            ));
         }
         check_size("dtlz2", variables, objectives)?;
         Ok(Self { variables: reals(variables, (0.0, 1.0), (0.0, 1.0)), objectives })
@@ -427,6 +434,6 @@ mod tests {
     #[test]
     fn unknown_problem_is_named() {
         assert!(test_problem("zdt5", None).err().unwrap().contains("'zdt5'"));
-        assert!(Zdt1::new(1).unwrap_err().contains("at least 2"));
+        assert!(Zdt1::new(1).unwrap_err().message().contains("at least 2"));
     }
 }

@@ -145,8 +145,7 @@ impl<'p, P: Problem> Run<'p, P> {
                 failed_evaluations: 0,
                 elapsed_seconds: 0.0,
             },
-        )
-        .map_err(Error::from_text)?;
+        )?;
         run.initial = Some(run.initial_points(config, &mut rng));
         run.state.rng = rng;
         Ok(run)
@@ -160,7 +159,7 @@ impl<'p, P: Problem> Run<'p, P> {
         checkpoint: Checkpoint,
         termination: Termination,
     ) -> Result<Self, Error> {
-        check_checkpoint(problem, &checkpoint).map_err(Error::from_text)?;
+        check_checkpoint(problem, &checkpoint)?;
         let mut config = checkpoint.config.clone();
         config.termination = termination.clone();
         config.initial.clear(); // already part of the population
@@ -168,23 +167,29 @@ impl<'p, P: Problem> Run<'p, P> {
         state.config.termination = termination;
         // Checkpoints written before the count kept every failure.
         state.failed_evaluations = state.failed_evaluations.max(state.failures.len());
-        let run = Self::unstarted(problem, &config, state).map_err(Error::from_text)?;
+        let run = Self::unstarted(problem, &config, state)?;
         let (width, objectives) = (run.layout.width(), problem.objective_count());
         if run.state.population.len() != config.population {
-            return Err(Error::from_text(format!(
-                "checkpoint.population: expected {} individuals, got {}",
-                config.population,
-                run.state.population.len()
-            )));
+            return Err(Error::invalid(
+                "checkpoint.population",
+                format!(
+                    "expected {} individuals, got {}",
+                    config.population,
+                    run.state.population.len()
+                ),
+            ));
         }
         for (i, individual) in run.state.population.iter().enumerate() {
             if individual.x.len() != width || individual.objectives.len() != objectives {
-                return Err(Error::from_text(format!(
-                    "checkpoint.population[{i}]: expected {width} numbers and {objectives} \
+                return Err(Error::invalid(
+                    format!("checkpoint.population[{i}]"),
+                    format!(
+                        "expected {width} numbers and {objectives} \
                      objectives, got {} and {}",
-                    individual.x.len(),
-                    individual.objectives.len()
-                )));
+                        individual.x.len(),
+                        individual.objectives.len()
+                    ),
+                ));
             }
         }
         Ok(run)
@@ -257,7 +262,7 @@ impl<'p, P: Problem> Run<'p, P> {
         }
     }
 
-    fn unstarted(problem: &'p P, config: &Nsga2Config, state: Checkpoint) -> Result<Self, String> {
+    fn unstarted(problem: &'p P, config: &Nsga2Config, state: Checkpoint) -> Result<Self, Error> {
         let layout = Layout::new(problem.variables())?;
         validate(config, &layout, problem.objective_count())?;
         let width = layout.width();
@@ -415,20 +420,26 @@ impl<'p, P: Problem> Run<'p, P> {
 }
 
 /// The checks of a checkpoint that need no engine: layout version and the problem it belongs to.
-fn check_checkpoint<P: Problem>(problem: &P, checkpoint: &Checkpoint) -> Result<(), String> {
+fn check_checkpoint<P: Problem>(problem: &P, checkpoint: &Checkpoint) -> Result<(), Error> {
     if checkpoint.version != CHECKPOINT_VERSION {
-        return Err(format!(
-            "checkpoint.version: this checkpoint has layout version {}, this beamopt reads \
+        return Err(Error::invalid(
+            "checkpoint.version",
+            format!(
+                "this checkpoint has layout version {}, this beamopt reads \
              version {CHECKPOINT_VERSION} only (start the run again)",
-            checkpoint.version
+                checkpoint.version
+            ),
         ));
     }
     if let (Some(stored), Some(current)) = (&checkpoint.problem, problem.fingerprint()) {
         if *stored != current {
-            return Err(format!(
-                "checkpoint.problem: the checkpoint belongs to another problem (fingerprint \
+            return Err(Error::invalid(
+                "checkpoint.problem",
+                format!(
+                    "the checkpoint belongs to another problem (fingerprint \
                  {stored}, this problem's is {current}): resume with the problem document it was \
                  made from"
+                ),
             ));
         }
     }

@@ -495,7 +495,8 @@ fn sampled_robust_evaluations_share_their_draws_and_bound_branch_changes() {
 #[test]
 fn robust_objectives_and_constraints_are_validated_by_name() {
     use beamopt::design::DesignProblem;
-    let error = |document: &Value| DesignProblem::from_json(document).expect_err("refused").to_string();
+    let error =
+        |document: &Value| DesignProblem::from_json(document).expect_err("refused").to_string();
     let mut document = common::example_document("m-shape.json");
     document["objectives"][0]["statistic"] = json!("mean");
     let err = error(&document);
