@@ -15,9 +15,9 @@ use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 use crate::http::{self, AppState, ServiceLimits, Tokens};
-use crate::jobs::worker::default_name;
+use crate::jobs::worker::{default_name, WorkerError};
 use crate::jobs::{Worker, WorkerConfig};
-use crate::store::{self, Store};
+use crate::store::{self, Store, StoreError};
 
 mod connections;
 
@@ -55,8 +55,12 @@ impl Config {
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
     /// The store could not be opened (unreachable, corrupt, locked by another process, …).
-    #[error("{0}")]
-    Store(String),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error(transparent)]
+    Worker(#[from] WorkerError),
+    #[error("the simulations' thread pool: {0}")]
+    SimulationPool(#[source] rayon::ThreadPoolBuildError),
     #[error("{0}")]
     Config(String),
     #[error("serving: {0}")]
@@ -85,7 +89,7 @@ impl Service {
         if config.worker.threads == Some(0) {
             return Err(ServiceError::Config("--threads: must be at least 1".into()));
         }
-        let store = open_store(&config.database_url).await.map_err(ServiceError::Store)?;
+        let store = open_store(&config.database_url).await?;
         Ok(Self { config, store })
     }
 
@@ -111,14 +115,13 @@ impl Service {
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),
             admission: Arc::new(
-                http::Admissions::new(&config.limits).map_err(ServiceError::Config)?,
+                http::Admissions::new(&config.limits).map_err(ServiceError::SimulationPool)?,
             ),
         };
         let mut workers = Vec::new();
         for n in 0..config.workers {
             let worker_config = WorkerConfig { name: default_name(n), ..config.worker.clone() };
-            let worker = Worker::new(store.clone(), worker_config, wake.clone())
-                .map_err(ServiceError::Config)?;
+            let worker = Worker::new(store.clone(), worker_config, wake.clone())?;
             workers.push(tokio::spawn(worker.run(shutdown.clone())));
         }
         let served =
@@ -139,9 +142,9 @@ impl Service {
 }
 
 /// Opens the store at `url` and takes back the jobs a previous process left running.
-pub async fn open_store(url: &str) -> Result<Arc<dyn Store>, String> {
-    let store = store::open(url).await.map_err(|e| e.to_string())?;
-    let orphans = store.reclaim_orphans().await.map_err(|e| e.to_string())?;
+pub async fn open_store(url: &str) -> Result<Arc<dyn Store>, StoreError> {
+    let store = store::open(url).await?;
+    let orphans = store.reclaim_orphans().await?;
     if orphans > 0 {
         tracing::info!(
             orphans,

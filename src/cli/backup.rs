@@ -28,7 +28,7 @@ pub fn run(args: Args) -> Result<(), String> {
         .enable_all()
         .build()
         .map_err(|e| format!("starting the async runtime: {e}"))?;
-    runtime.block_on(sqlite_file::backup(path, &args.destination))?;
+    runtime.block_on(sqlite_file::backup(path, &args.destination)).map_err(|e| e.to_string())?;
     eprintln!("backed up {path} into {}", args.destination.display());
     Ok(())
 }

@@ -121,11 +121,13 @@ pub fn serve(args: ServeArgs) -> Result<(), String> {
 pub fn worker(args: WorkerCommandArgs) -> Result<(), String> {
     runtime()?.block_on(async {
         init_tracing();
-        let store = service::open_store(&args.database.database_url).await?;
+        let store =
+            service::open_store(&args.database.database_url).await.map_err(|e| e.to_string())?;
         let shutdown = CancellationToken::new();
         tokio::spawn(stop_on_signal(shutdown.clone()));
         let config = worker_config(&args.worker)?;
-        let worker = Worker::new(store.clone(), config, Arc::new(Notify::new()))?;
+        let worker = Worker::new(store.clone(), config, Arc::new(Notify::new()))
+            .map_err(|e| e.to_string())?;
         worker.run(shutdown).await;
         store.close().await;
         Ok(())
@@ -173,7 +175,9 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .map_err(|e| format!("--tokens {}: {e}", path.display()))?;
-            Some(Arc::new(Tokens::parse(&text, &path.display().to_string())?))
+            Some(Arc::new(
+                Tokens::parse(&text, &path.display().to_string()).map_err(|e| e.to_string())?,
+            ))
         }
     };
     if tokens.is_none() && !args.bind.ip().is_loopback() && !args.allow_open {

@@ -19,11 +19,22 @@ pub struct Tokens {
     secret: [u8; 32],
 }
 
+/// A tokens file that cannot be used: `file` names it, `line` (1-based) the refused line.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TokensFileError {
+    #[error("{file}:{line}: this token is given twice")]
+    Duplicate { file: String, line: usize },
+    #[error("{file}:{line}: expected `TENANT TOKEN` (a comment line starts with `#`)")]
+    Malformed { file: String, line: usize },
+    #[error("{file}: no `TENANT TOKEN` line")]
+    Empty { file: String },
+}
+
 impl Tokens {
     /// Parses a tokens file. A line is `TENANT TOKEN` (blank-separated); a line whose first
     /// non-blank character is `#` is a comment. Anything else is refused with its line number:
     /// a `#` inside a line is part of a token, never the start of a comment.
-    pub fn parse(text: &str, file: &str) -> Result<Self, String> {
+    pub fn parse(text: &str, file: &str) -> Result<Self, TokensFileError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut tokens: Vec<([u8; 32], String)> = Vec::new();
         for (n, line) in text.lines().enumerate() {
@@ -36,20 +47,15 @@ impl Tokens {
                 (Some(tenant), Some(token), None) => {
                     let digest = digest(token);
                     if tokens.iter().any(|(known, _)| *known == digest) {
-                        return Err(format!("{file}:{}: this token is given twice", n + 1));
+                        return Err(TokensFileError::Duplicate { file: file.into(), line: n + 1 });
                     }
                     tokens.push((digest, tenant.to_string()));
                 }
-                _ => {
-                    return Err(format!(
-                        "{file}:{}: expected `TENANT TOKEN` (a comment line starts with `#`)",
-                        n + 1
-                    ))
-                }
+                _ => return Err(TokensFileError::Malformed { file: file.into(), line: n + 1 }),
             }
         }
         if tokens.is_empty() {
-            return Err(format!("{file}: no `TENANT TOKEN` line"));
+            return Err(TokensFileError::Empty { file: file.into() });
         }
         let secret = cursor_secret(&tokens);
         Ok(Self { digests: tokens, secret })
@@ -127,7 +133,7 @@ impl FromRequestParts<AppState> for Tenant {
 
 #[cfg(test)]
 mod tests {
-    use super::{bearer_token, Tokens};
+    use super::{bearer_token, Tokens, TokensFileError};
 
     #[test]
     fn tokens_file_lines_comments_and_errors() {
@@ -136,9 +142,15 @@ mod tests {
         assert_eq!(tokens.tenant("t0k"), Some("bob"));
         assert_eq!(tokens.tenant("nope"), None);
         assert_eq!(tokens.tenant(""), None);
-        assert!(Tokens::parse("alice\n", "t").unwrap_err().contains("t:1"));
-        assert!(Tokens::parse("a x\nb x\n", "t").unwrap_err().contains("twice"));
-        assert!(Tokens::parse("# nothing\n", "t").is_err());
+        let malformed = Tokens::parse("alice\n", "t").unwrap_err();
+        assert_eq!(malformed, TokensFileError::Malformed { file: "t".into(), line: 1 });
+        assert!(malformed.to_string().starts_with("t:1: expected `TENANT TOKEN`"), "{malformed}");
+        let twice = Tokens::parse("a x\nb x\n", "t").unwrap_err();
+        assert_eq!(twice.to_string(), "t:2: this token is given twice");
+        assert_eq!(
+            Tokens::parse("# nothing\n", "t").unwrap_err(),
+            TokensFileError::Empty { file: "t".into() }
+        );
     }
 
     #[test]
@@ -147,7 +159,7 @@ mod tests {
         assert_eq!(tokens.tenant("abc#def"), Some("alice"));
         assert_eq!(tokens.tenant("abc"), None);
         let error = Tokens::parse("alice abc # a trailing comment\n", "t").unwrap_err();
-        assert!(error.contains("t:1"), "{error}");
+        assert_eq!(error, TokensFileError::Malformed { file: "t".into(), line: 1 });
     }
 
     #[test]

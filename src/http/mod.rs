@@ -86,13 +86,12 @@ pub struct Admissions {
 }
 
 impl Admissions {
-    pub fn new(limits: &ServiceLimits) -> Result<Self, String> {
+    pub fn new(limits: &ServiceLimits) -> Result<Self, rayon::ThreadPoolBuildError> {
         let places = limits.simulations_total.max(1);
         let simulation_pool = rayon::ThreadPoolBuilder::new()
             .num_threads(places)
             .thread_name(|n| format!("beamopt-simulate-{n}"))
-            .build()
-            .map_err(|e| format!("the simulations' thread pool: {e}"))?;
+            .build()?;
         Ok(Self {
             simulations: Arc::new(admission::Admission::new(
                 "simulations",

@@ -112,11 +112,13 @@ impl JobDesigns {
                 use rayon::prelude::*;
                 missing
                     .par_iter()
-                    .map(|x| this.problem.report(x).map(|r| (key(x), Arc::new(r))))
-                    .collect::<Result<Vec<_>, String>>()
+                    .map(|x| match this.problem.report(x) {
+                        Ok(report) => Ok((key(x), Arc::new(report))),
+                        Err(reason) => Err(DesignsError::Report(reason)),
+                    })
+                    .collect::<Result<Vec<_>, DesignsError>>()
             })
-            .await?
-            .map_err(DesignsError::Report)?;
+            .await??;
             let mut reports = self.reports.lock().expect("cache lock");
             if reports.len() + computed.len() > MAX_REPORTS {
                 reports.clear();

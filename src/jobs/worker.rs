@@ -41,6 +41,15 @@ pub fn default_name(n: usize) -> String {
     format!("{host}:{}:{n}", std::process::id())
 }
 
+/// A worker that cannot be set up: its `--threads`.
+#[derive(Debug, thiserror::Error)]
+pub enum WorkerError {
+    #[error("--threads: must be at least 1")]
+    NoThreads,
+    #[error("--threads: {0}")]
+    Pool(#[from] rayon::ThreadPoolBuildError),
+}
+
 pub struct Worker {
     store: Arc<dyn Store>,
     config: WorkerConfig,
@@ -53,16 +62,15 @@ impl Worker {
         store: Arc<dyn Store>,
         config: WorkerConfig,
         wake: Arc<Notify>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, WorkerError> {
         let pool = match config.threads {
             None => None,
-            Some(0) => return Err("--threads: must be at least 1".into()),
+            Some(0) => return Err(WorkerError::NoThreads),
             Some(n) => Some(Arc::new(
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(n)
                     .thread_name(|i| format!("beamopt-worker-{i}"))
-                    .build()
-                    .map_err(|e| format!("--threads: {e}"))?,
+                    .build()?,
             )),
         };
         Ok(Self { store, config, pool, wake })

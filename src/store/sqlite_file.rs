@@ -17,6 +17,59 @@ pub const CHECKPOINT_INTERVAL: Duration = Duration::from_secs(5);
 /// How long the readiness probe waits for the write lock before saying writes fail.
 const PROBE_TIMEOUT: Duration = Duration::from_secs(2);
 
+/// Why the SQLite file cannot be served: its lock, or what the integrity check found.
+#[derive(Debug, thiserror::Error)]
+pub enum SqliteFileError {
+    #[error("cannot open its lock file {lock_path}: {source}")]
+    LockFile {
+        lock_path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error(
+        "in use by another beamopt process (it holds {lock_path}); one process owns a SQLite \
+         file: stop the other, or use PostgreSQL for several"
+    )]
+    InUse { lock_path: String },
+    #[error("locking {lock_path}: {source}")]
+    Locking {
+        lock_path: String,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot be read ({0}); {RESTORE_ADVICE}")]
+    Unreadable(#[source] sqlx::Error),
+    /// `findings`: the first lines of `PRAGMA quick_check`.
+    #[error("corrupt (PRAGMA quick_check: {findings}); refusing to serve it. {RESTORE_ADVICE}")]
+    Corrupt { findings: String },
+}
+
+/// Why a backup was not made.
+#[derive(Debug, thiserror::Error)]
+pub enum BackupError {
+    #[error("database {0}: an in-memory database has nothing to back up")]
+    InMemory(String),
+    #[error("{0}: exists already; give a new file")]
+    DestinationExists(String),
+    #[error("database {0}: no such file")]
+    NoSuchFile(String),
+    #[error("{0}: not a UTF-8 path")]
+    NotUtf8(String),
+    #[error("database {path}: {source}")]
+    Open {
+        path: String,
+        #[source]
+        source: sqlx::Error,
+    },
+    #[error("backing {path} up into {target}: {source}")]
+    Copy {
+        path: String,
+        target: String,
+        #[source]
+        source: sqlx::Error,
+    },
+}
+
 /// The file's guard: holds the process's exclusive lock and runs the periodic checkpoints; both
 /// end when it is dropped.
 pub struct SqliteFile {
@@ -27,7 +80,10 @@ pub struct SqliteFile {
 impl SqliteFile {
     /// Takes the lock on `path` and checks the file's integrity, before any pool or migration
     /// touches it. An in-memory database has neither file nor lock.
-    pub async fn prepare(path: &str, options: &SqliteConnectOptions) -> Result<Self, String> {
+    pub async fn prepare(
+        path: &str,
+        options: &SqliteConnectOptions,
+    ) -> Result<Self, SqliteFileError> {
         let lock = if is_in_memory(path) { None } else { Some(lock(path)?) };
         check_integrity(options).await?;
         Ok(Self { _lock: lock, checkpoints: None })
@@ -77,7 +133,7 @@ fn is_in_memory(path: &str) -> bool {
 /// The lock file beside the database (`beamopt.db-lock`): SQLite's own locks are POSIX locks,
 /// which a process loses when it closes *any* descriptor of the file, so the guard never opens
 /// the database file itself.
-fn lock(path: &str) -> Result<File, String> {
+fn lock(path: &str) -> Result<File, SqliteFileError> {
     let file_path = path.split('?').next().unwrap_or(path);
     let lock_path = format!("{file_path}-lock");
     let file = OpenOptions::new()
@@ -86,35 +142,28 @@ fn lock(path: &str) -> Result<File, String> {
         .read(true)
         .write(true)
         .open(&lock_path)
-        .map_err(|e| format!("cannot open its lock file {lock_path}: {e}"))?;
+        .map_err(|source| SqliteFileError::LockFile { lock_path: lock_path.clone(), source })?;
     match file.try_lock() {
         Ok(()) => Ok(file),
-        Err(TryLockError::WouldBlock) => Err(format!(
-            "in use by another beamopt process (it holds {lock_path}); \
-             one process owns a SQLite file: stop the other, or use PostgreSQL for several"
-        )),
-        Err(TryLockError::Error(e)) => Err(format!("locking {lock_path}: {e}")),
+        Err(TryLockError::WouldBlock) => Err(SqliteFileError::InUse { lock_path }),
+        Err(TryLockError::Error(source)) => Err(SqliteFileError::Locking { lock_path, source }),
     }
 }
 
 /// `PRAGMA quick_check` on its own connection: a damaged file is refused at start rather than
 /// served (and written into).
-async fn check_integrity(options: &SqliteConnectOptions) -> Result<(), String> {
-    let unreadable = |e: sqlx::Error| format!("cannot be read ({e}); {RESTORE_ADVICE}");
-    let mut connection = options.connect().await.map_err(unreadable)?;
+async fn check_integrity(options: &SqliteConnectOptions) -> Result<(), SqliteFileError> {
+    let mut connection = options.connect().await.map_err(SqliteFileError::Unreadable)?;
     let findings: Vec<String> = sqlx::query_scalar("PRAGMA quick_check")
         .fetch_all(&mut connection)
         .await
-        .map_err(unreadable)?;
+        .map_err(SqliteFileError::Unreadable)?;
     let _ = connection.close().await;
     if findings.len() == 1 && findings[0] == "ok" {
         return Ok(());
     }
     let shown: Vec<&str> = findings.iter().take(3).map(String::as_str).collect();
-    Err(format!(
-        "corrupt (PRAGMA quick_check: {}); refusing to serve it. {RESTORE_ADVICE}",
-        shown.join("; ")
-    ))
+    Err(SqliteFileError::Corrupt { findings: shown.join("; ") })
 }
 
 const RESTORE_ADVICE: &str =
@@ -139,30 +188,29 @@ pub async fn probe_writes(pool: &SqlitePool) -> Result<(), sqlx::Error> {
 
 /// Copies the database at `path` into a new file `destination` while it may be in use
 /// (`VACUUM INTO`: a consistent snapshot, compacted, without a log beside it).
-pub async fn backup(path: &str, destination: &Path) -> Result<(), String> {
+pub async fn backup(path: &str, destination: &Path) -> Result<(), BackupError> {
     if is_in_memory(path) {
-        return Err(format!("database {path}: an in-memory database has nothing to back up"));
+        return Err(BackupError::InMemory(path.to_string()));
     }
     if destination.exists() {
-        return Err(format!("{}: exists already; give a new file", destination.display()));
+        return Err(BackupError::DestinationExists(destination.display().to_string()));
     }
     if !Path::new(path.split('?').next().unwrap_or(path)).is_file() {
-        return Err(format!("database {path}: no such file"));
+        return Err(BackupError::NoSuchFile(path.to_string()));
     }
     let target = destination
         .to_str()
-        .ok_or_else(|| format!("{}: not a UTF-8 path", destination.display()))?;
+        .ok_or_else(|| BackupError::NotUtf8(destination.display().to_string()))?;
+    let opening = |source| BackupError::Open { path: path.to_string(), source };
     let options: SqliteConnectOptions = format!("sqlite://{path}")
         .parse::<SqliteConnectOptions>()
-        .map_err(|e| format!("database {path}: {e}"))?
+        .map_err(opening)?
         .read_only(true)
         .busy_timeout(Duration::from_secs(10));
-    let mut connection = options.connect().await.map_err(|e| format!("database {path}: {e}"))?;
-    sqlx::query("VACUUM INTO ?")
-        .bind(target)
-        .execute(&mut connection)
-        .await
-        .map_err(|e| format!("backing {path} up into {target}: {e}"))?;
+    let mut connection = options.connect().await.map_err(opening)?;
+    sqlx::query("VACUUM INTO ?").bind(target).execute(&mut connection).await.map_err(|source| {
+        BackupError::Copy { path: path.to_string(), target: target.to_string(), source }
+    })?;
     let _ = connection.close().await;
     Ok(())
 }
@@ -185,7 +233,8 @@ mod tests {
         let path = path.to_str().unwrap();
         let first = lock(path).expect("the first lock");
         let refused = lock(path).expect_err("a second lock");
-        assert!(refused.contains("in use by another beamopt process"), "{refused}");
+        assert!(matches!(refused, SqliteFileError::InUse { .. }), "{refused}");
+        assert!(refused.to_string().contains("in use by another beamopt process"), "{refused}");
         drop(first);
         lock(path).expect("the lock is free again");
     }
