@@ -16,9 +16,9 @@ use tokio_util::sync::CancellationToken;
 
 use crate::http::{self, AppState, ServiceLimits, Tokens};
 use crate::jobs::designs::DesignCache;
-use crate::jobs::worker::default_name;
+use crate::jobs::worker::{default_name, WorkerError};
 use crate::jobs::{Worker, WorkerConfig};
-use crate::store::{self, Store};
+use crate::store::{self, Store, StoreError};
 
 mod connections;
 
@@ -60,8 +60,12 @@ impl Config {
 #[derive(Debug, thiserror::Error)]
 pub enum ServiceError {
     /// The store could not be opened (unreachable, corrupt, locked by another process, …).
-    #[error("{0}")]
-    Store(String),
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    #[error(transparent)]
+    Worker(#[from] WorkerError),
+    #[error("the simulations' thread pool: {0}")]
+    SimulationPool(#[source] rayon::ThreadPoolBuildError),
     #[error("{0}")]
     Config(String),
     #[error("serving: {0}")]
@@ -90,7 +94,7 @@ impl Service {
         if config.worker.threads == Some(0) {
             return Err(ServiceError::Config("--threads: must be at least 1".into()));
         }
-        let store = open_store(&config.database_url).await.map_err(ServiceError::Store)?;
+        let store = open_store(&config.database_url).await?;
         Ok(Self { config, store })
     }
 
@@ -116,14 +120,13 @@ impl Service {
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),
             admission: Arc::new(
-                http::Admissions::new(&config.limits).map_err(ServiceError::Config)?,
+                http::Admissions::new(&config.limits).map_err(ServiceError::SimulationPool)?,
             ),
         };
         let mut workers = Vec::new();
         for n in 0..config.workers {
             let worker_config = WorkerConfig { name: default_name(n), ..config.worker.clone() };
-            let worker = Worker::new(store.clone(), worker_config, wake.clone())
-                .map_err(ServiceError::Config)?;
+            let worker = Worker::new(store.clone(), worker_config, wake.clone())?;
             workers.push(tokio::spawn(worker.run(shutdown.clone())));
         }
         let served =
@@ -144,9 +147,9 @@ impl Service {
 }
 
 /// Opens the store at `url` and takes back the jobs a previous process left running.
-pub async fn open_store(url: &str) -> Result<Arc<dyn Store>, String> {
-    let store = store::open(url).await.map_err(|e| e.to_string())?;
-    let orphans = store.reclaim_orphans().await.map_err(|e| e.to_string())?;
+pub async fn open_store(url: &str) -> Result<Arc<dyn Store>, StoreError> {
+    let store = store::open(url).await?;
+    let orphans = store.reclaim_orphans().await?;
     if orphans > 0 {
         tracing::info!(
             orphans,

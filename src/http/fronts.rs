@@ -128,7 +128,7 @@ async fn stored_front(
             None => format!("job {id} has no stored generation yet"),
         })
     })?;
-    let designs = state.designs.job(id, &problem).await.map_err(ApiError::Internal)?;
+    let designs = state.designs.job(id, &problem).await?;
     Ok(StoredFront { layout, record, designs })
 }
 
@@ -246,14 +246,14 @@ async fn front_document(
     let tips: Vec<Tip> = match rows.iter().map(|r| design::tip_from_outputs(&r.outputs)).collect() {
         Some(stored) => stored,
         None => {
-            let simulated = reports.insert(simulate().await.map_err(ApiError::Internal)?);
+            let simulated = reports.insert(simulate().await?);
             simulated.iter().map(|r| r.tip).collect()
         }
     };
     let shapes = match (with_shape, reports) {
         (false, _) => None,
         (true, Some(simulated)) => Some(simulated),
-        (true, None) => Some(simulate().await.map_err(ApiError::Internal)?),
+        (true, None) => Some(simulate().await?),
     };
     let mut designs: Vec<Value> = rows
         .iter()
@@ -274,8 +274,7 @@ async fn front_document(
             front.record.front.rows.iter().map(|r| r.objectives.clone()).collect();
         // Knee points compare every design with every other: CPU work, off the runtime.
         let ranked = on_rayon(None, move || choose::rank(&objectives, &priorities))
-            .await
-            .map_err(ApiError::Internal)?
+            .await?
             .map_err(|e| ApiError::Internal(format!("job {id}: stored front: {e}")))?;
         designs = ranked.annotate(&kinds, &designs);
         ranking = Some(ranked.summary(&kinds));
@@ -342,7 +341,8 @@ async fn design_document(
             count.saturating_sub(1)
         )));
     };
-    let document = front.designs.problem.document(&row.x).map_err(ApiError::Internal)?;
+    let document =
+        front.designs.problem.document(&row.x).map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok((front, k, document))
 }
 
@@ -369,8 +369,7 @@ async fn get_design(
     document["output"]["every_step"] = json!(true);
     let simulated =
         on_rayon(None, move || crate::model::simulate_json(&document).map(serde_json::to_value))
-            .await
-            .map_err(ApiError::Internal)?
+            .await?
             .map_err(|e| {
                 ApiError::Internal(format!("design {k} of job {id} no longer simulates: {e}"))
             })?
@@ -429,7 +428,7 @@ async fn get_design_svg(
 ) -> Result<Response, ApiError> {
     let (front, k, document) = design_document(&state, &tenant, id, k, query.generation).await?;
     let row = front.record.front.rows[k].clone();
-    let report = front.designs.reports(vec![row.x.clone()]).await.map_err(ApiError::Internal)?;
+    let report = front.designs.reports(vec![row.x.clone()]).await?;
     let kinds = front.layout.objectives.clone();
     let title = format!("Design {k} of generation {}", front.record.generation);
     let entry = (title.clone(), row.objectives.clone(), document, report[0].shape.clone());

@@ -83,7 +83,7 @@ async fn simulate(
         cancel.cancel();
         return Err(over_time_limit(limit_ms));
     };
-    match result.map_err(ApiError::Internal)? {
+    match result? {
         Ok(Ok(value)) => Ok(Json(value)),
         Ok(Err(e)) => Err(ApiError::Internal(e.to_string())),
         Err(ModelError::Input(input)) => Err(ApiError::invalid(input.path, input.message)),

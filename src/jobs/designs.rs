@@ -11,8 +11,9 @@ use std::sync::{Arc, Mutex};
 use serde_json::Value;
 use uuid::Uuid;
 
-use super::on_rayon;
+use super::{on_rayon, ComputeError};
 use crate::design::algorithm::Overrides;
+use crate::design::error::Error as DesignError;
 use crate::design::run::PreparedRun;
 use crate::design::{DesignProblem, DesignReport};
 
@@ -49,9 +50,26 @@ fn key(x: &[f64]) -> Vec<u64> {
     x.iter().map(|v| v.to_bits()).collect()
 }
 
+/// Why a stored job's designs could not be reported: the stored document no longer validates,
+/// or a stored design no longer simulates. Either is a bug, never the client's fault.
+#[derive(Debug, thiserror::Error)]
+pub enum DesignsError {
+    #[error(transparent)]
+    Problem(#[from] DesignError),
+    /// Why the design failed to simulate, as the optimiser records a failed evaluation.
+    #[error("a stored design no longer simulates: {0}")]
+    Report(String),
+    #[error(transparent)]
+    Compute(#[from] ComputeError),
+}
+
 impl DesignCache {
     /// The job's problem, parsed from its run document on first use.
-    pub async fn job(&self, job: Uuid, run_document: &Value) -> Result<Arc<JobDesigns>, String> {
+    pub async fn job(
+        &self,
+        job: Uuid,
+        run_document: &Value,
+    ) -> Result<Arc<JobDesigns>, DesignsError> {
         if let Some(found) = self.problems.lock().expect("cache lock").get(&job) {
             return Ok(found.clone());
         }
@@ -90,7 +108,7 @@ impl JobDesigns {
     pub async fn reports(
         self: &Arc<Self>,
         points: Vec<Vec<f64>>,
-    ) -> Result<Vec<Arc<DesignReport>>, String> {
+    ) -> Result<Vec<Arc<DesignReport>>, DesignsError> {
         let _computing;
         let mut missing = missing_points(self, &points);
         if !missing.is_empty() {
@@ -105,8 +123,11 @@ impl JobDesigns {
                 use rayon::prelude::*;
                 missing
                     .par_iter()
-                    .map(|x| this.problem.report(x).map(|r| (key(x), Arc::new(r))))
-                    .collect::<Result<Vec<_>, String>>()
+                    .map(|x| match this.problem.report(x) {
+                        Ok(report) => Ok((key(x), Arc::new(report))),
+                        Err(reason) => Err(DesignsError::Report(reason)),
+                    })
+                    .collect::<Result<Vec<_>, DesignsError>>()
             })
             .await??;
             let mut reports = self.reports.lock().expect("cache lock");
@@ -123,7 +144,7 @@ impl JobDesigns {
                 // Evicted between the two locks: simulate this one directly.
                 None => {
                     self.simulated.fetch_add(1, Ordering::Relaxed);
-                    found.push(Arc::new(self.problem.report(x)?));
+                    found.push(Arc::new(self.problem.report(x).map_err(DesignsError::Report)?));
                 }
             }
         }

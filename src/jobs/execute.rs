@@ -16,7 +16,7 @@ use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
 use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver};
-use super::panic_message;
+use super::{panic_message, ComputeError, RunError};
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
 use crate::design::algorithm::Overrides;
@@ -91,7 +91,7 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
         RunDocument::Accuracy(study) => spawn_accuracy(context, study, send),
     };
     if let Err(error) = spawned {
-        finish(context, &lease, Outcome::Failed { error }).await;
+        finish(context, &lease, Outcome::Failed { error: error.to_string() }).await;
         return;
     }
     let heartbeat = Heartbeat::start(
@@ -113,7 +113,7 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
         }
         (Stop::Cancelled, Err(_)) => Outcome::Cancelled { result: None },
         (Stop::Running, Ok(result)) => Outcome::Succeeded { result },
-        (Stop::Running, Err(error)) => Outcome::Failed { error },
+        (Stop::Running, Err(error)) => Outcome::Failed { error: error.to_string() },
     };
     finish(context, &lease, outcome).await;
 }
@@ -132,7 +132,7 @@ async fn record(
     lease: &Lease,
     stop: &StopFlag,
     mut receive: mpsc::Receiver<Message>,
-) -> Result<Value, String> {
+) -> Result<Value, RunError> {
     let mut changes = Some(context.store.changes());
     let mut check_at: Option<tokio::time::Instant> = None;
     loop {
@@ -165,7 +165,7 @@ async fn record(
             }
         };
         let Some(message) = message else {
-            return Err("internal error: the computation ended without a result".into());
+            return Err(RunError::Internal("the computation ended without a result".into()));
         };
         let written = match message {
             Message::Finished(result) => return result,
@@ -292,11 +292,11 @@ fn spawn_on(pool: &Option<Arc<rayon::ThreadPool>>, work: impl FnOnce() + Send + 
 fn spawn_computation(
     context: &Context,
     send: mpsc::Sender<Message>,
-    work: impl FnOnce(&mpsc::Sender<Message>) -> Result<Value, String> + Send + 'static,
+    work: impl FnOnce(&mpsc::Sender<Message>) -> Result<Value, RunError> + Send + 'static,
 ) {
     spawn_on(&context.pool, move || {
         let result = catch_unwind(AssertUnwindSafe(|| work(&send)))
-            .unwrap_or_else(|panic| Err(format!("internal error: {}", panic_message(&*panic))));
+            .unwrap_or_else(|panic| Err(ComputeError::Panicked(panic_message(&*panic)).into()));
         let _ = send.blocking_send(Message::Finished(result));
     });
 }
@@ -307,7 +307,7 @@ fn spawn_optimization(
     claimed: &Claimed,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let document = problem.clone();
     let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
     let fresh = checkpoint.is_none();
@@ -333,7 +333,7 @@ fn spawn_optimization(
         let elapsed = run.checkpoint.elapsed_seconds.max(started.elapsed().as_secs_f64());
         let mut document = result_document(&problem, run, elapsed);
         document.checkpoint = None;
-        serde_json::to_value(&document).map_err(|e| format!("internal error: {e}"))
+        serde_json::to_value(&document).map_err(|e| RunError::Internal(e.to_string()))
     });
     Ok(())
 }
@@ -343,7 +343,7 @@ fn spawn_sweep(
     sweep: &Value,
     stop: StopFlag,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let document = sweep.clone();
     spawn_computation(context, send, move |send| {
         let sweep = Sweep::from_json(&document)?;
@@ -362,9 +362,9 @@ fn spawn_sweep(
         };
         match sweep.run_with(on_progress, &stop.token()) {
             Some(result) => {
-                serde_json::to_value(&result).map_err(|e| format!("internal error: {e}"))
+                serde_json::to_value(&result).map_err(|e| RunError::Internal(e.to_string()))
             }
-            None => Err("stopped".into()),
+            None => Err(RunError::Stopped),
         }
     });
     Ok(())
@@ -374,7 +374,7 @@ fn spawn_accuracy(
     context: &Context,
     run: &AccuracyRun,
     send: mpsc::Sender<Message>,
-) -> Result<(), String> {
+) -> Result<(), RunError> {
     let AccuracyRun { quick, simulation } = run.clone();
     spawn_computation(context, send, move |send| {
         let subject = subject_from_document(&simulation, "design")?;
@@ -382,7 +382,7 @@ fn spawn_accuracy(
             let progress = CountProgress { done: done as u64, failures: 0, total: 1 };
             let _ = send.blocking_send(Message::Progress(progress.into()));
         })?;
-        serde_json::to_value(&report).map_err(|e| format!("internal error: {e}"))
+        serde_json::to_value(&report).map_err(|e| RunError::Internal(e.to_string()))
     });
     Ok(())
 }
