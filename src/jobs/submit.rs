@@ -247,6 +247,7 @@ async fn resolve_initial(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde_json::json;
 
     /// The base simulation of the ramp example, with `edit` applied.
     fn ramp_simulation(edit: impl FnOnce(&mut Value)) -> Value {
