@@ -83,6 +83,9 @@ pub struct AdmissionArgs {
     /// Storage one job may take, as projected at submission, in MiB.
     #[arg(long, env = "BEAMOPT_MAX_JOB_STORAGE_MB", default_value_t = ServiceLimits::default().storage_per_job >> 20)]
     pub max_job_storage_mb: u64,
+    /// Storage all of one tenant's jobs may take, as projected at submission, in MiB.
+    #[arg(long, env = "BEAMOPT_MAX_TENANT_STORAGE_MB", default_value_t = ServiceLimits::default().storage_per_tenant >> 20)]
+    pub max_tenant_storage_mb: u64,
 }
 
 #[derive(clap::Args)]
@@ -214,6 +217,7 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
             streams_per_tenant: args.admission.max_streams_per_tenant,
             streams_total: args.admission.max_streams,
             storage_per_job: args.admission.max_job_storage_mb.saturating_mul(1 << 20),
+            storage_per_tenant: args.admission.max_tenant_storage_mb.saturating_mul(1 << 20),
         },
         connections: ConnectionLimits {
             header_read: positive("--header-read-timeout", args.header_read_timeout)?,

@@ -128,7 +128,9 @@ async fn submit_job(
     let limits = &state.limits.jobs;
     let submission = submit::job_document(&state.store, &tenant.0, &document, limits).await?;
     fits_storage(&submission, state.limits.storage_per_job)?;
-    let new_job = submission.into_new_job(document, label, idempotency, limits);
+    let projected = submission.projected_bytes;
+    let quota = state.limits.storage_per_tenant;
+    let new_job = submission.into_new_job(document, label, idempotency, limits, quota);
     match state.store.tenant(&tenant.0).create_job(new_job).await? {
         Created::New(job) => {
             state.wake_workers.notify_waiters();
@@ -140,7 +142,26 @@ async fn submit_job(
             Err(ApiError::Conflict("this Idempotency-Key was used for another body".into()))
         }
         Created::QueueFull => Err(queue_full(limits)),
+        Created::OverQuota { stored } => Err(over_quota(stored, projected, quota)),
     }
+}
+
+/// A tenant's jobs together may store at most its quota, counted by their projections (what
+/// each may store at most) until they are deleted. Waiting does not free space, deleting jobs
+/// does: a 422, not a 429.
+pub(super) fn over_quota(stored: u64, projected: u64, quota: u64) -> ApiError {
+    let mb = |bytes: u64| bytes.div_ceil(1 << 20);
+    ApiError::invalid(
+        "(storage)",
+        format!(
+            "this job may store up to {} MB and this tenant's jobs up to {} MB already, over \
+             the tenant's storage quota of {} MB (--max-tenant-storage-mb); delete finished \
+             jobs, or ask for fewer generations or a smaller population",
+            mb(projected),
+            mb(stored),
+            quota >> 20
+        ),
+    )
 }
 
 /// A job is admitted only if the storage it projects fits the service's bound: one job must

@@ -58,6 +58,9 @@ pub struct ServiceLimits {
     /// Bytes one job may store, as projected when it is submitted (422 on `(storage)`
     /// beyond).
     pub storage_per_job: u64,
+    /// Bytes all of one tenant's jobs may store, counted by their projections until they are
+    /// deleted (422 on `(storage)` beyond).
+    pub storage_per_tenant: u64,
 }
 
 impl Default for ServiceLimits {
@@ -71,6 +74,7 @@ impl Default for ServiceLimits {
             streams_per_tenant: 64,
             streams_total: 1024,
             storage_per_job: 4 << 30,
+            storage_per_tenant: 16 << 30,
         }
     }
 }

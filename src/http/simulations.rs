@@ -143,13 +143,15 @@ async fn accuracy_study(
     let label = params::label(query.label)?;
     let submission = submit::accuracy_document(&document, query.quick.unwrap_or(false)).await?;
     let limits = &state.limits.jobs;
-    let new_job = submission.into_new_job(document, label, None, limits);
+    let (projected, quota) = (submission.projected_bytes, state.limits.storage_per_tenant);
+    let new_job = submission.into_new_job(document, label, None, limits, quota);
     match state.store.tenant(&tenant.0).create_job(new_job).await? {
         Created::New(job) | Created::Existing(job) => {
             state.wake_workers.notify_waiters();
             Ok(created(job, StatusCode::ACCEPTED))
         }
         Created::QueueFull => Err(queue_full(limits)),
+        Created::OverQuota { stored } => Err(super::jobs::over_quota(stored, projected, quota)),
         Created::KeyReused => Err(ApiError::Internal("idempotency without a key".into())),
     }
 }

@@ -102,6 +102,7 @@ impl Submission {
         label: Option<String>,
         idempotency: Option<(String, String)>,
         limits: &JobLimits,
+        max_tenant_bytes: u64,
     ) -> NewJob {
         NewJob {
             id: Uuid::new_v4(),
@@ -113,6 +114,8 @@ impl Submission {
             max_attempts: limits.max_attempts,
             idempotency,
             max_queued: limits.queued_per_tenant,
+            projected_bytes: self.projected_bytes,
+            max_tenant_bytes,
         }
     }
 }

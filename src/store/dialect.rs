@@ -52,6 +52,7 @@ pub(super) struct Statements {
     pub result: &'static str,
     pub idempotent_job: &'static str,
     pub queued_of_tenant: &'static str,
+    pub projected_of_tenant: &'static str,
     pub insert_job: &'static str,
     pub cancel_queued: &'static str,
     pub ask_to_cancel: &'static str,
@@ -79,7 +80,7 @@ pub(super) struct Statements {
 macro_rules! statements {
     ($dialect:literal) => {
         statements!($dialect; job, job_to_change, list_jobs, document, run_document, result,
-            idempotent_job, queued_of_tenant, insert_job, cancel_queued, ask_to_cancel,
+            idempotent_job, queued_of_tenant, projected_of_tenant, insert_job, cancel_queued, ask_to_cancel,
             delete_job, generations, front, generations_after, reapable, settle, end_attempt,
             claim_next, start_attempt, leased, renew, record_progress, record_checkpoint,
             insert_generation, attempts, migrations_applied, jobs_by_status, live_leases)

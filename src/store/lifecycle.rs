@@ -260,6 +260,12 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         if first(queued, |row| row.count("n"))?.unwrap_or(0) >= job.max_queued as u64 {
             return self.end(tx, None, Created::QueueFull).await;
         }
+        let projected =
+            self.db.run(On::Tx(&mut tx), sql.projected_of_tenant, vec![text(tenant)]).await?;
+        let stored = first(projected, |row| row.count("n"))?.unwrap_or(0);
+        if stored.saturating_add(job.projected_bytes) > job.max_tenant_bytes {
+            return self.end(tx, None, Created::OverQuota { stored }).await;
+        }
         let (key, hash) = job.idempotency.clone().unzip();
         let args = vec![
             id(job.id),
@@ -273,6 +279,7 @@ impl<D: Dialect> Scoped for SqlStore<D> {
             json("progress", &job.progress)?,
             Arg::Text(key),
             Arg::Text(hash),
+            int(job.projected_bytes),
         ];
         self.db.run(On::Tx(&mut tx), sql.insert_job, args).await?;
         let created = self.job_in(&mut tx, tenant, job.id).await?;

@@ -128,6 +128,11 @@ pub struct NewJob {
     pub idempotency: Option<(String, String)>,
     /// The tenant's queue limit, checked in the same transaction as the insert.
     pub max_queued: usize,
+    /// What the job may store at most, as projected at submission.
+    pub projected_bytes: u64,
+    /// The tenant's storage quota: the projections of all its jobs, this one included, must
+    /// fit (checked in the same transaction as the insert).
+    pub max_tenant_bytes: u64,
 }
 
 impl NewJob {
@@ -146,6 +151,11 @@ pub enum Created {
     KeyReused,
     /// The tenant already has `max_queued` queued jobs.
     QueueFull,
+    /// The tenant's jobs already project `stored` bytes: this one would take them over
+    /// `max_tenant_bytes`.
+    OverQuota {
+        stored: u64,
+    },
 }
 
 /// A worker's claim on one attempt of a job; every write of the worker carries it.

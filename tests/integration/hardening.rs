@@ -493,6 +493,27 @@ async fn an_abandoned_simulation_stops_and_gives_its_place_back() {
 }
 
 #[tokio::test(flavor = "multi_thread")]
+async fn a_tenants_jobs_together_fit_its_storage_quota() {
+    let limits = ServiceLimits { storage_per_tenant: 8 << 20, ..Default::default() };
+    let service = Service::start("tenant-storage", limits).await;
+    // 100 designs × 200 generations project about 5 MB: one fits Alice's 8 MiB, two do not.
+    let paper = crate::support::common::small_problem(100, 200);
+    let first = service.submit("a-token", &paper).await;
+    let response = service.post("/v1/jobs", "a-token").json(&paper).send().await.unwrap();
+    let (status, field, body) = problem(response).await;
+    assert_eq!((status, field.as_str()), (422, "(storage)"), "{body}");
+    assert!(body["detail"].as_str().unwrap().contains("--max-tenant-storage-mb"), "{body}");
+    // Bob's quota is his own; deleting Alice's job frees hers.
+    service.submit("b-token", &paper).await;
+    let job = |suffix: &str| format!("/v1/jobs/{}{suffix}", first["id"].as_str().unwrap());
+    let cancelled = service.post(&job("/cancel"), "a-token").send().await.unwrap();
+    assert_eq!(cancelled.status(), 202);
+    let deleted = server::client().delete(service.url(&job(""))).bearer_auth("a-token");
+    assert_eq!(deleted.send().await.unwrap().status(), 204);
+    service.submit("a-token", &paper).await;
+}
+
+#[tokio::test(flavor = "multi_thread")]
 async fn a_job_is_admitted_only_if_its_projected_storage_fits() {
     let limits = ServiceLimits { storage_per_job: 1 << 20, ..Default::default() };
     let service = Service::start("storage", limits).await;

@@ -111,6 +111,7 @@ on_both_stores!(
     idempotency_key_returns_the_job_or_refuses_another_body,
     concurrent_submissions_with_one_key_create_one_job,
     queue_limit_counts_queued_jobs_of_the_tenant,
+    storage_quota_counts_the_tenants_projections_until_deleted,
     concurrent_submissions_respect_the_queue_limit,
     claims_oldest_first_with_a_new_attempt,
     concurrent_claimers_never_share_a_job,
@@ -165,6 +166,8 @@ fn new_job() -> NewJob {
         max_attempts: 3,
         idempotency: None,
         max_queued: 1000,
+        projected_bytes: 0,
+        max_tenant_bytes: u64::MAX,
     }
 }
 
@@ -463,6 +466,29 @@ async fn queue_limit_counts_queued_jobs_of_the_tenant(store: Arc<dyn Store>) {
         store.tenant("acme").create_job(limited()).await.unwrap(),
         Created::QueueFull
     ));
+}
+
+async fn storage_quota_counts_the_tenants_projections_until_deleted(store: Arc<dyn Store>) {
+    let sized = |bytes: u64| NewJob { projected_bytes: bytes, max_tenant_bytes: 100, ..new_job() };
+    let first = create(&store, "acme", sized(60)).await;
+    create(&store, "acme", sized(40)).await;
+    // 60 + 40 + 1 is over 100, whatever the jobs' status.
+    match store.tenant("acme").create_job(sized(1)).await.unwrap() {
+        Created::OverQuota { stored } => assert_eq!(stored, 100),
+        other => panic!("expected OverQuota, got {other:?}"),
+    }
+    assert_eq!(claim(&store, "w", LONG).await.lease.job, first.id, "running still counts");
+    assert!(matches!(
+        store.tenant("acme").create_job(sized(1)).await.unwrap(),
+        Created::OverQuota { stored: 100 }
+    ));
+    // Another tenant's quota is its own; a deleted job frees its share.
+    create(&store, "other", sized(100)).await;
+    let second = create(&store, "acme", NewJob { max_tenant_bytes: 140, ..sized(40) }).await;
+    store.tenant("acme").request_cancel(second.id).await.unwrap();
+    let deleted = store.tenant("acme").delete_job(second.id).await.unwrap();
+    assert!(matches!(deleted, Change::Done(_)), "{deleted:?}");
+    create(&store, "acme", NewJob { max_tenant_bytes: 140, ..sized(40) }).await;
 }
 
 async fn concurrent_submissions_respect_the_queue_limit(store: Arc<dyn Store>) {
