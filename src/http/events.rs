@@ -30,7 +30,7 @@ use uuid::Uuid;
 use super::admission::Permit;
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
-use super::jobs::{find_job, JobView};
+use super::jobs::{find_job, GenerationView, JobView};
 use super::params::{self, JobId, QueryParams};
 use super::AppState;
 use crate::jobs::Layout;
@@ -214,6 +214,7 @@ impl Follower {
                 for summary in summaries {
                     self.after = summary.generation;
                     let generation = summary.generation.to_string();
+                    let summary = GenerationView::from(summary);
                     self.pending.push_back(event("generation", &summary).id(generation));
                 }
                 true

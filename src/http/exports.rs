@@ -12,7 +12,7 @@ use uuid::Uuid;
 
 use super::auth::Tenant;
 use super::error::{ApiError, Problem};
-use super::jobs::{no_job, stored_result};
+use super::jobs::{no_job, stored_result, GenerationView};
 use super::params::JobId;
 use super::AppState;
 use crate::design::csv;
@@ -48,8 +48,8 @@ pub(super) async fn generations_csv(
     let generations =
         state.store.tenant(&tenant.0).generations(id).await?.ok_or_else(|| no_job(id))?;
     let rows: Vec<Value> = generations
-        .iter()
-        .map(serde_json::to_value)
+        .into_iter()
+        .map(|summary| serde_json::to_value(GenerationView::from(summary)))
         .collect::<Result<_, _>>()
         .map_err(|e| ApiError::Internal(e.to_string()))?;
     Ok(csv_response(csv::hypervolume_history(&rows)))

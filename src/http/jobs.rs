@@ -71,6 +71,25 @@ impl From<Job> for JobView {
     }
 }
 
+/// The hypervolume history entry of a generation, without its front.
+#[derive(Serialize, ToSchema)]
+#[schema(as = GenerationSummary)]
+pub(super) struct GenerationView {
+    generation: u64,
+    evaluations: u64,
+    hypervolume: f64,
+    front_size: u64,
+    elapsed_seconds: f64,
+}
+
+impl From<GenerationSummary> for GenerationView {
+    fn from(summary: GenerationSummary) -> Self {
+        let GenerationSummary { generation, evaluations, hypervolume, front_size, elapsed_seconds } =
+            summary;
+        Self { generation, evaluations, hypervolume, front_size, elapsed_seconds }
+    }
+}
+
 /// The job, or 404 (also for another tenant's job: its existence is not revealed).
 pub(super) async fn find_job(state: &AppState, tenant: &Tenant, id: Uuid) -> Result<Job, ApiError> {
     state.store.tenant(&tenant.0).job(id).await?.ok_or_else(|| no_job(id))
@@ -366,7 +385,7 @@ async fn get_document(
 #[utoipa::path(get, path = "/v1/jobs/{id}/generations", tag = "jobs", params(("id" = Uuid, Path)),
     responses(
         (status = 200, description = "One entry per stored generation; as CSV with `Accept: text/csv` (see `generations.csv`)", content(
-            (Vec<GenerationSummary> = "application/json"),
+            (Vec<GenerationView> = "application/json"),
             (String = "text/csv"),
         )),
         (status = 400, body = Problem, content_type = "application/problem+json"),
@@ -385,7 +404,8 @@ async fn get_generations(
         return super::exports::generations_csv(&state, &tenant, id).await;
     }
     let generations = state.store.tenant(&tenant.0).generations(id).await?;
-    Ok(Json(generations.ok_or_else(|| no_job(id))?).into_response())
+    let generations = generations.ok_or_else(|| no_job(id))?;
+    Ok(Json(generations.into_iter().map(GenerationView::from).collect::<Vec<_>>()).into_response())
 }
 
 /// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep

@@ -187,7 +187,7 @@ pub struct GenerationRecord {
 }
 
 /// The hypervolume history entry of a generation, without its front.
-#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct GenerationSummary {
     pub generation: u64,
     pub evaluations: u64,
