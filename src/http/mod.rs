@@ -164,17 +164,20 @@ impl utoipa::Modify for BearerAuth {
     }
 }
 
-/// The API's routes and its OpenAPI document.
-fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
-    // Every route but the event stream answers within a minute (simulations stop at their own,
-    // shorter, time limit first).
-    let timeout =
-        || TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, Duration::from_secs(60));
+/// The API's routes and its OpenAPI document; `simulation_time` is the simulations' own limit.
+fn api(simulation_time: Duration) -> (Router<AppState>, utoipa::openapi::OpenApi) {
+    // Every route but the event stream answers within a minute; a simulation stops at its own
+    // time limit first (with a 422 that names it), however long the operator made it.
+    let limit =
+        |duration| TimeoutLayer::with_status_code(StatusCode::SERVICE_UNAVAILABLE, duration);
+    let minute = Duration::from_secs(60);
+    let timeout = || limit(minute);
+    let simulation_timeout = limit(minute.max(simulation_time + Duration::from_secs(5)));
     let (routes, mut openapi) = OpenApiRouter::with_openapi(ApiDoc::openapi())
         .merge(jobs::router().layer(timeout()))
         .merge(fronts::router().layer(timeout()))
         .merge(exports::router().layer(timeout()))
-        .merge(simulations::router().layer(timeout()))
+        .merge(simulations::router().layer(simulation_timeout))
         .merge(health::router().layer(timeout()))
         .merge(events::router())
         .split_for_parts();
@@ -184,12 +187,12 @@ fn api() -> (Router<AppState>, utoipa::openapi::OpenApi) {
 
 /// The OpenAPI document, as served at `/openapi.json` and committed in `openapi/openapi.json`.
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    api().1
+    api(Duration::ZERO).1
 }
 
 /// The whole application.
 pub fn app(state: AppState) -> Router {
-    let (routes, openapi) = api();
+    let (routes, openapi) = api(state.limits.simulation_time);
     // Request bodies are documents: one limit for both.
     let body_limit = state.limits.jobs.documents.input_bytes;
     let docs = utoipa_swagger_ui::SwaggerUi::new("/docs").url("/openapi.json", openapi);
