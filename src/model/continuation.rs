@@ -415,7 +415,7 @@ impl<'c> Path<'c> {
             let can_halve = may_halve(halvings, increment);
             // A stable state reached by moving against the path's direction, far: Newton went
             // past a stretch the path swings through fast onto a neighbouring branch. Smaller
-            // increments follow the swing (a path at four times the resolution does).
+            // increments follow the swing (tests/integration/true_events.rs, design 41).
             let turned_back = stable
                 && predictor.turned_back(
                     theta,
@@ -438,7 +438,9 @@ impl<'c> Path<'c> {
             }
             let undecided = matches!(verdict, Some(Verdict::Undecided));
             match outcome {
-                Some(_) if turned_back && can_halve => {
+                Some(_) if can_halve && (turned_back || !stable) => {
+                    // Converged onto an unstable branch (halve to locate the critical load), or
+                    // back onto a neighbouring one (halve to follow the swing).
                     halvings += 1;
                     self.subdivisions += 1;
                     increment *= 0.5;
@@ -458,12 +460,6 @@ impl<'c> Path<'c> {
                     }
                     increment =
                         (increment * self.growth(converged.iterations, step_angle)).min(nominal);
-                }
-                Some(_) if can_halve => {
-                    // Converged onto an unstable branch: halve to locate the critical load.
-                    halvings += 1;
-                    self.subdivisions += 1;
-                    increment *= 0.5;
                 }
                 Some(converged) => {
                     let kind = self.leave_unstable_branch(
