@@ -28,6 +28,7 @@ mod events;
 mod exports;
 mod fronts;
 mod health;
+mod job_schemas;
 mod jobs;
 mod params;
 mod response_descriptions;

@@ -35,7 +35,7 @@ pub use values::{
 };
 
 /// What a job computes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JobKind {
     Optimization,
@@ -44,7 +44,7 @@ pub enum JobKind {
 }
 
 /// Where a job is in its life: `queued → running → succeeded | failed | cancelled`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum JobStatus {
     Queued,
@@ -55,6 +55,8 @@ pub enum JobStatus {
 }
 
 impl JobKind {
+    pub const ALL: [Self; 3] = [Self::Optimization, Self::Sweep, Self::Accuracy];
+
     pub fn as_str(self) -> &'static str {
         match self {
             Self::Optimization => "optimization",
@@ -64,7 +66,7 @@ impl JobKind {
     }
 
     pub fn parse(text: &str) -> Option<Self> {
-        [Self::Optimization, Self::Sweep, Self::Accuracy].into_iter().find(|k| k.as_str() == text)
+        Self::ALL.into_iter().find(|k| k.as_str() == text)
     }
 }
 
