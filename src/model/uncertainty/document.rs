@@ -117,23 +117,7 @@ pub struct SamplingDocument {
     pub seed: Option<u64>,
     /// `"latin_hypercube"` (the default) or `"sobol"`.
     #[serde(default)]
-    pub sequence: Option<SequenceName>,
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SequenceName {
-    LatinHypercube,
-    Sobol,
-}
-
-impl From<SequenceName> for Sequence {
-    fn from(name: SequenceName) -> Self {
-        match name {
-            SequenceName::LatinHypercube => Sequence::LatinHypercube,
-            SequenceName::Sobol => Sequence::Sobol,
-        }
-    }
+    pub sequence: Option<Sequence>,
 }
 
 /// A validated `uncertainty` block.
@@ -225,7 +209,7 @@ impl UncertaintyDocument {
                 Method::Sampling {
                     samples: s.samples,
                     seed: s.seed.unwrap_or(DEFAULT_SEED),
-                    sequence: s.sequence.map(Sequence::from).unwrap_or_default(),
+                    sequence: s.sequence.unwrap_or_default(),
                 }
             }
         };

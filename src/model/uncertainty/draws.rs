@@ -8,8 +8,9 @@ use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-/// How the points fill the unit cube.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// How the points fill the unit cube; named in documents as [`Sequence::name`] gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Sequence {
     #[default]
     LatinHypercube,
@@ -81,6 +82,15 @@ pub fn latin_hypercube(samples: usize, dimensions: usize, seed: u64) -> Vec<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn documents_name_each_sequence_as_it_reports_itself() {
+        for sequence in [Sequence::LatinHypercube, Sequence::Sobol] {
+            let read: Sequence = serde_json::from_value(sequence.name().into()).unwrap();
+            assert_eq!(read, sequence);
+        }
+        assert!(serde_json::from_value::<Sequence>("halton".into()).is_err());
+    }
 
     #[test]
     fn each_coordinate_fills_every_stratum_once() {
