@@ -189,7 +189,7 @@ export function optimisationView(body, job, base, query, { navigate }) {
     const list = generations();
     slider.disabled = list.length < 2;
     slider.max = String(Math.max(0, list.length - 1));
-    if (follow && list.length) shown = list.at(-1);
+    followLatest();
     const index = Math.max(0, list.indexOf(shown));
     slider.value = String(index);
     slider.setAttribute('aria-valuetext', `generation ${shown ?? '—'}`);
@@ -242,8 +242,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
         clear(frontError);
         await drawParallel();
       }
-      // On the slider, the generations either side are read ahead, so the next step draws at once.
-      if (!follow) {
+      // On the slider (or once the job is over, the slider's likely next stop), the generations
+      // either side are read ahead, so the next step draws at once.
+      if (!follow || FINISHED.has(job.status)) {
         const list = generations();
         const at = list.indexOf(g);
         for (const next of [list[at - 1], list[at + 1]]) if (next !== undefined && !reading.has(next)) frontOf(next).catch(() => {});
@@ -294,15 +295,21 @@ export function optimisationView(body, job, base, query, { navigate }) {
     await plotFront({ three, pairs }, kinds, subset, { onClick: openDesign, highlight: highlight() });
     grid.dataset.generation = String(generation);
     grid.dataset.points = String(subset.length);
+    if (performance.getEntriesByName('slider-moved').length) {
+      performance.measure(`slider to a drawn front (generation ${generation})`, 'slider-moved');
+      performance.clearMarks('slider-moved');
+    }
   }
   const filteredSoon = throttle(drawFiltered, 120);
 
   // Numbers update four times a second; the plots (the 3-D one is costly) at most once a second
   // while generations stream in, and at once when the slider moves.
-  const drawPlots = () => {
+  // The front first: the hypervolume chart, lower on the page, waits for it.
+  const drawPlots = () => drawFront().finally(() => {
+    performance.mark('hypervolume');
     plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
-    drawFront();
-  };
+    performance.measure('hypervolume chart', 'hypervolume');
+  });
   const plotsSoon = throttle(drawPlots, 1000);
   const plotsNow = throttle(drawPlots, 30);
   const numbers = throttle(() => {
@@ -310,12 +317,19 @@ export function optimisationView(body, job, base, query, { navigate }) {
     updateStats();
     updateSlider();
   }, 250);
+  // Following, the latest generation is the one shown as soon as it is known (the numbers,
+  // throttled, may come after the plots).
+  function followLatest() {
+    if (follow && latest !== null) shown = latest;
+  }
   const redraw = ({ now = false } = {}) => {
+    followLatest();
     numbers();
     (now ? plotsNow : plotsSoon)();
   };
 
   slider.addEventListener('input', () => {
+    performance.mark('slider-moved');
     const list = generations();
     shown = list[Number(slider.value)] ?? shown;
     follow = shown === list.at(-1) && followBox.checked;
