@@ -13,6 +13,7 @@
 import { test, before, after, beforeEach } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
@@ -570,6 +571,9 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   const freshCdp = await context.newCDPSession(fresh);
   const t0 = Date.now();
   await fresh.goto(`${BASE}/jobs/${id}`);
+  // The projections are drawn first, the 3-D view after them.
+  await fresh.waitForFunction((n) => document.getElementById('front-pair-0')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
+  const projections = Date.now() - t0;
   await fresh.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
   const firstFront = Date.now() - t0;
   await fresh.waitForFunction((n) => document.querySelector('[data-testid=parallel-coordinates]')?.dataset.lines === String(n), last.front_size, { timeout: 60000 });
@@ -610,9 +614,10 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   console.log([
     `large job: population ${LARGE_POPULATION}, ${LARGE_GENERATIONS} generations, last front ${last.front_size} designs, ran ${((finished - submitted) / 1000).toFixed(1)} s`,
     `  running page caught up with the last generation ${caughtUp} ms after the job finished; heap ${(heapLive / 2 ** 20).toFixed(0)} MB`,
-    `  finished page: front drawn ${firstFront} ms after navigation, parallel coordinates ${withParallel} ms; page ${height} px tall`,
+    `  finished page: projections drawn ${projections} ms after navigation, whole front (3-D too) ${firstFront} ms, parallel coordinates ${withParallel} ms; page ${height} px tall`,
     `  slider one step back: ${steps.join(', ')} ms; to a kept front: ${back} ms; heap after GC ${(heap / 2 ** 20).toFixed(0)} MB`,
     `  GET front from the test itself: ${readTime} ms; in the page: ${marks.join('; ')}`,
+    `  load average ${os.loadavg().map((l) => l.toFixed(2)).join(' ')}`,
   ].join('\n'));
   await shot(fresh, '17-large-job');
   await fresh.close();
