@@ -5,7 +5,8 @@
 //   BASE_URL=… JOB=… LOADS=5 A=old/plotly.min.js B=../../src/http/dashboard node front-timing.mjs
 //
 // Without JOB it submits the bundled m-shape example with POPULATION (10,000) and GENERATIONS (6) and
-// waits for it. Each load is in a fresh browser context (nothing cached). With A and B, loads
+// waits for it. Each load is in a fresh browser context (nothing cached; with WARM=1 after a
+// first visit in that context, so what the browser caches is cached). With A and B, loads
 // alternate between two variants, so they are compared under the same load of the machine: each
 // is a plotting-library file (served in place of the binary's) or a folder of dashboard files
 // laid out as src/http/dashboard (served in place of all the binary's assets).
@@ -20,6 +21,7 @@ import { chromium } from 'playwright-core';
 const BASE = (process.env.BASE_URL || 'http://127.0.0.1:8080').replace(/\/$/, '');
 const LOADS = Number(process.env.LOADS || 3);
 const variants = process.env.A && process.env.B ? [['A', process.env.A], ['B', process.env.B]] : [['binary', null]];
+const WARM = Boolean(process.env.WARM);
 const TYPES = { js: 'text/javascript', css: 'text/css', svg: 'image/svg+xml', json: 'application/json' };
 
 /** Serves the assets of a variant: one plotting-library file, or a folder of dashboard files. */
@@ -75,6 +77,13 @@ for (let load = 0; load < LOADS; load++) {
   for (const [name, file] of variants) {
     const context = await browser.newContext({ viewport: { width: 1280, height: 900 } });
     if (file) await serveVariant(context, file);
+    if (WARM) {
+      // A first visit fills the browser's cache; the measured one comes after it.
+      const first = await context.newPage();
+      await first.goto(`${BASE}/jobs/${id}`);
+      await first.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
+      await first.close();
+    }
     const page = await context.newPage();
     page.on('pageerror', (e) => console.log(`  page error: ${e.message}`));
     const t0 = Date.now();
