@@ -13,7 +13,7 @@ use super::dialect::{Arg, Dialect, On, Record};
 use super::tenancy::Scoped;
 use super::values::stored_json;
 use super::{
-    rows, Ack, AttemptRecord, Change, Claimed, Counts, Created, GenerationRecord,
+    rows, Ack, AttemptRecord, Change, Claimed, Counts, Created, FrontMatrix, GenerationRecord,
     GenerationSummary, Job, JobQuery, JobStatus, Lease, NewJob, OptimizationProgress, Outcome,
     Progress, Store, StoreError, StoreResult, StoredRun, TenantStore, WorkQueue,
 };
@@ -219,6 +219,23 @@ impl<D: Dialect> SqlStore<D> {
             reaped.push(job);
         }
         Ok(reaped)
+    }
+
+    /// How `front` is stored: a delta against the job's latest keyframe (and that keyframe's
+    /// generation) when it shares enough of its rows, else whole (a new keyframe).
+    async fn stored_front(
+        &self,
+        tx: &mut D::Tx,
+        job: Uuid,
+        front: &FrontMatrix,
+    ) -> StoreResult<(Vec<u8>, Option<u64>)> {
+        let found = self.db.run(On::Tx(tx), D::STATEMENTS.latest_keyframe, vec![id(job)]).await?;
+        if let Some(row) = found.first() {
+            if let Some(delta) = front.encode_delta(row.blob("front")?) {
+                return Ok((delta, Some(row.count("generation")?)));
+            }
+        }
+        Ok((front.encode(), None))
     }
 
     /// A fenced write of the worker holding `lease`: `Fenced` if it no longer does.
@@ -450,6 +467,7 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                     return Err(error);
                 }
             };
+        let (front, keyframe) = self.stored_front(&mut tx, lease.job, &record.front).await?;
         let args = vec![
             id(lease.job),
             int(record.generation),
@@ -457,7 +475,8 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
             Arg::Real(record.hypervolume),
             int(record.front.len()),
             Arg::Real(record.elapsed_seconds),
-            Arg::Blob(record.front.encode()),
+            Arg::Blob(front),
+            keyframe.map_or(Arg::Int(None), int),
         ];
         self.db.run(On::Tx(&mut tx), sql.insert_generation, args).await?;
         self.end(tx, Some(lease.job), ack).await

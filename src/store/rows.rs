@@ -108,8 +108,13 @@ impl Record {
     }
 
     pub fn blob(&self, name: &'static str) -> StoreResult<&[u8]> {
+        self.opt_blob(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
+    }
+
+    pub fn opt_blob(&self, name: &'static str) -> StoreResult<Option<&[u8]>> {
         match self.cell(name)? {
-            Cell::Blob(b) => Ok(b),
+            Cell::Null => Ok(None),
+            Cell::Blob(b) => Ok(Some(b)),
             other => Err(Self::wrong(name, other)),
         }
     }
@@ -163,7 +168,8 @@ pub(super) fn generation(row: &Record) -> StoreResult<GenerationRecord> {
         evaluations: row.count("evaluations")?,
         hypervolume: row.real("hypervolume")?,
         elapsed_seconds: row.real("elapsed_seconds")?,
-        front: FrontMatrix::decode(row.blob("front")?)
+        // A delta comes with its keyframe (NULL if missing: corrupt, as the decoder says).
+        front: FrontMatrix::decode_with(row.blob("front")?, row.opt_blob("keyframe")?)
             .map_err(|e| StoreError::corrupt("front", e))?,
     })
 }

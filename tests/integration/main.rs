@@ -24,6 +24,7 @@ mod service;
 mod simulate_cli;
 mod solver_validation;
 mod store;
+mod stored_fronts;
 mod study_cli;
 mod svg_layout;
 mod true_events;

@@ -127,6 +127,7 @@ on_both_stores!(
     record_generation_round_trips_front_checkpoint_and_progress,
     a_generation_is_stored_once,
     generations_after_pages_in_order,
+    drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers,
     summaries_after_read_only_newer_generations,
     changes_wake_on_writes,
     counts_jobs_by_status_and_live_leases,
@@ -865,6 +866,63 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.expect("the checkpoint");
     assert_eq!(resumed.to_string(), state.to_string());
+}
+
+/// The designs `window` of a drifting front, with NaN payloads, -0.0 and infinities among them.
+fn drifting_front(window: std::ops::Range<u64>) -> FrontMatrix {
+    let design = |s: u64| FrontRow {
+        x: vec![s as f64 / 3.0, -0.0, f64::from_bits(0x7ff8_0000_0000_0000 | s)],
+        objectives: vec![s as f64, f64::INFINITY],
+        outputs: vec![-(s as f64) * 1e-300, 5e-324],
+    };
+    FrontMatrix::new(window.map(design).collect())
+}
+
+fn front_bits(front: &FrontMatrix) -> Vec<u64> {
+    let numbers = |r: &FrontRow| r.x.iter().chain(&r.objectives).chain(&r.outputs).copied();
+    front.rows.iter().flat_map(numbers).map(f64::to_bits).collect()
+}
+
+/// Fronts that drift as an optimiser's do (each generation drops two designs and brings two
+/// new ones, and once jumps to new designs altogether), stored by two workers in turn: every
+/// generation comes back bit for bit, alone, as the latest, and in pages.
+async fn drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers(
+    store: Arc<dyn Store>,
+) {
+    const GENERATIONS: u64 = 30;
+    let window = |k: u64| {
+        let start = 2 * k + if k >= 13 { 1000 } else { 0 };
+        start..start + 20
+    };
+    let id = create_for(&store, "acme").await.id;
+    let mut lease = claim(&store, "w1", LONG).await.lease;
+    for k in 1..=GENERATIONS {
+        if k == 16 {
+            store.finish(&lease, Outcome::Released).await.unwrap();
+            lease = claim(&store, "w2", LONG).await.lease;
+        }
+        let record = GenerationRecord { front: drifting_front(window(k)), ..generation(k) };
+        store.record_generation(&lease, &record, &checkpoint(k), &progress_at(k)).await.unwrap();
+    }
+    let tenant = store.tenant("acme");
+    for k in 1..=GENERATIONS {
+        let stored = tenant.front(id, Some(k)).await.unwrap().expect("the generation");
+        assert_eq!(stored.generation, k);
+        assert_eq!(front_bits(&stored.front), front_bits(&drifting_front(window(k))), "{k}");
+    }
+    let latest = tenant.front(id, None).await.unwrap().expect("the latest");
+    assert_eq!(front_bits(&latest.front), front_bits(&drifting_front(window(GENERATIONS))));
+    let mut after = 0;
+    loop {
+        let page = tenant.generations_after(id, after, 7).await.unwrap();
+        let Some(last) = page.last() else { break };
+        for record in &page {
+            let expected = drifting_front(window(record.generation));
+            assert_eq!(front_bits(&record.front), front_bits(&expected), "{}", record.generation);
+        }
+        after = last.generation;
+    }
+    assert_eq!(after, GENERATIONS);
 }
 
 async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
