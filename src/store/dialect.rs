@@ -70,7 +70,7 @@ pub(super) struct Statements {
     pub record_progress: &'static str,
     pub record_checkpoint: &'static str,
     pub insert_generation: &'static str,
-    pub latest_keyframe: &'static str,
+    pub latest_chain: &'static str,
     pub attempts: &'static str,
     pub migrations_applied: &'static str,
     pub jobs_by_status: &'static str,
@@ -84,7 +84,7 @@ macro_rules! statements {
             idempotent_job, queued_of_tenant, projected_of_tenant, insert_job, cancel_queued, ask_to_cancel,
             delete_job, generations, front, generations_after, reapable, settle, end_attempt,
             claim_next, start_attempt, leased, renew, record_progress, record_checkpoint,
-            insert_generation, latest_keyframe, attempts, migrations_applied, jobs_by_status, live_leases)
+            insert_generation, latest_chain, attempts, migrations_applied, jobs_by_status, live_leases)
     };
     ($dialect:literal; $($name:ident),*) => {
         $crate::store::dialect::Statements {

@@ -2,15 +2,19 @@
 //! design problem's tip) as little-endian f64s (exact, and a tenth of the size of JSON with
 //! names); the names come from the job's layout when the front is served.
 //!
-//! A front is stored whole (a *keyframe*) or as a *delta* against one earlier keyframe of the
-//! same job: the designs it shares bit for bit with the keyframe are u32 indices into it, the
-//! others are written out. Consecutive fronts of an optimisation share most of their designs, so
-//! a delta is a small fraction of the front; reading one needs its keyframe and nothing else.
+//! A front is stored whole (a *keyframe*) or as a *delta* against the front of the job's
+//! generation before it: the designs it shares with that front bit for bit are u32 indices into
+//! it, the others are written out. An optimiser's consecutive fronts share most of their designs
+//! (about 70 % on the paper's job), so a delta is a fraction of the front. A front decodes from
+//! its chain: the keyframe and every delta after it up to the front, read in one statement; a new
+//! keyframe starts when the chain's deltas would outweigh `CHAIN_WEIGHT` keyframes, so reading
+//! one front reads at most `CHAIN_WEIGHT + 1` whole fronts' worth.
 //!
 //! Layouts that decode:
-//! - version 3, a delta (`DELTA_MAGIC`, then rows, width, objectives, outputs, the keyframe's
-//!   rows and the number of written-out rows as u32; one u32 per row: its index in the keyframe
-//!   or `LITERAL`; then the written-out rows' numbers, in order);
+//! - version 3, a delta (`DELTA_MAGIC`; rows, width, objectives, outputs, the previous front's
+//!   rows and the number of written-out rows as u32; the previous generation as u64; one u32
+//!   per row: its index in the previous front or `LITERAL`; then the written-out rows' numbers,
+//!   in order);
 //! - version 2, whole (`MAGIC`, then rows, width, objectives, outputs as u32, then the numbers);
 //! - the first one, whole, without a version or outputs (rows, width, objectives), whose rows
 //!   decode with no outputs.
@@ -34,18 +38,18 @@ pub struct FrontRow {
 /// `b"BF\x02\0"`: read as the first layout's row count it is 149,058, more designs than a front
 /// holds under the limits (population ≤ 10,000), and a first-layout blob must also match its length.
 const MAGIC: [u8; 4] = *b"BF\x02\0";
-/// `b"BF\x03\0"` (214,594 as a first-layout row count): a delta against a keyframe.
+/// `b"BF\x03\0"` (214,594 as a first-layout row count): a delta.
 const DELTA_MAGIC: [u8; 4] = *b"BF\x03\0";
 const HEADER_V1: usize = 12;
 const HEADER_V2: usize = 20;
-const HEADER_DELTA: usize = 28;
+const HEADER_DELTA: usize = 36;
 /// A delta's row index that means "the next written-out row".
 const LITERAL: u32 = u32::MAX;
 
-/// A delta is written while at most this share of the front's rows (numerator, denominator) are
-/// not in its keyframe; past it the front becomes the next keyframe. Measured on the paper's job
-/// (see docs/performance.md): a half keeps the stored fronts smallest of the shares tried.
-const MAX_LITERAL_SHARE: (usize, usize) = (1, 2);
+/// A chain's deltas weigh at most this many times its keyframe. Measured on the paper's job (see
+/// docs/performance.md): 1 stores its fronts in 1.42 MB, 4 in 1.06 MB, 8 in 0.99 MB, against
+/// 2.86 MB whole; 4 keeps a read within five whole fronts.
+pub const CHAIN_WEIGHT: usize = 4;
 
 /// Why a stored front does not decode.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -57,10 +61,10 @@ pub enum FrontError {
          numbers"
     )]
     Length { bytes: usize, count: usize, width: usize, objectives: usize, outputs: usize },
-    #[error("front: a delta whose keyframe is missing")]
-    MissingKeyframe,
-    #[error("front: a delta that does not fit its keyframe ({0})")]
-    Keyframe(String),
+    #[error("front of generation {generation}: a delta whose keyframe is missing")]
+    MissingKeyframe { generation: u64 },
+    #[error("front of generation {generation}: a delta that does not fit the front before it ({detail})")]
+    Chain { generation: u64, detail: String },
 }
 
 /// A whole front's blob (first layout or version 2), read in place.
@@ -114,8 +118,61 @@ fn header(bytes: &[u8], i: usize) -> Result<usize, FrontError> {
     Ok(u32::from_le_bytes(chunk.try_into().expect("4 bytes")) as usize)
 }
 
+/// A delta's header.
+struct Delta<'a> {
+    count: usize,
+    sizes: [usize; 3],
+    previous_count: usize,
+    previous_generation: u64,
+    refs: &'a [u8],
+    literals: &'a [u8],
+}
+
+impl<'a> Delta<'a> {
+    fn read(bytes: &'a [u8]) -> Result<Self, FrontError> {
+        let [count, width, objectives, outputs, previous_count, written] =
+            [1, 2, 3, 4, 5, 6].map(|i| header(bytes, i));
+        let (count, width, objectives, outputs) = (count?, width?, objectives?, outputs?);
+        let (previous_count, written) = (previous_count?, written?);
+        let previous = bytes.get(28..HEADER_DELTA).ok_or(FrontError::TruncatedHeader)?;
+        let previous_generation = u64::from_le_bytes(previous.try_into().expect("8 bytes"));
+        let row = width
+            .checked_add(objectives)
+            .and_then(|n| n.checked_add(outputs))
+            .and_then(|n| n.checked_mul(8));
+        // A damaged header must not overflow: it names a length no blob has.
+        let expected = count
+            .checked_mul(4)
+            .and_then(|refs| row?.checked_mul(written)?.checked_add(refs))
+            .and_then(|n| n.checked_add(HEADER_DELTA));
+        if expected != Some(bytes.len()) || written > count {
+            let bytes = bytes.len();
+            return Err(FrontError::Length { bytes, count, width, objectives, outputs });
+        }
+        let (refs, literals) = bytes[HEADER_DELTA..].split_at(4 * count);
+        Ok(Self {
+            count,
+            sizes: [width, objectives, outputs],
+            previous_count,
+            previous_generation,
+            refs,
+            literals,
+        })
+    }
+}
+
 fn is_delta(bytes: &[u8]) -> bool {
     bytes.get(..4) == Some(&DELTA_MAGIC[..])
+}
+
+fn row_of(bytes: &[u8], [width, objectives, _]: [usize; 3]) -> FrontRow {
+    let numbers: Vec<f64> =
+        bytes.chunks_exact(8).map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes"))).collect();
+    FrontRow {
+        x: numbers[..width].to_vec(),
+        objectives: numbers[width..width + objectives].to_vec(),
+        outputs: numbers[width + objectives..].to_vec(),
+    }
 }
 
 impl FrontMatrix {
@@ -170,26 +227,31 @@ impl FrontMatrix {
         bytes
     }
 
-    /// This front as a delta against `keyframe` (a whole front's blob, as [`encode`](Self::encode)
-    /// writes it), or `None` when it should be stored whole: `keyframe` is not a whole front of
-    /// the same sizes, or too many of this front's rows are not in it (`MAX_LITERAL_SHARE`).
-    pub fn encode_delta(&self, keyframe: &[u8]) -> Option<Vec<u8>> {
-        let key = Whole::read(keyframe).ok()?;
-        if self.rows.is_empty() || key.sizes() != self.sizes() || key.count >= LITERAL as usize {
+    /// This front as a delta against `previous` (the front of generation `previous_generation`),
+    /// or `None` when the rows' sizes differ or the delta would be no smaller than the whole.
+    pub fn encode_delta(
+        &self,
+        previous: &FrontMatrix,
+        previous_generation: u64,
+    ) -> Option<Vec<u8>> {
+        let sizes = self.sizes();
+        if self.rows.is_empty() || previous.sizes() != sizes || previous.len() >= LITERAL as usize {
             return None;
         }
-        let mut index: HashMap<&[u8], u32> = HashMap::with_capacity(key.count);
-        for i in (0..key.count).rev() {
+        let mut row_bytes = Vec::with_capacity(8 * sizes.iter().sum::<usize>());
+        let mut index: HashMap<Vec<u8>, u32> = HashMap::with_capacity(previous.len());
+        for (i, row) in previous.rows.iter().enumerate().rev() {
+            row_bytes.clear();
+            Self::push_row(&mut row_bytes, row);
             // The first of equal rows wins (inserted last).
-            index.insert(key.row(i), i as u32);
+            index.insert(row_bytes.clone(), i as u32);
         }
         let mut refs = Vec::with_capacity(self.rows.len());
         let mut literals = Vec::new();
-        let mut row_bytes = Vec::with_capacity(key.row_bytes());
         for row in &self.rows {
             row_bytes.clear();
             Self::push_row(&mut row_bytes, row);
-            match index.get(row_bytes.as_slice()) {
+            match index.get(&row_bytes) {
                 Some(&i) => refs.push(i),
                 None => {
                     refs.push(LITERAL);
@@ -198,16 +260,16 @@ impl FrontMatrix {
             }
         }
         let written = refs.iter().filter(|&&r| r == LITERAL).count();
-        let (share, of) = MAX_LITERAL_SHARE;
-        if written * of > self.rows.len() * share {
+        let size = HEADER_DELTA + 4 * refs.len() + literals.len();
+        if size >= HEADER_V2 + self.rows.len() * row_bytes.len() {
             return None;
         }
-        let [width, objectives, outputs] = self.sizes();
-        let mut bytes = Vec::with_capacity(HEADER_DELTA + 4 * refs.len() + literals.len());
+        let mut bytes = Vec::with_capacity(size);
         bytes.extend_from_slice(&DELTA_MAGIC);
-        for n in [self.rows.len(), width, objectives, outputs, key.count, written] {
+        for n in [self.rows.len(), sizes[0], sizes[1], sizes[2], previous.len(), written] {
             bytes.extend_from_slice(&(n as u32).to_le_bytes());
         }
+        bytes.extend_from_slice(&previous_generation.to_le_bytes());
         for r in refs {
             bytes.extend_from_slice(&r.to_le_bytes());
         }
@@ -215,81 +277,73 @@ impl FrontMatrix {
         Some(bytes)
     }
 
-    /// Whether `bytes` is a delta, which decodes only with its keyframe.
+    /// Whether `bytes` is a delta, which decodes only after the front before it ([`decode_after`](Self::decode_after)).
     pub fn is_delta(bytes: &[u8]) -> bool {
         is_delta(bytes)
     }
 
-    /// A whole front (a delta is [`FrontError::MissingKeyframe`]: see
-    /// [`decode_with`](Self::decode_with)).
+    /// A whole front; a delta is [`FrontError::MissingKeyframe`] (see [`decode_after`](Self::decode_after)).
     pub fn decode(bytes: &[u8]) -> Result<Self, FrontError> {
-        Self::decode_with(bytes, None)
+        if is_delta(bytes) {
+            return Err(FrontError::MissingKeyframe { generation: 0 });
+        }
+        Self::decode_whole(bytes)
     }
 
-    /// A stored front: whole, or a delta against `keyframe` (the blob of the whole front it was
-    /// written against; ignored for a whole front).
-    pub fn decode_with(bytes: &[u8], keyframe: Option<&[u8]>) -> Result<Self, FrontError> {
+    fn decode_whole(bytes: &[u8]) -> Result<Self, FrontError> {
+        let whole = Whole::read(bytes)?;
+        let rows = (0..whole.count).map(|i| row_of(whole.row(i), whole.sizes()));
+        Ok(Self { rows: rows.collect() })
+    }
+
+    /// The front of `generation`, stored as `bytes`: whole, or a delta against `previous`, the
+    /// front stored before it (`None` at the start of a chain) with its generation.
+    pub fn decode_after(
+        bytes: &[u8],
+        generation: u64,
+        previous: Option<(u64, &FrontMatrix)>,
+    ) -> Result<Self, FrontError> {
         if !is_delta(bytes) {
-            let whole = Whole::read(bytes)?;
-            let rows = (0..whole.count).map(|i| Self::row_of(whole.row(i), whole.sizes()));
-            return Ok(Self { rows: rows.collect() });
+            return Self::decode_whole(bytes);
         }
-        let keyframe = keyframe.ok_or(FrontError::MissingKeyframe)?;
-        if is_delta(keyframe) {
-            return Err(FrontError::Keyframe("the keyframe is itself a delta".into()));
-        }
-        let key = Whole::read(keyframe)?;
-        let [count, width, objectives, outputs, key_count, written] =
-            [1, 2, 3, 4, 5, 6].map(|i| header(bytes, i));
-        let (count, width, objectives, outputs) = (count?, width?, objectives?, outputs?);
-        let (key_count, written) = (key_count?, written?);
-        let row = 8 * (width + objectives + outputs);
-        let expected = count
-            .checked_mul(4)
-            .and_then(|refs| written.checked_mul(row).and_then(|l| l.checked_add(refs)))
-            .and_then(|n| n.checked_add(HEADER_DELTA));
-        if expected != Some(bytes.len()) || written > count {
-            let bytes = bytes.len();
-            return Err(FrontError::Length { bytes, count, width, objectives, outputs });
-        }
-        if key.sizes() != [width, objectives, outputs] || key.count != key_count {
-            return Err(FrontError::Keyframe(format!(
-                "it has {} rows of {:?} numbers, the delta expects {key_count} of {:?}",
-                key.count,
-                key.sizes(),
-                [width, objectives, outputs]
+        let delta = Delta::read(bytes)?;
+        let Some((previous_generation, previous)) = previous else {
+            return Err(FrontError::MissingKeyframe { generation });
+        };
+        let chain = |detail: String| FrontError::Chain { generation, detail };
+        if previous_generation != delta.previous_generation
+            || previous.len() != delta.previous_count
+            || previous.sizes() != delta.sizes
+        {
+            return Err(chain(format!(
+                "written after generation {} ({} rows of {:?} numbers), read after {} ({} rows \
+                 of {:?})",
+                delta.previous_generation,
+                delta.previous_count,
+                delta.sizes,
+                previous_generation,
+                previous.len(),
+                previous.sizes()
             )));
         }
-        let refs = &bytes[HEADER_DELTA..HEADER_DELTA + 4 * count];
-        let mut literals = bytes[HEADER_DELTA + 4 * count..].chunks_exact(row.max(1));
-        let mut rows = Vec::with_capacity(count);
-        for r in refs.chunks_exact(4) {
+        let row_bytes = 8 * delta.sizes.iter().sum::<usize>();
+        let mut literals = delta.literals.chunks_exact(row_bytes.max(1));
+        let mut rows = Vec::with_capacity(delta.count);
+        for r in delta.refs.chunks_exact(4) {
             let r = u32::from_le_bytes(r.try_into().expect("4 bytes"));
-            let source = if r == LITERAL {
-                literals.next().ok_or_else(|| FrontError::Keyframe("too few rows".into()))?
-            } else if (r as usize) < key.count {
-                key.row(r as usize)
+            let row = if r == LITERAL {
+                let literal = literals.next().ok_or_else(|| chain("too few rows".into()))?;
+                row_of(literal, delta.sizes)
             } else {
-                return Err(FrontError::Keyframe(format!("row {r} of {}", key.count)));
+                let row = previous.rows.get(r as usize);
+                row.ok_or_else(|| chain(format!("row {r} of {}", previous.len())))?.clone()
             };
-            rows.push(Self::row_of(source, key.sizes()));
+            rows.push(row);
         }
         if literals.next().is_some() {
-            return Err(FrontError::Keyframe("written-out rows left over".into()));
+            return Err(chain("written-out rows left over".into()));
         }
         Ok(Self { rows })
-    }
-
-    fn row_of(bytes: &[u8], [width, objectives, _]: [usize; 3]) -> FrontRow {
-        let numbers: Vec<f64> = bytes
-            .chunks_exact(8)
-            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-            .collect();
-        FrontRow {
-            x: numbers[..width].to_vec(),
-            objectives: numbers[width..width + objectives].to_vec(),
-            outputs: numbers[width + objectives..].to_vec(),
-        }
     }
 }
 
@@ -361,84 +415,87 @@ mod tests {
     }
 
     #[test]
-    fn a_delta_round_trips_bit_for_bit_against_its_keyframe() {
-        let keyframe = FrontMatrix::new(designs(0..10)).encode();
-        // Six designs of the keyframe (one twice), two new ones.
+    fn a_delta_round_trips_bit_for_bit_after_the_front_before_it() {
+        let previous = FrontMatrix::new(designs(0..10));
+        // Six designs of the previous front (one twice), two new ones.
         let mut rows = designs(2..8);
         rows.extend(designs(40..42));
         rows.push(designs(3..4).remove(0));
         let front = FrontMatrix::new(rows);
-        let delta = front.encode_delta(&keyframe).expect("2 new rows of 9 fit a delta");
+        let delta = front.encode_delta(&previous, 4).expect("2 new rows of 9 make a delta");
         assert!(FrontMatrix::is_delta(&delta));
         assert!(delta.len() < front.encode().len() / 2, "{} bytes", delta.len());
-        let decoded = FrontMatrix::decode_with(&delta, Some(&keyframe)).unwrap();
+        let decoded = FrontMatrix::decode_after(&delta, 5, Some((4, &previous))).unwrap();
         assert_eq!(bits(&decoded), bits(&front));
-        // A whole front ignores any keyframe given.
-        let whole = FrontMatrix::decode_with(&front.encode(), Some(&keyframe)).unwrap();
+        // A whole front ignores the front before it.
+        let whole = FrontMatrix::decode_after(&front.encode(), 5, Some((4, &previous))).unwrap();
         assert_eq!(bits(&whole), bits(&front));
     }
 
     #[test]
-    fn a_front_mostly_new_to_the_keyframe_is_stored_whole() {
-        let keyframe = FrontMatrix::new(designs(0..10)).encode();
-        let mut rows = designs(0..4);
-        rows.extend(designs(20..25));
-        assert!(FrontMatrix::new(rows).encode_delta(&keyframe).is_none(), "5 of 9 new");
-        let mut rows = designs(0..5);
-        rows.extend(designs(20..25));
-        assert!(FrontMatrix::new(rows).encode_delta(&keyframe).is_some(), "5 of 10 new");
-        // Rows of other sizes, an empty front, a keyframe that is no whole front.
+    fn a_front_whose_delta_is_no_smaller_is_stored_whole() {
+        let previous = FrontMatrix::new(designs(0..10));
+        let new = FrontMatrix::new(designs(20..30));
+        assert!(new.encode_delta(&previous, 1).is_none(), "no design in common");
+        let mut rows = designs(0..1);
+        rows.extend(designs(20..29));
+        assert!(FrontMatrix::new(rows).encode_delta(&previous, 1).is_some(), "one in common");
+        // Rows of other sizes, an empty front, an empty previous front.
         let wider = vec![row(vec![1.0; 4], vec![1.0; 3], vec![1.0; 3])];
-        assert!(FrontMatrix::new(wider).encode_delta(&keyframe).is_none());
-        assert!(FrontMatrix::default().encode_delta(&keyframe).is_none());
-        let front = FrontMatrix::new(designs(0..3));
-        assert!(front.encode_delta(&[1, 2, 3]).is_none());
-        let delta = front.encode_delta(&keyframe).unwrap();
-        assert!(front.encode_delta(&delta).is_none(), "a delta is no keyframe");
+        assert!(FrontMatrix::new(wider).encode_delta(&previous, 1).is_none());
+        assert!(FrontMatrix::default().encode_delta(&previous, 1).is_none());
+        assert!(previous.encode_delta(&FrontMatrix::default(), 1).is_none());
     }
 
     #[test]
-    fn a_delta_without_its_keyframe_is_a_typed_error() {
-        let keyframe = FrontMatrix::new(designs(0..10)).encode();
-        let front = FrontMatrix::new(designs(1..9));
-        let delta = front.encode_delta(&keyframe).unwrap();
-        assert_eq!(FrontMatrix::decode(&delta), Err(FrontError::MissingKeyframe));
-        assert_eq!(FrontMatrix::decode_with(&delta, None), Err(FrontError::MissingKeyframe));
-        // Another keyframe than the one it was written against.
-        let other = FrontMatrix::new(designs(0..9)).encode();
-        let wrong = FrontMatrix::decode_with(&delta, Some(&other));
-        assert!(matches!(wrong, Err(FrontError::Keyframe(_))), "{wrong:?}");
-        assert!(matches!(
-            FrontMatrix::decode_with(&delta, Some(&delta)),
-            Err(FrontError::Keyframe(_))
-        ));
+    fn a_delta_without_the_front_it_was_written_after_is_a_typed_error() {
+        let previous = FrontMatrix::new(designs(0..10));
+        let delta = FrontMatrix::new(designs(1..9)).encode_delta(&previous, 7).unwrap();
+        assert_eq!(FrontMatrix::decode(&delta), Err(FrontError::MissingKeyframe { generation: 0 }));
+        assert_eq!(
+            FrontMatrix::decode_after(&delta, 8, None),
+            Err(FrontError::MissingKeyframe { generation: 8 })
+        );
+        // After another generation, or another front.
+        let wrong = FrontMatrix::decode_after(&delta, 8, Some((6, &previous)));
+        assert!(matches!(wrong, Err(FrontError::Chain { generation: 8, .. })), "{wrong:?}");
+        let other = FrontMatrix::new(designs(0..9));
+        let wrong = FrontMatrix::decode_after(&delta, 8, Some((7, &other)));
+        assert!(matches!(wrong, Err(FrontError::Chain { .. })), "{wrong:?}");
         // Truncated or damaged deltas: errors, never panics.
-        for end in [3, 10, HEADER_DELTA, delta.len() - 1] {
-            assert!(FrontMatrix::decode_with(&delta[..end], Some(&keyframe)).is_err(), "{end}");
+        let after = Some((7, &previous));
+        for end in [3, 10, HEADER_DELTA - 1, HEADER_DELTA, delta.len() - 1] {
+            assert!(FrontMatrix::decode_after(&delta[..end], 8, after).is_err(), "{end}");
         }
         let mut out_of_range = delta.clone();
         out_of_range[HEADER_DELTA..HEADER_DELTA + 4].copy_from_slice(&77u32.to_le_bytes());
-        let decoded = FrontMatrix::decode_with(&out_of_range, Some(&keyframe));
-        assert!(matches!(decoded, Err(FrontError::Keyframe(_))), "{decoded:?}");
+        let decoded = FrontMatrix::decode_after(&out_of_range, 8, after);
+        assert!(matches!(decoded, Err(FrontError::Chain { .. })), "{decoded:?}");
         let mut huge = delta;
         huge[4..8].copy_from_slice(&u32::MAX.to_le_bytes());
+        huge[8..12].copy_from_slice(&u32::MAX.to_le_bytes());
         huge[24..28].copy_from_slice(&u32::MAX.to_le_bytes());
-        let decoded = FrontMatrix::decode_with(&huge, Some(&keyframe));
+        let decoded = FrontMatrix::decode_after(&huge, 8, after);
         assert!(matches!(decoded, Err(FrontError::Length { .. })), "{decoded:?}");
     }
 
-    /// An old job resumed after an upgrade: its last front, in the first layout, is a keyframe.
+    /// An old job resumed after an upgrade: its last front, in the first layout, starts a chain.
     #[test]
-    fn a_first_layout_front_serves_as_a_keyframe() {
-        let mut keyframe = Vec::new();
+    fn a_first_layout_front_starts_a_chain() {
+        let mut bytes = Vec::new();
         for n in [2u32, 1, 2] {
-            keyframe.extend_from_slice(&n.to_le_bytes());
+            bytes.extend_from_slice(&n.to_le_bytes());
         }
         for v in [0.5, 1.0, 2.0, 0.25, 3.0, -1e-300] {
-            keyframe.extend_from_slice(&f64::to_le_bytes(v));
+            bytes.extend_from_slice(&f64::to_le_bytes(v));
         }
-        let front = FrontMatrix::new(vec![row(vec![0.25], vec![3.0, -1e-300], vec![])]);
-        let delta = front.encode_delta(&keyframe).expect("all rows in the keyframe");
-        assert_eq!(FrontMatrix::decode_with(&delta, Some(&keyframe)).unwrap(), front);
+        let previous = FrontMatrix::decode(&bytes).unwrap();
+        let front = FrontMatrix::new(vec![
+            row(vec![0.5], vec![1.0, 2.0], vec![]),
+            row(vec![0.25], vec![3.0, -1e-300], vec![]),
+            row(vec![0.75], vec![4.0, 1.0], vec![]),
+        ]);
+        let delta = front.encode_delta(&previous, 3).expect("two rows in common");
+        assert_eq!(FrontMatrix::decode_after(&delta, 4, Some((3, &previous))).unwrap(), front);
     }
 }

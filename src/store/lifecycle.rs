@@ -10,10 +10,11 @@ use tokio::sync::broadcast;
 use uuid::Uuid;
 
 use super::dialect::{Arg, Dialect, On, Record};
+use super::front::CHAIN_WEIGHT;
 use super::tenancy::Scoped;
 use super::values::stored_json;
 use super::{
-    rows, Ack, AttemptRecord, Change, Claimed, Counts, Created, FrontMatrix, GenerationRecord,
+    rows, Ack, AttemptRecord, Change, Claimed, Counts, Created, GenerationRecord,
     GenerationSummary, Job, JobQuery, JobStatus, Lease, NewJob, OptimizationProgress, Outcome,
     Progress, Store, StoreError, StoreResult, StoredRun, TenantStore, WorkQueue,
 };
@@ -221,21 +222,34 @@ impl<D: Dialect> SqlStore<D> {
         Ok(reaped)
     }
 
-    /// How `front` is stored: a delta against the job's latest keyframe (and that keyframe's
-    /// generation) when it shares enough of its rows, else whole (a new keyframe).
+    /// How `record`'s front is stored: as a delta after the job's latest front (and the
+    /// generation of the keyframe its chain starts from) while the chain's deltas weigh at most
+    /// `CHAIN_WEIGHT` keyframes, else whole (a new keyframe). A chain that does not decode
+    /// (a damaged row) is not continued: the front starts a new one.
     async fn stored_front(
         &self,
         tx: &mut D::Tx,
+        record: &GenerationRecord,
         job: Uuid,
-        front: &FrontMatrix,
     ) -> StoreResult<(Vec<u8>, Option<u64>)> {
-        let found = self.db.run(On::Tx(tx), D::STATEMENTS.latest_keyframe, vec![id(job)]).await?;
-        if let Some(row) = found.first() {
-            if let Some(delta) = front.encode_delta(row.blob("front")?) {
-                return Ok((delta, Some(row.count("generation")?)));
+        let whole = || (record.front.encode(), None);
+        let rows = self.db.run(On::Tx(tx), D::STATEMENTS.latest_chain, vec![id(job)]).await?;
+        let Some(first) = rows.first() else {
+            return Ok(whole());
+        };
+        let Ok(chain) = rows::generations(&rows) else { return Ok(whole()) };
+        let Some(latest) = chain.last() else { return Ok(whole()) };
+        let deltas = rows[1..].iter().map(|r| r.blob("front").map(<[u8]>::len));
+        let deltas = deltas.sum::<StoreResult<usize>>()?;
+        let budget = CHAIN_WEIGHT * first.blob("front")?.len();
+        match record.front.encode_delta(&latest.front, latest.generation) {
+            Some(delta)
+                if latest.generation < record.generation && deltas + delta.len() <= budget =>
+            {
+                Ok((delta, Some(first.count("generation")?)))
             }
+            _ => Ok(whole()),
         }
-        Ok((front.encode(), None))
     }
 
     /// A fenced write of the worker holding `lease`: `Fenced` if it no longer does.
@@ -395,7 +409,7 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         generation: Option<u64>,
     ) -> StoreResult<Option<GenerationRecord>> {
         let args = vec![id(job), text(tenant), generation.map_or(Arg::Int(None), int)];
-        first(self.db.read(D::STATEMENTS.front, args).await?, rows::generation)
+        Ok(rows::generations(&self.db.read(D::STATEMENTS.front, args).await?)?.pop())
     }
 
     async fn generations_after(
@@ -406,7 +420,9 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         limit: usize,
     ) -> StoreResult<Vec<GenerationRecord>> {
         let args = vec![id(job), text(tenant), int(after), int(limit)];
-        all(self.db.read(D::STATEMENTS.generations_after, args).await?, rows::generation)
+        let chains =
+            rows::generations(&self.db.read(D::STATEMENTS.generations_after, args).await?)?;
+        Ok(chains.into_iter().filter(|g| g.generation > after).collect())
     }
 }
 
@@ -467,7 +483,7 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                     return Err(error);
                 }
             };
-        let (front, keyframe) = self.stored_front(&mut tx, lease.job, &record.front).await?;
+        let (front, keyframe) = self.stored_front(&mut tx, record, lease.job).await?;
         let args = vec![
             id(lease.job),
             int(record.generation),

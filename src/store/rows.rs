@@ -108,13 +108,8 @@ impl Record {
     }
 
     pub fn blob(&self, name: &'static str) -> StoreResult<&[u8]> {
-        self.opt_blob(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
-    }
-
-    pub fn opt_blob(&self, name: &'static str) -> StoreResult<Option<&[u8]>> {
         match self.cell(name)? {
-            Cell::Null => Ok(None),
-            Cell::Blob(b) => Ok(Some(b)),
+            Cell::Blob(b) => Ok(b),
             other => Err(Self::wrong(name, other)),
         }
     }
@@ -162,16 +157,24 @@ pub(super) fn attempt(row: &Record, name: &'static str) -> StoreResult<u32> {
     u32::try_from(row.int(name)?).map_err(|e| StoreError::corrupt(name, e))
 }
 
-pub(super) fn generation(row: &Record) -> StoreResult<GenerationRecord> {
-    Ok(GenerationRecord {
-        generation: row.count("generation")?,
-        evaluations: row.count("evaluations")?,
-        hypervolume: row.real("hypervolume")?,
-        elapsed_seconds: row.real("elapsed_seconds")?,
-        // A delta comes with its keyframe (NULL if missing: corrupt, as the decoder says).
-        front: FrontMatrix::decode_with(row.blob("front")?, row.opt_blob("keyframe")?)
-            .map_err(|e| StoreError::corrupt("front", e))?,
-    })
+/// Generations in order with their fronts' chains (see `front.rs`): each front decodes after
+/// the one before it, from a keyframe on.
+pub(super) fn generations(rows: &[Record]) -> StoreResult<Vec<GenerationRecord>> {
+    let mut records: Vec<GenerationRecord> = Vec::with_capacity(rows.len());
+    for row in rows {
+        let generation = row.count("generation")?;
+        let previous = records.last().map(|r| (r.generation, &r.front));
+        let front = FrontMatrix::decode_after(row.blob("front")?, generation, previous)
+            .map_err(|e| StoreError::corrupt("front", e))?;
+        records.push(GenerationRecord {
+            generation,
+            evaluations: row.count("evaluations")?,
+            hypervolume: row.real("hypervolume")?,
+            elapsed_seconds: row.real("elapsed_seconds")?,
+            front,
+        });
+    }
+    Ok(records)
 }
 
 pub(super) fn generation_summary(row: &Record) -> StoreResult<GenerationSummary> {

@@ -111,6 +111,11 @@ impl SqliteFile {
         if let Some(checkpoints) = &self.checkpoints {
             checkpoints.abort();
         }
+        // Free pages (rewritten checkpoints, deleted jobs) leave the file; a no-op unless the
+        // file was made with `auto_vacuum = INCREMENTAL`.
+        if let Err(error) = sqlx::query("PRAGMA incremental_vacuum").execute(pool).await {
+            tracing::warn!(%error, "giving back free pages failed; the file keeps them for reuse");
+        }
         if let Err(error) = sqlx::query("PRAGMA wal_checkpoint(TRUNCATE)").execute(pool).await {
             tracing::warn!(%error, "the final checkpoint failed; the -wal file keeps the rest");
         }

@@ -21,16 +21,23 @@ async fn connect(dir: &Path) -> SqliteConnection {
     SqliteConnection::connect(&url).await.unwrap()
 }
 
-/// Every stored generation of the one job: `(generation, front, keyframe's front)`.
-async fn stored(connection: &mut SqliteConnection) -> Vec<(i64, Vec<u8>, Option<Vec<u8>>)> {
-    sqlx::query_as(
-        "SELECT g.generation, g.front, k.front FROM generations g \
-         LEFT JOIN generations k ON k.job_id = g.job_id AND k.generation = g.keyframe \
-         ORDER BY g.generation",
-    )
-    .fetch_all(connection)
-    .await
-    .unwrap()
+/// Every stored generation of the one job: `(generation, front as stored)`.
+async fn stored(connection: &mut SqliteConnection) -> Vec<(i64, Vec<u8>)> {
+    sqlx::query_as("SELECT generation, front FROM generations ORDER BY generation")
+        .fetch_all(connection)
+        .await
+        .unwrap()
+}
+
+/// The decoded fronts of `stored`, each after the one before it.
+fn decoded(stored: &[(i64, Vec<u8>)]) -> Vec<FrontMatrix> {
+    let mut fronts: Vec<FrontMatrix> = Vec::new();
+    for (i, (generation, bytes)) in stored.iter().enumerate() {
+        let previous = i.checked_sub(1).map(|j| (stored[j].0 as u64, &fronts[j]));
+        let front = FrontMatrix::decode_after(bytes, *generation as u64, previous).unwrap();
+        fronts.push(front);
+    }
+    fronts
 }
 
 /// The first layout: `[rows, width, objectives]` as u32, then points and objectives.
@@ -51,8 +58,8 @@ fn first_layout(front: &FrontMatrix) -> Vec<u8> {
 /// Rewrites every generation's front with `layout` (of the decoded front), as a whole front.
 async fn rewrite(dir: &Path, layout: impl Fn(&FrontMatrix) -> Vec<u8>) {
     let mut connection = connect(dir).await;
-    for (generation, front, keyframe) in stored(&mut connection).await {
-        let front = FrontMatrix::decode_with(&front, keyframe.as_deref()).unwrap();
+    let stored = stored(&mut connection).await;
+    for ((generation, _), front) in stored.iter().zip(decoded(&stored)) {
         sqlx::query("UPDATE generations SET front = $1, keyframe = NULL WHERE generation = $2")
             .bind(layout(&front))
             .bind(generation)
@@ -100,7 +107,7 @@ fn fronts_in_every_stored_layout_are_served_and_a_lost_keyframe_is_a_500() {
     // The job stored deltas (or the rewrites below would test nothing new).
     let kept = rt.block_on(async { stored(&mut connect(&dir).await).await });
     assert_eq!(kept.len() as u64, GENERATIONS);
-    let deltas = kept.iter().filter(|(_, front, _)| FrontMatrix::is_delta(front)).count();
+    let deltas = kept.iter().filter(|(_, front)| FrontMatrix::is_delta(front)).count();
     assert!(deltas > 0, "no generation of {GENERATIONS} was stored as a delta");
 
     rt.block_on(rewrite(&dir, FrontMatrix::encode));
@@ -114,13 +121,13 @@ fn fronts_in_every_stored_layout_are_served_and_a_lost_keyframe_is_a_500() {
     assert_eq!(without_outputs(&old), without_outputs(&served), "the first layout");
     server.stop().expect("a clean stop");
 
-    // A delta whose keyframe row is gone: the store says it is corrupt.
+    // Generation 2 made a delta whose chain starts at itself: its keyframe is missing.
     rt.block_on(async {
         let mut connection = connect(&dir).await;
-        let (_, keyframe, _) = &kept[0];
-        let delta = FrontMatrix::new(FrontMatrix::decode(keyframe).unwrap().rows).encode_delta(keyframe);
-        sqlx::query("UPDATE generations SET front = $1, keyframe = 999 WHERE generation = 2")
-            .bind(delta.expect("a front is a delta of itself"))
+        let front = &decoded(&stored(&mut connection).await)[1];
+        let delta = front.encode_delta(front, 1).expect("a front is a small delta of itself");
+        sqlx::query("UPDATE generations SET front = $1, keyframe = 2 WHERE generation = 2")
+            .bind(delta)
             .execute(&mut connection)
             .await
             .unwrap();
@@ -135,7 +142,8 @@ fn fronts_in_every_stored_layout_are_served_and_a_lost_keyframe_is_a_500() {
     });
     assert_eq!(response.0, 500, "{response:?}");
     assert!(response.1.starts_with("application/problem+json"), "{response:?}");
-    let (status, _) = rt.block_on(get_json(&server.url(&format!("/v1/jobs/{id}/front?generation=3"))));
+    let (status, _) =
+        rt.block_on(get_json(&server.url(&format!("/v1/jobs/{id}/front?generation=3"))));
     assert_eq!(status, 200, "the other generations are still served");
     server.stop().expect("a clean stop");
 }

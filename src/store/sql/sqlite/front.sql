@@ -1,7 +1,11 @@
--- Generation $3 of the tenant's job $1, or (NULL) the latest, with the keyframe a delta needs.
-SELECT g.generation, g.evaluations, g.hypervolume, g.elapsed_seconds, g.front, k.front AS keyframe
-FROM generations g
-LEFT JOIN generations k ON k.job_id = g.job_id AND k.generation = g.keyframe
-WHERE g.job_id = $1 AND EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND tenant = $2)
-  AND ($3 IS NULL OR g.generation = $3)
-ORDER BY g.generation DESC LIMIT 1
+-- Generation $3 of the tenant's job $1, or (NULL) the latest: its front's chain, the keyframe
+-- and every generation after it up to the one asked for (a whole front is a chain of one).
+WITH asked AS (
+    SELECT generation, COALESCE(keyframe, generation) AS keyframe FROM generations
+    WHERE job_id = $1 AND EXISTS (SELECT 1 FROM jobs WHERE id = $1 AND tenant = $2)
+      AND ($3 IS NULL OR generation = $3)
+    ORDER BY generation DESC LIMIT 1)
+SELECT g.generation, g.evaluations, g.hypervolume, g.elapsed_seconds, g.front
+FROM generations g, asked
+WHERE g.job_id = $1 AND g.generation BETWEEN asked.keyframe AND asked.generation
+ORDER BY g.generation
