@@ -410,8 +410,10 @@ mod tests {
     }
 
     fn bits(front: &FrontMatrix) -> Vec<Vec<u64>> {
-        let numbers = |r: &FrontRow| r.x.iter().chain(&r.objectives).chain(&r.outputs).copied();
-        front.rows.iter().map(|r| numbers(r).map(f64::to_bits).collect()).collect()
+        let numbers = |r: &FrontRow| -> Vec<u64> {
+            r.x.iter().chain(&r.objectives).chain(&r.outputs).map(|v| v.to_bits()).collect()
+        };
+        front.rows.iter().map(numbers).collect()
     }
 
     #[test]

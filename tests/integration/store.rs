@@ -879,8 +879,10 @@ fn drifting_front(window: std::ops::Range<u64>) -> FrontMatrix {
 }
 
 fn front_bits(front: &FrontMatrix) -> Vec<u64> {
-    let numbers = |r: &FrontRow| r.x.iter().chain(&r.objectives).chain(&r.outputs).copied();
-    front.rows.iter().flat_map(numbers).map(f64::to_bits).collect()
+    let numbers = |r: &FrontRow| -> Vec<u64> {
+        r.x.iter().chain(&r.objectives).chain(&r.outputs).map(|v| v.to_bits()).collect()
+    };
+    front.rows.iter().flat_map(numbers).collect()
 }
 
 /// Fronts that drift as an optimiser's do (each generation drops two designs and brings two
