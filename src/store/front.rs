@@ -238,7 +238,8 @@ impl FrontMatrix {
         if self.rows.is_empty() || previous.sizes() != sizes || previous.len() >= LITERAL as usize {
             return None;
         }
-        let mut row_bytes = Vec::with_capacity(8 * sizes.iter().sum::<usize>());
+        let row_size = 8 * sizes.iter().sum::<usize>();
+        let mut row_bytes = Vec::with_capacity(row_size);
         let mut index: HashMap<Vec<u8>, u32> = HashMap::with_capacity(previous.len());
         for (i, row) in previous.rows.iter().enumerate().rev() {
             row_bytes.clear();
@@ -261,7 +262,7 @@ impl FrontMatrix {
         }
         let written = refs.iter().filter(|&&r| r == LITERAL).count();
         let size = HEADER_DELTA + 4 * refs.len() + literals.len();
-        if size >= HEADER_V2 + self.rows.len() * row_bytes.len() {
+        if size >= HEADER_V2 + self.rows.len() * row_size {
             return None;
         }
         let mut bytes = Vec::with_capacity(size);
@@ -277,12 +278,14 @@ impl FrontMatrix {
         Some(bytes)
     }
 
-    /// Whether `bytes` is a delta, which decodes only after the front before it ([`decode_after`](Self::decode_after)).
+    /// Whether `bytes` is a delta, which decodes only after the front before it
+    /// ([`decode_after`](Self::decode_after)).
     pub fn is_delta(bytes: &[u8]) -> bool {
         is_delta(bytes)
     }
 
-    /// A whole front; a delta is [`FrontError::MissingKeyframe`] (see [`decode_after`](Self::decode_after)).
+    /// A whole front; a delta is [`FrontError::MissingKeyframe`] (see
+    /// [`decode_after`](Self::decode_after)).
     pub fn decode(bytes: &[u8]) -> Result<Self, FrontError> {
         if is_delta(bytes) {
             return Err(FrontError::MissingKeyframe { generation: 0 });
