@@ -10,6 +10,7 @@ use tokio::sync::broadcast;
 use uuid::Uuid;
 
 use super::dialect::{Arg, Dialect, On, Record};
+use super::front::CHAIN_WEIGHT;
 use super::tenancy::Scoped;
 use super::values::stored_json;
 use super::{
@@ -221,6 +222,36 @@ impl<D: Dialect> SqlStore<D> {
         Ok(reaped)
     }
 
+    /// How `record`'s front is stored: as a delta after the job's latest front (and the
+    /// generation of the keyframe its chain starts from) while the chain's deltas weigh at most
+    /// `CHAIN_WEIGHT` keyframes, else whole (a new keyframe). A chain that does not decode
+    /// (a damaged row) is not continued: the front starts a new one.
+    async fn stored_front(
+        &self,
+        tx: &mut D::Tx,
+        record: &GenerationRecord,
+        job: Uuid,
+    ) -> StoreResult<(Vec<u8>, Option<u64>)> {
+        let whole = || (record.front.encode(), None);
+        let rows = self.db.run(On::Tx(tx), D::STATEMENTS.latest_chain, vec![id(job)]).await?;
+        let Some(first) = rows.first() else {
+            return Ok(whole());
+        };
+        let Ok(chain) = rows::generations(&rows) else { return Ok(whole()) };
+        let Some(latest) = chain.last() else { return Ok(whole()) };
+        let deltas = rows[1..].iter().map(|r| r.blob("front").map(<[u8]>::len));
+        let deltas = deltas.sum::<StoreResult<usize>>()?;
+        let budget = CHAIN_WEIGHT * first.blob("front")?.len();
+        match record.front.encode_delta(&latest.front, latest.generation) {
+            Some(delta)
+                if latest.generation < record.generation && deltas + delta.len() <= budget =>
+            {
+                Ok((delta, Some(first.count("generation")?)))
+            }
+            _ => Ok(whole()),
+        }
+    }
+
     /// A fenced write of the worker holding `lease`: `Fenced` if it no longer does.
     async fn fenced(&self, sql: &'static str, lease: &Lease, values: Vec<Arg>) -> StoreResult<Ack> {
         let mut tx = self.db.begin().await?;
@@ -378,7 +409,7 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         generation: Option<u64>,
     ) -> StoreResult<Option<GenerationRecord>> {
         let args = vec![id(job), text(tenant), generation.map_or(Arg::Int(None), int)];
-        first(self.db.read(D::STATEMENTS.front, args).await?, rows::generation)
+        Ok(rows::generations(&self.db.read(D::STATEMENTS.front, args).await?)?.pop())
     }
 
     async fn generations_after(
@@ -389,7 +420,9 @@ impl<D: Dialect> Scoped for SqlStore<D> {
         limit: usize,
     ) -> StoreResult<Vec<GenerationRecord>> {
         let args = vec![id(job), text(tenant), int(after), int(limit)];
-        all(self.db.read(D::STATEMENTS.generations_after, args).await?, rows::generation)
+        let chains =
+            rows::generations(&self.db.read(D::STATEMENTS.generations_after, args).await?)?;
+        Ok(chains.into_iter().filter(|g| g.generation > after).collect())
     }
 }
 
@@ -450,6 +483,7 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                     return Err(error);
                 }
             };
+        let (front, keyframe) = self.stored_front(&mut tx, record, lease.job).await?;
         let args = vec![
             id(lease.job),
             int(record.generation),
@@ -457,7 +491,8 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
             Arg::Real(record.hypervolume),
             int(record.front.len()),
             Arg::Real(record.elapsed_seconds),
-            Arg::Blob(record.front.encode()),
+            Arg::Blob(front),
+            keyframe.map_or(Arg::Int(None), int),
         ];
         self.db.run(On::Tx(&mut tx), sql.insert_generation, args).await?;
         self.end(tx, Some(lease.job), ack).await
