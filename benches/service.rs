@@ -406,7 +406,10 @@ async fn reads_while_running(
         let mut latencies = events.await.unwrap();
         latencies.sort_by(f64::total_cmp);
         rows.push((
-            format!("generation done → SSE event at the client, {what} ({} events)", latencies.len()),
+            format!(
+                "generation done → SSE event at the client, {what} ({} events)",
+                latencies.len()
+            ),
             format!(
                 "p50 {:.2} ms, p99 {:.2} ms",
                 percentile(&latencies, 0.5),
@@ -418,11 +421,7 @@ async fn reads_while_running(
     let job = wait_finished(client, base, &id).await;
     rows.push((
         format!("{what}: generations stored while read; load average before, after"),
-        format!(
-            "{} generations; {load_before}; {}",
-            job["progress"]["generation"],
-            load_average()
-        ),
+        format!("{} generations; {load_before}; {}", job["progress"]["generation"], load_average()),
     ));
 }
 
