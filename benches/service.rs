@@ -432,7 +432,11 @@ async fn main() {
     let database = format!("sqlite://{}", dir.join("bench.db").display());
     let server = Server::start(&database);
     let base = server.base.clone();
-    let client = reqwest::Client::new();
+    // The service closes a keep-alive connection idle for 10 s (its header-read limit): the
+    // client must not reuse one that old, or a request can meet the close (the CLI's runs
+    // between requests last longer).
+    let client =
+        reqwest::Client::builder().pool_idle_timeout(Duration::from_secs(5)).build().unwrap();
     let mut rows: Vec<(String, String)> = Vec::new();
     rows.push(("load average (1, 5, 15 min) at the start".into(), load_average()));
 
