@@ -116,6 +116,7 @@ impl Service {
             tokens: config.tokens.clone(),
             limits: Arc::new(config.limits.clone()),
             designs: config.designs.clone(),
+            front_bodies: Arc::default(),
             wake_workers: wake.clone(),
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),

@@ -3,6 +3,7 @@
 
 use std::sync::Arc;
 
+use axum::body::Bytes;
 use axum::extract::State;
 use axum::http::{header, HeaderMap};
 use axum::response::{IntoResponse, Response};
@@ -25,7 +26,7 @@ use crate::design::simulation::Tip;
 use crate::design::{self, csv, figures};
 use crate::jobs::designs::JobDesigns;
 use crate::jobs::{on_rayon, Layout};
-use crate::store::{GenerationRecord, RunDocument, StoredRun};
+use crate::store::{GenerationRecord, Progress, RunDocument, StoredRun};
 
 pub fn router() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
@@ -154,12 +155,61 @@ async fn get_front(
     headers: HeaderMap,
     QueryParams(query): QueryParams<FrontQuery>,
 ) -> Result<Response, ApiError> {
+    let csv = exports::wants_csv(&headers);
+    if !csv && query.is_plain() {
+        return plain_front(&state, &tenant, id, query).await;
+    }
     let front = front_document(&state, &tenant, id, query).await?;
-    Ok(if exports::wants_csv(&headers) {
+    Ok(if csv {
         exports::csv_response(csv::front(&front.objectives, &front.designs))
     } else {
         Json(front).into_response()
     })
+}
+
+impl FrontQuery {
+    /// As stored: no ranking (nor its parameters) and no shapes.
+    fn is_plain(&self) -> bool {
+        let FrontQuery { generation: _, include, rank, weights, max, min, top } = self;
+        matches!(include.as_deref(), None | Some(""))
+            && rank.is_none()
+            && weights.is_none()
+            && max.is_none()
+            && min.is_none()
+            && top.is_none()
+    }
+}
+
+/// A plain front, serialised once per stored generation (`FrontBodies`). The caller's job is
+/// read first, so another tenant's cached front is never served; its progress names the latest
+/// stored generation, written in the same transaction as the generation itself.
+async fn plain_front(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+    query: FrontQuery,
+) -> Result<Response, ApiError> {
+    let job = state.store.tenant(&tenant.0).job(id).await?.ok_or_else(|| no_job(id))?;
+    let generation = match (query.generation, job.progress) {
+        (Some(asked), _) => Some(asked),
+        (None, Progress::Optimization(progress)) if progress.generation > 0 => {
+            Some(progress.generation)
+        }
+        _ => None,
+    };
+    if let Some(body) = generation.and_then(|g| state.front_bodies.get(id, g)) {
+        return Ok(json_body(body));
+    }
+    let front = front_document(state, tenant, id, query).await?;
+    let body = Bytes::from(
+        serde_json::to_vec(&front).map_err(|e| ApiError::Internal(format!("job {id}: {e}")))?,
+    );
+    state.front_bodies.insert(id, front.generation, body.clone());
+    Ok(json_body(body))
+}
+
+fn json_body(body: Bytes) -> Response {
+    ([(header::CONTENT_TYPE, "application/json")], body).into_response()
 }
 
 /// The front as CSV: one row per design (ranked first with `rank`), one column per objective,

@@ -26,6 +26,7 @@ pub mod dashboard;
 pub mod error;
 mod events;
 mod exports;
+mod front_bodies;
 mod fronts;
 mod health;
 mod job_schemas;
@@ -36,6 +37,7 @@ mod security;
 mod simulations;
 
 pub use auth::Tokens;
+pub use front_bodies::FrontBodies;
 
 use crate::jobs::designs::DesignCache;
 use crate::jobs::submit::JobLimits;
@@ -122,6 +124,8 @@ pub struct AppState {
     pub tokens: Option<Arc<Tokens>>,
     pub limits: Arc<ServiceLimits>,
     pub designs: Arc<DesignCache>,
+    /// Plain fronts already serialised, by job and generation.
+    pub front_bodies: Arc<FrontBodies>,
     /// Wakes this process's workers when a job is queued.
     pub wake_workers: Arc<Notify>,
     /// Ends event streams at shutdown.

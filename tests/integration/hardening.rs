@@ -34,6 +34,7 @@ impl Service {
             tokens: Some(Arc::new(Tokens::parse(TOKENS, "tokens").unwrap())),
             limits: Arc::new(limits),
             designs: Arc::default(),
+            front_bodies: Arc::default(),
             wake_workers: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
             metrics: None,

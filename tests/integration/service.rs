@@ -551,3 +551,71 @@ async fn stored_fronts_are_read_without_simulating_and_keep_the_simulated_tips()
     assert!(designs_compared > 0);
     store.close().await;
 }
+
+/// A plain front is serialised once per stored generation; the cached body is what a fresh
+/// service builds, the latest is still the latest after an earlier one was cached, and another
+/// tenant never gets it.
+#[tokio::test(flavor = "multi_thread")]
+async fn cached_fronts_are_the_built_ones_and_stay_with_their_tenant() {
+    use beamopt::http::Tokens;
+    use std::sync::Arc;
+
+    let dir = temp_dir("cached-fronts");
+    let tokens =
+        || Some(Arc::new(Tokens::parse("alice a-token\nbob b-token\n", "tokens").unwrap()));
+    let get = |server: &Server, path: String, token: &'static str| {
+        let request = client().get(server.url(&path)).bearer_auth(token);
+        async move {
+            let response = request.send().await.unwrap();
+            (response.status().as_u16(), response.bytes().await.unwrap())
+        }
+    };
+
+    let server = Server::in_process(&dir, |config| config.tokens = tokens());
+    let submitted = client()
+        .post(server.url("/v1/jobs"))
+        .bearer_auth("a-token")
+        .json(&small_problem(12, 3))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(submitted.status(), 202);
+    let id = submitted.json::<Value>().await.unwrap()["id"].as_str().unwrap().to_string();
+    let deadline = std::time::Instant::now() + LONG;
+    loop {
+        let (_, job) = get(&server, format!("/v1/jobs/{id}"), "a-token").await;
+        let job: Value = serde_json::from_slice(&job).unwrap();
+        if finished(&job) {
+            assert_eq!(job["status"], "succeeded", "{job}");
+            break;
+        }
+        assert!(std::time::Instant::now() < deadline, "the job did not finish: {job}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+
+    let (status, second) =
+        get(&server, format!("/v1/jobs/{id}/front?generation=2"), "a-token").await;
+    assert_eq!(status, 200);
+    let (_, latest) = get(&server, format!("/v1/jobs/{id}/front"), "a-token").await;
+    let latest_front: Value = serde_json::from_slice(&latest).unwrap();
+    assert_eq!(latest_front["generation"], 3, "the latest, not the generation cached before it");
+    let (_, again) = get(&server, format!("/v1/jobs/{id}/front"), "a-token").await;
+    assert_eq!(again, latest);
+    for path in [format!("/v1/jobs/{id}/front"), format!("/v1/jobs/{id}/front?generation=2")] {
+        let (status, body) = get(&server, path.clone(), "b-token").await;
+        assert_eq!(status, 404, "{path} for another tenant: {}", String::from_utf8_lossy(&body));
+    }
+    server.stop().unwrap();
+
+    // A fresh service (nothing cached) builds the same bytes.
+    let server = Server::in_process(&dir, |config| {
+        config.tokens = tokens();
+        config.workers = 0;
+    });
+    let (_, fresh_second) =
+        get(&server, format!("/v1/jobs/{id}/front?generation=2"), "a-token").await;
+    let (_, fresh_latest) = get(&server, format!("/v1/jobs/{id}/front"), "a-token").await;
+    assert_eq!(fresh_second, second);
+    assert_eq!(fresh_latest, latest);
+    server.stop().unwrap();
+}
