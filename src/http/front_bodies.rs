@@ -1,8 +1,9 @@
 //! Serialised plain fronts (no ranking, no shapes, JSON) by job and generation. A stored
 //! generation never changes, so a front serialised once serves every later read of it: a
 //! population-10,000 front is a megabyte of JSON whose building took most of a read. Bounded in
-//! bytes, the oldest entry leaves first. Tenancy is not the cache's concern: a handler reads the
-//! caller's job before it asks.
+//! bytes, the oldest entry leaves first. Readers of a generation not yet serialised wait for one
+//! build (`building`) instead of each building it. Tenancy is not the cache's concern: a handler
+//! reads the caller's job before it asks.
 
 use std::collections::{HashMap, VecDeque};
 use std::sync::Mutex;
@@ -13,9 +14,14 @@ use uuid::Uuid;
 /// What the cache holds at most, by default.
 pub const DEFAULT_CAPACITY_BYTES: usize = 64 << 20;
 
+/// Build locks, shared by jobs whose ids hash alike: bounded, and enough that one job's slow
+/// build seldom holds up another's.
+const BUILD_LOCKS: usize = 16;
+
 pub struct FrontBodies {
     capacity: usize,
     inner: Mutex<Entries>,
+    build_locks: [tokio::sync::Mutex<()>; BUILD_LOCKS],
 }
 
 #[derive(Default)]
@@ -33,7 +39,13 @@ impl Default for FrontBodies {
 
 impl FrontBodies {
     pub fn with_capacity(capacity: usize) -> Self {
-        Self { capacity, inner: Mutex::default() }
+        Self { capacity, inner: Mutex::default(), build_locks: Default::default() }
+    }
+
+    /// Held while one of `job`'s bodies is built; look again once it is held.
+    pub async fn building(&self, job: Uuid) -> tokio::sync::MutexGuard<'_, ()> {
+        let stripe = job.as_u128() as usize % BUILD_LOCKS;
+        self.build_locks[stripe].lock().await
     }
 
     pub fn get(&self, job: Uuid, generation: u64) -> Option<Bytes> {

@@ -197,8 +197,13 @@ async fn plain_front(
         }
         _ => None,
     };
-    if let Some(body) = generation.and_then(|g| state.front_bodies.get(id, g)) {
+    let cached = || generation.and_then(|g| state.front_bodies.get(id, g));
+    if let Some(body) = cached() {
         return Ok(json_body(body));
+    }
+    let _building = state.front_bodies.building(id).await;
+    if let Some(body) = cached() {
+        return Ok(json_body(body)); // built while this reader waited
     }
     let front = front_document(state, tenant, id, query).await?;
     let body = Bytes::from(
