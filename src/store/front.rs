@@ -377,16 +377,18 @@ mod tests {
         assert!(matches!(FrontMatrix::decode(&huge), Err(FrontError::Length { .. })));
     }
 
+    /// Two designs of one variable and two objectives in the first layout: `[rows, width,
+    /// objectives]`, then the numbers.
+    fn first_layout_blob() -> Vec<u8> {
+        let sizes = [2u32, 1, 2].into_iter().flat_map(u32::to_le_bytes);
+        let numbers = [0.5, 1.0, 2.0, 0.25, 3.0, -1e-300].into_iter().flat_map(f64::to_le_bytes);
+        sizes.chain(numbers).collect()
+    }
+
     /// Fronts stored before outputs were kept: `[rows, width, objectives]`, then the numbers.
     #[test]
     fn decodes_the_first_layout_without_outputs() {
-        let mut bytes = Vec::new();
-        for n in [2u32, 1, 2] {
-            bytes.extend_from_slice(&n.to_le_bytes());
-        }
-        for v in [0.5, 1.0, 2.0, 0.25, 3.0, -1e-300] {
-            bytes.extend_from_slice(&f64::to_le_bytes(v));
-        }
+        let bytes = first_layout_blob();
         let decoded = FrontMatrix::decode(&bytes).unwrap();
         let expected = vec![
             row(vec![0.5], vec![1.0, 2.0], vec![]),
@@ -487,13 +489,7 @@ mod tests {
     /// An old job resumed after an upgrade: its last front, in the first layout, starts a chain.
     #[test]
     fn a_first_layout_front_starts_a_chain() {
-        let mut bytes = Vec::new();
-        for n in [2u32, 1, 2] {
-            bytes.extend_from_slice(&n.to_le_bytes());
-        }
-        for v in [0.5, 1.0, 2.0, 0.25, 3.0, -1e-300] {
-            bytes.extend_from_slice(&f64::to_le_bytes(v));
-        }
+        let bytes = first_layout_blob();
         let previous = FrontMatrix::decode(&bytes).unwrap();
         let front = FrontMatrix::new(vec![
             row(vec![0.5], vec![1.0, 2.0], vec![]),
