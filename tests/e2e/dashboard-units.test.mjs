@@ -1,5 +1,5 @@
 // Unit tests of the dashboard's pure modules (no browser): the hypervolume of the job comparison,
-// the parallel-coordinates axes and brushes, and the ranking query.
+// the parallel-coordinates axes and brushes, the ranking query, and the page's timing measures.
 //
 //   node --test dashboard-units.test.mjs
 
@@ -8,6 +8,7 @@ import assert from 'node:assert/strict';
 import { hypervolume } from '../../src/http/dashboard/hypervolume.js';
 import { parallelAxes, insideRanges } from '../../src/http/dashboard/plot-parallel.js';
 import { rankQuery } from '../../src/http/dashboard/priorities.js';
+import { timing, MEASURES_KEPT } from '../../src/http/dashboard/util.js';
 
 test('hypervolume of two objectives: the union of the boxes', () => {
   assert.equal(hypervolume([[1, 2], [2, 1]], [3, 3]), 3);
@@ -60,4 +61,19 @@ test('the ranking query names weights and bounds as the service reads them', () 
   assert.equal(rankQuery({ method: 'asf', weights: { shape: 0.6, cost: 0.2, work: 0.2 }, max: { cost: 1, shape: NaN }, top: 5 }),
     'rank=asf&weights=shape:0.6,cost:0.2,work:0.2&max=cost:1&top=5');
   assert.equal(rankQuery({ method: 'knee', weights: { shape: 0.6 }, max: {}, top: 3 }), 'rank=knee&top=3');
+});
+
+test('timing measures leave no marks and stay bounded however long the page lives', () => {
+  performance.clearMarks();
+  performance.clearMeasures();
+  const end = timing();
+  end('first');
+  const [first] = performance.getEntriesByName('first');
+  assert.equal(first.entryType, 'measure');
+  assert.ok(first.duration >= 0);
+  for (let i = 0; i < 3 * MEASURES_KEPT; i++) timing()(`draw ${i}`);
+  assert.equal(performance.getEntriesByType('mark').length, 0, 'no marks left behind');
+  const held = performance.getEntriesByType('measure');
+  assert.ok(held.length > 0 && held.length <= MEASURES_KEPT, `${held.length} measures held`);
+  assert.equal(held.at(-1).name, `draw ${3 * MEASURES_KEPT - 1}`, 'the latest is kept');
 });

@@ -74,6 +74,7 @@ export function parallelPlot(el, { onFilter }) {
   let last = null; // the arguments of the last draw
   let geometry = null;
   let drag = null;
+  let stale = false; // drawn with `paint: false` and not painted since
 
   function layout() {
     const width = Math.max(200, el.clientWidth);
@@ -210,23 +211,36 @@ export function parallelPlot(el, { onFilter }) {
     const visible = insideRanges(axes, ranges);
     paintLines(visible);
     paintAxes();
+    stale = false;
     onFilter(visible);
   }
 
-  new ResizeObserver(() => { if (last && Math.abs(el.clientWidth - geometry.width) > 2) { geometry = layout(); paintLines(insideRanges(axes, ranges)); paintAxes(); } }).observe(el);
+  new ResizeObserver(() => { if (last && geometry && Math.abs(el.clientWidth - geometry.width) > 2) { stale = true; paint(); } }).observe(el);
 
+  /** Paints what the last `draw` took, if it is not painted yet. */
+  function paint() {
+    if (!stale || !last) return;
+    stale = false;
+    geometry = layout();
+    if (axes.length) { paintLines(insideRanges(axes, ranges)); paintAxes(); }
+  }
   return {
-    /** Draws the front; resolves to the designs inside the brushes (as `onFilter` gets them). */
-    draw(designs, kinds, { colourBy, highlight = new Set() } = {}) {
+    /**
+     * Takes a front and returns the designs inside the brushes (as `onFilter` gets them). Paints
+     * it at once, or with `paint: false` at the next `paint()` (the lines of 10,000 designs cost
+     * tens of milliseconds, which a slider step need not wait for).
+     */
+    draw(designs, kinds, { colourBy, highlight = new Set(), paint: paintNow = true } = {}) {
       axes = parallelAxes(designs, kinds);
       for (const key of [...ranges.keys()]) if (!axes.some((a) => a.key === key)) ranges.delete(key);
       const colourAxis = axes.find((a) => a.objective === colourBy) || axes[0];
       last = { designs, colourAxis, highlight };
-      geometry = layout();
       const visible = insideRanges(axes, ranges);
-      if (axes.length) { paintLines(visible); paintAxes(); }
+      stale = true;
+      if (paintNow) paint();
       return visible;
     },
+    paint,
     clear() { ranges = new Map(); redraw(); },
   };
 }

@@ -70,85 +70,114 @@ function bindClick(el, onClick) {
 /** Above this many points the 2-D projections are drawn with WebGL (`scattergl`), not SVG. */
 export const WEBGL_POINTS = 400;
 
+/** Per front (the designs array) and kinds: its columns, ks and hover texts, built once. */
+const prepared = new WeakMap();
+
 /**
- * The front: a rotatable 3-D scatter (three objectives) and the 2-D projections of every pair.
- * `els`: `{three, pairs: [el, el, el]}`; `onClick(k)` when a point is clicked; `highlight`: the
- * ks drawn larger and red on top (a ranked short list). Writes the number of points drawn in
- * `dataset.points` of the first projection when the projections are drawn, of the 3-D plot when
- * it is, and then resolves.
+ * The front's columns (a typed array per objective), ks and hover texts, cached per designs
+ * array, so that a front drawn again (a slider step back, the 3-D view after the projections)
+ * costs no second pass over 10,000 designs (the hover texts alone take 100 ms or more). The page
+ * prepares the fronts it reads ahead while the browser is idle.
  */
-export async function plotFront(els, kinds, designs, { onClick, highlight = new Set() } = {}) {
+export function prepareFront(kinds, designs) {
+  const key = kinds.join(',');
+  const hit = prepared.get(designs);
+  if (hit?.key === key) return hit;
   const n = designs.length;
-  performance.mark('front-plots');
-  const column = (kind) => { const c = new Float64Array(n); designs.forEach((d, i) => { c[i] = d.objectives?.[kind]; }); return c; };
-  const columns = Object.fromEntries(kinds.map((kind) => [kind, column(kind)]));
-  const ks = designs.map((d) => d.k);
+  const columns = {};
+  for (const kind of kinds) {
+    const c = new Float64Array(n);
+    for (let i = 0; i < n; i++) c[i] = designs[i].objectives?.[kind];
+    columns[kind] = c;
+  }
+  const ks = Float64Array.from(designs, (d) => d.k);
   const text = designs.map((d) => hoverText(kinds, d));
-  const all = designs.map((_, i) => i);
-  const marked = all.filter((i) => highlight.has(ks[i]));
-  // The front, then the short list over it (a trace drawn later lies on top).
-  const groups = marked.length ? [[all.filter((i) => !highlight.has(ks[i])), false], [marked, true]] : [[all, false]];
-  const traces = (make) => groups.map(([idx, on]) => make(idx, on));
-  const drawn = [];
+  const data = { key, columns, ks, text };
+  prepared.set(designs, data);
+  return data;
+}
+
+/** The front, then the short list over it (a trace drawn later lies on top): `[[indices|null, on]]`. */
+function groups(ks, highlight) {
+  if (!highlight.size) return [[null, false]];
+  const front = [];
+  const marked = [];
+  ks.forEach((k, i) => (highlight.has(k) ? marked : front).push(i));
+  return marked.length ? [[front, false], [marked, true]] : [[null, false]];
+}
+
+/** `values` at `idx` (all of them, as they are, for null). */
+const pick = (values, idx) => (idx ? idx.map((i) => values[i]) : values);
+
+/**
+ * The 2-D projections of every pair of objectives of a front. `pairs`: three elements;
+ * `onClick(k)` when a point is clicked; `highlight`: the ks drawn larger and red on top (a
+ * ranked short list). Writes the number of points drawn in `dataset.points` of the first
+ * projection, then resolves.
+ */
+export async function plotProjections(els, kinds, designs, { onClick, highlight = new Set() } = {}) {
+  const n = designs.length;
+  const { columns, ks, text } = prepareFront(kinds, designs);
+  const traceGroups = groups(ks, highlight);
   const pairs = [];
   for (let i = 0; i < kinds.length; i++) for (let j = i + 1; j < kinds.length; j++) pairs.push([kinds[i], kinds[j]]);
   if (kinds.length === 1) pairs.push([null, kinds[0]]);
   const type = n > WEBGL_POINTS && hasWebGL() ? 'scattergl' : 'scatter';
-  els.pairs.forEach((el, p) => {
+  const drawn = els.map((el, p) => {
     const pair = pairs[p];
     el.hidden = !pair;
-    if (!pair) return;
+    if (!pair) return null;
     const [a, b] = pair;
-    const xs = a ? columns[a] : Float64Array.from(ks);
-    const data = traces((idx, on) => {
-      const order = [...idx].sort((i, j) => xs[i] - xs[j]);
-      return {
-        type, mode: 'markers',
-        x: order.map((i) => xs[i]), y: order.map((i) => columns[b][i]),
-        customdata: order.map((i) => ks[i]), text: order.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
-        marker: on ? { size: 11, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
-          : { size: n > WEBGL_POINTS ? 4 : 7, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
-      };
-    });
-    drawn.push(react(el, data, layout({
+    const xs = a ? columns[a] : ks;
+    // Markers need no order: the columns go to the plot as they are (typed arrays, no copy).
+    const data = traceGroups.map(([idx, on]) => ({
+      type, mode: 'markers',
+      x: pick(xs, idx), y: pick(columns[b], idx),
+      customdata: pick(ks, idx), text: pick(text, idx), hovertemplate: '%{text}<extra></extra>',
+      marker: on ? { size: 11, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
+        : { size: n > WEBGL_POINTS ? 4 : 7, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
+    }));
+    const done = react(el, data, layout({
       xaxis: axis(a ? axisLabel(a) : 'design k'), yaxis: axis(axisLabel(b)),
       title: { text: a ? `${shortLabel(b)} against ${shortLabel(a)}` : shortLabel(b), font: { size: 13 } },
       uirevision: `pair-${p}`,
-    })));
+    }));
     bindClick(el, onClick);
+    return done;
   });
-  // The projections first: the 3-D scatter is the slowest to draw.
   await Promise.all(drawn);
-  els.pairs[0].dataset.points = String(n);
-  performance.measure(`front projections (${n} points)`, 'front-plots');
-  await new Promise((resolve) => requestAnimationFrame(resolve));
-  performance.mark('front-3d');
-  if (els.three) {
-    if (kinds.length === 3 && hasWebGL()) {
-      const data = traces((idx, on) => ({
-        type: 'scatter3d', mode: 'markers',
-        x: idx.map((i) => columns[kinds[0]][i]), y: idx.map((i) => columns[kinds[1]][i]), z: idx.map((i) => columns[kinds[2]][i]),
-        customdata: idx.map((i) => ks[i]), text: idx.map((i) => text[i]), hovertemplate: '%{text}<extra></extra>',
-        marker: on ? { size: 7, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
-          : { size: n > WEBGL_POINTS ? 2.5 : 5, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
-      }));
-      drawn.push(react(els.three, data, layout({
-        scene: {
-          xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
-          camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
-        },
-        margin: { l: 0, r: 0, t: 10, b: 0 },
-        uirevision: 'front',
-      })));
-      bindClick(els.three, onClick);
-      els.three.hidden = false;
-    } else {
-      els.three.hidden = true;
-    }
+  els[0].dataset.points = String(n);
+}
+
+/**
+ * The front as a rotatable 3-D scatter (three objectives, WebGL; hidden otherwise), the short
+ * list as in the projections. Writes the number of points drawn in `dataset.points`.
+ */
+export async function plotFront3d(el, kinds, designs, { onClick, highlight = new Set() } = {}) {
+  const n = designs.length;
+  if (kinds.length !== 3 || !hasWebGL()) {
+    el.hidden = true;
+    return;
   }
-  await Promise.all(drawn);
-  performance.measure(`front in 3-D (${n} points)`, 'front-3d');
-  if (els.three) els.three.dataset.points = String(n);
+  const { columns, ks, text } = prepareFront(kinds, designs);
+  const data = groups(ks, highlight).map(([idx, on]) => ({
+    type: 'scatter3d', mode: 'markers',
+    x: pick(columns[kinds[0]], idx), y: pick(columns[kinds[1]], idx), z: pick(columns[kinds[2]], idx),
+    customdata: pick(ks, idx), text: pick(text, idx), hovertemplate: '%{text}<extra></extra>',
+    marker: on ? { size: 7, color: '#d62728', line: { width: 1, color: '#5c0f10' } }
+      : { size: n > WEBGL_POINTS ? 2.5 : 5, color: '#1f77b4', line: { width: n > WEBGL_POINTS ? 0 : 0.5, color: '#0b3d66' } },
+  }));
+  el.hidden = false;
+  await react(el, data, layout({
+    scene: {
+      xaxis: axis(axisLabel(kinds[0])), yaxis: axis(axisLabel(kinds[1])), zaxis: axis(axisLabel(kinds[2])),
+      camera: { eye: { x: 1.55, y: 1.55, z: 1.05 } },
+    },
+    margin: { l: 0, r: 0, t: 10, b: 0 },
+    uirevision: 'front',
+  }));
+  bindClick(el, onClick);
+  el.dataset.points = String(n);
 }
 
 /** `hypervolume ($·J)`: the product of the objectives' units. */

@@ -146,6 +146,22 @@ export function download(name, text, type = 'application/json') {
   setTimeout(() => URL.revokeObjectURL(url), 1000);
 }
 
+/** Timing measures held at most; past it the list starts again. */
+export const MEASURES_KEPT = 200;
+
+/**
+ * Starts a timing; `end(name)` records it as a performance measure named `name`. No marks are
+ * left behind and at most MEASURES_KEPT measures are held (past it they are cleared), so a page
+ * that follows a job for hours holds no growing list of entries.
+ */
+export function timing() {
+  const start = performance.now();
+  return (name) => {
+    if (performance.getEntriesByType('measure').length >= MEASURES_KEPT) performance.clearMeasures();
+    performance.measure(name, { start });
+  };
+}
+
 /** Calls `fn` at most once per `ms`, always with the latest arguments. */
 export function throttle(fn, ms) {
   let timer = null;

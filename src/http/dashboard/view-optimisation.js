@@ -8,9 +8,9 @@
 // a few hundred bytes per generation until a front is drawn. A service whose events still carry
 // whole fronts works too: the front of the latest generation is then kept from its event.
 
-import { h, append, clear, num, count, errorBox, throttle, objectiveKinds, axisLabel, FINISHED, designHref } from './util.js';
+import { h, append, clear, num, count, errorBox, throttle, timing, objectiveKinds, axisLabel, FINISHED, designHref } from './util.js';
 import { getJson, postJson, ApiError } from './api.js';
-import { plotFront, plotHypervolume, hasWebGL } from './plots.js';
+import { plotProjections, plotFront3d, plotHypervolume, prepareFront, hasWebGL } from './plots.js';
 import { parallelPlot } from './plot-parallel.js';
 import { designTable } from './front-table.js';
 import { prioritiesForm } from './priorities.js';
@@ -20,6 +20,16 @@ import { stat, liveNote, setLive } from './live.js';
 
 /** Fronts kept in memory (each may be megabytes at population 10,000). */
 const FRONTS_KEPT = 4;
+
+/**
+ * While the slider moves, a step redraws the projections and the table only; the 3-D view, the
+ * parallel coordinates and the hypervolume chart (in a software-rendered browser most of a step's
+ * time at 10,000 designs) catch up once the slider has rested this long.
+ */
+const SLIDER_REST_MS = 250;
+
+/** Runs `fn` when the browser is idle (soon, where it cannot tell). */
+const whenIdle = (fn) => (window.requestIdleCallback ? requestIdleCallback(fn, { timeout: 2000 }) : setTimeout(fn, 50));
 
 /** The parallel plot's robustness axis: f_shape's standard deviation under the problem's scatter. */
 const ROBUSTNESS = 'σ(f_shape)';
@@ -233,9 +243,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
     const g = shown;
     inFlight = { generation: g, controller: new AbortController() };
     try {
-      performance.mark('front-read');
+      const read = timing();
       const designs = await frontOf(g, inFlight.controller.signal);
-      performance.measure(`front read (generation ${g})`, 'front-read');
+      read(`front read (generation ${g})`);
       if (!kinds.length && designs.length) setKinds(Object.keys(designs[0].objectives || {}));
       if (g === shown && (current.generation !== g || current.designs !== designs)) {
         current = { generation: g, designs };
@@ -247,7 +257,10 @@ export function optimisationView(body, job, base, query, { navigate }) {
       if (!follow || FINISHED.has(job.status)) {
         const list = generations();
         const at = list.indexOf(g);
-        for (const next of [list[at - 1], list[at + 1]]) if (next !== undefined && !reading.has(next)) frontOf(next).catch(() => {});
+        for (const next of [list[at - 1], list[at + 1]]) {
+          if (next === undefined || reading.has(next)) continue;
+          frontOf(next).then((designs) => whenIdle(() => prepareFront(kinds, designs))).catch(() => {});
+        }
       }
     } catch (e) {
       if (e.name !== 'AbortError') clear(frontError, errorBox(e, { title: `The front of generation ${g} could not be read` }));
@@ -273,43 +286,95 @@ export function optimisationView(body, job, base, query, { navigate }) {
       const designs = spreads
         ? current.designs.map((d) => ({ ...d, objectives: { ...d.objectives, [ROBUSTNESS]: spreads.get(d.k) } }))
         : current.designs;
-      performance.mark('parallel');
-      visible = parallel.draw(designs, spreads ? [...kinds, ROBUSTNESS] : kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight() });
-      performance.measure(`parallel coordinates (${current.designs.length} lines)`, 'parallel');
+      // Painted with the other slow views, after the projections (drawSettled).
+      visible = parallel.draw(designs, spreads ? [...kinds, ROBUSTNESS] : kinds, { colourBy: colourBy.value || kinds[0], highlight: highlight(), paint: false });
     } else {
       visible = null;
     }
     await drawFiltered();
   }
 
-  async function drawFiltered() {
-    const { designs, generation } = current;
-    // The short list is drawn whether or not it passes the brushes.
+  /** The designs drawn: those inside every brush, and the short list whether or not it is. */
+  function subsetShown() {
+    const { designs } = current;
     const marked = highlight();
-    const subset = visible
+    return visible
       ? [...visible.map((i) => designs[i]), ...designs.filter((d, i) => marked.has(d.k) && !visible.includes(i))]
       : designs;
-    performance.mark('table');
+  }
+
+  // A slider step's timings: from the slider's move to the projections drawn (`slider step`) and
+  // to every view of the front drawn (`slider to a settled page`).
+  let sliderTiming = null;
+  let sliderMovedAt = -Infinity;
+  const sliding = () => performance.now() - sliderMovedAt < SLIDER_REST_MS;
+  let restTimer = null;
+  function settleWhenRested() {
+    clearTimeout(restTimer);
+    restTimer = setTimeout(() => {
+      restTimer = null;
+      if (sliding()) settleWhenRested(); else drawSettled();
+    }, SLIDER_REST_MS);
+  }
+
+  let subset = []; // the designs of the projections, for the 3-D view to draw the same
+  /** The table and the projections of the shown front; the slower views follow unless the slider moves. */
+  async function drawFiltered() {
+    const { designs, generation } = current;
+    subset = subsetShown();
+    const tableTime = timing();
     table.show({ designs, kinds, generation, visible });
-    performance.measure('design table', 'table');
-    await plotFront({ three, pairs }, kinds, subset, { onClick: openDesign, highlight: highlight() });
-    grid.dataset.generation = String(generation);
-    grid.dataset.points = String(subset.length);
-    if (performance.getEntriesByName('slider-moved').length) {
-      performance.measure(`slider to a drawn front (generation ${generation})`, 'slider-moved');
-      performance.clearMarks('slider-moved');
-    }
+    tableTime('design table');
+    const projections = timing();
+    await plotProjections(pairs, kinds, subset, { onClick: openDesign, highlight: highlight() });
+    projections(`front projections (${subset.length} points)`);
+    grid.dataset.projected = String(generation);
+    sliderTiming?.projected?.(`slider step (generation ${generation})`);
+    if (sliderTiming) sliderTiming.projected = null;
+    if (sliding()) settleWhenRested(); else await drawSettled();
   }
   const filteredSoon = throttle(drawFiltered, 120);
 
+  /**
+   * The 3-D view, the parallel coordinates and the hypervolume chart of the shown front, once
+   * the projections are painted (a task after the next frame): on screen first.
+   */
+  async function drawSettled() {
+    await new Promise((resolve) => requestAnimationFrame(() => setTimeout(resolve, 0)));
+    const { generation } = current;
+    const drawn = subset;
+    if (generation === null) return;
+    const parallelTime = timing();
+    parallel.paint();
+    parallelTime(`parallel coordinates (${current.designs.length} lines)`);
+    const three3d = timing();
+    await plotFront3d(three, kinds, drawn, { onClick: openDesign, highlight: highlight() });
+    three3d(`front in 3-D (${drawn.length} points)`);
+    drawHypervolume();
+    // The whole front (3-D too) is drawn for this generation.
+    grid.dataset.generation = String(generation);
+    grid.dataset.points = String(drawn.length);
+    if (sliderTiming && !sliding()) {
+      sliderTiming.settled(`slider to a settled page (generation ${generation})`);
+      sliderTiming = null;
+    }
+  }
+
+  let hypervolumeDrawn = null; // what the chart shows: the shown generation and the history's size
+  function drawHypervolume() {
+    const what = `${shown} ${history.size} ${kinds.join()} ${latest !== null ? history.get(latest)?.hypervolume : ''}`;
+    if (what === hypervolumeDrawn) return;
+    hypervolumeDrawn = what;
+    const hvTime = timing();
+    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
+    hvTime('hypervolume chart');
+  }
+
   // Numbers update four times a second; the plots (the 3-D one is costly) at most once a second
   // while generations stream in, and at once when the slider moves.
-  // The front first: the hypervolume chart, lower on the page, waits for it.
-  const drawPlots = () => drawFront().finally(() => {
-    performance.mark('hypervolume');
-    plotHypervolume(hvChart, generations().map((g) => history.get(g)), shown, kinds);
-    performance.measure('hypervolume chart', 'hypervolume');
-  });
+  // The front first: the hypervolume chart, lower on the page, waits for it (drawSettled draws
+  // it when there is a front; here it is drawn when there is none, or no new one).
+  const drawPlots = () => drawFront().finally(() => { if (!sliding()) drawHypervolume(); });
   const plotsSoon = throttle(drawPlots, 1000);
   const plotsNow = throttle(drawPlots, 30);
   const numbers = throttle(() => {
@@ -329,7 +394,8 @@ export function optimisationView(body, job, base, query, { navigate }) {
   };
 
   slider.addEventListener('input', () => {
-    performance.mark('slider-moved');
+    sliderMovedAt = performance.now();
+    sliderTiming = { projected: timing(), settled: timing() };
     const list = generations();
     shown = list[Number(slider.value)] ?? shown;
     follow = shown === list.at(-1) && followBox.checked;
