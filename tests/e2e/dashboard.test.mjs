@@ -5,8 +5,8 @@
 // Submits a small optimisation through the form, watches its generation counter and front grow,
 // opens a design and checks its shape drawing, compares two designs, runs a sweep and looks at
 // its figure, queues an accuracy study, opens every page directly, checks a narrow screen, ranks a
-// front by priorities, downloads CSV, compares two jobs, times a population-10,000 job's page and
-// brushes its parallel coordinates.
+// front by priorities, downloads CSV, compares two jobs, times a population-10,000 job's page,
+// brushes its parallel coordinates and opens a robust optimisation's page.
 // Fails on any console error, uncaught exception, or request that leaves 127.0.0.1. Screenshots go
 // to SCREENSHOT_DIR (default: ../../target/e2e-screenshots).
 
@@ -592,17 +592,22 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
   const rows = await fresh.getByTestId('front-point').count();
   assert.equal(rows, Math.min(25, last.front_size), 'one page of the table');
   const height = await fresh.evaluate(() => document.documentElement.scrollHeight);
-  // The slider: each step back draws that generation's front.
+  // The slider: each step back draws that generation's projections at once, and the 3-D view,
+  // the parallel coordinates and the hypervolume chart once the slider rests.
   const slider = fresh.locator('#generation-slider');
   await slider.focus();
   const steps = [];
-  const stored = (await api('GET', `/v1/jobs/${id}/generations`)).body.length;
-  for (let i = 0; i < Math.min(3, stored - 1); i++) {
-    const before = await fresh.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation);
+  const settled = [];
+  const stored = (await api('GET', `/v1/jobs/${id}/generations`)).body.map((g) => g.generation);
+  for (let i = 0; i < Math.min(3, stored.length - 1); i++) {
+    const before = Number(await fresh.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation));
+    const next = stored[stored.indexOf(before) - 1];
     const t = Date.now();
     await fresh.keyboard.press('ArrowLeft');
-    await fresh.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation !== g, before, { timeout: 60000 });
+    await fresh.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.projected === String(g), next, { timeout: 60000 });
     steps.push(Date.now() - t);
+    await fresh.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation === String(g), next, { timeout: 60000 });
+    settled.push(Date.now() - t);
   }
   // And forward again, to fronts read before (the page keeps the last few).
   const t = Date.now();
@@ -615,7 +620,7 @@ test(`a population-${LARGE_POPULATION} job: followed live, then its finished pag
     `large job: population ${LARGE_POPULATION}, ${LARGE_GENERATIONS} generations, last front ${last.front_size} designs, ran ${((finished - submitted) / 1000).toFixed(1)} s`,
     `  running page caught up with the last generation ${caughtUp} ms after the job finished; heap ${(heapLive / 2 ** 20).toFixed(0)} MB`,
     `  finished page: projections drawn ${projections} ms after navigation, whole front (3-D too) ${firstFront} ms, parallel coordinates ${withParallel} ms; page ${height} px tall`,
-    `  slider one step back: ${steps.join(', ')} ms; to a kept front: ${back} ms; heap after GC ${(heap / 2 ** 20).toFixed(0)} MB`,
+    `  slider one step back: projections ${steps.join(', ')} ms, the whole page settled ${settled.join(', ')} ms; to a kept front: ${back} ms; heap after GC ${(heap / 2 ** 20).toFixed(0)} MB`,
     `  GET front from the test itself: ${readTime} ms; in the page: ${marks.join('; ')}`,
     `  load average ${os.loadavg().map((l) => l.toFixed(2)).join(' ')}`,
   ].join('\n'));
@@ -655,6 +660,35 @@ test('brushing a parallel-coordinates axis filters the table and the front toget
   await page.waitForFunction((n) => document.querySelector('[data-testid=design-count]').dataset.shown === String(n), size);
   await page.close();
   assertClean('brushing');
+});
+
+// A robust optimisation: the problem's base has an `uncertainty` block (docs/robust-design.md)
+// and f_shape is optimised for mean + 2·std. Its page draws like any other, and offers to colour
+// the parallel coordinates by each design's σ(f_shape) under the scatter.
+test('a robust optimisation’s page draws its front and colours it by robustness', async () => {
+  const problem = await (await fetch(`${BASE}/assets/examples/m-shape.json`)).json();
+  const robust = JSON.parse(fs.readFileSync(path.join(here, '..', '..', 'examples', 'm-shape-robust.json'), 'utf8'));
+  problem.base.uncertainty = { ...robust.uncertainty, method: 'first_order' };
+  problem.objectives[0].statistic = { mean_plus_std: 2 };
+  problem.algorithm.population = 12;
+  problem.algorithm.generations = 3;
+  const { status, body } = await api('POST', '/v1/jobs', problem);
+  assert.equal(status, 202, JSON.stringify(body));
+  const done = await waitForJob(body.id, (j) => FINISHED.has(j.status), 300000);
+  assert.equal(done.status, 'succeeded', JSON.stringify(done.error));
+  const last = (await api('GET', `/v1/jobs/${body.id}/generations`)).body.at(-1);
+  const page = await newPage();
+  await page.goto(`${BASE}/jobs/${body.id}`);
+  await page.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 60000 });
+  assert.equal(await page.getByTestId('front-point').count(), Math.min(25, last.front_size), 'the table lists the front');
+  const button = page.getByTestId('colour-robustness');
+  await button.waitFor({ state: 'visible', timeout: 20000 });
+  await button.click();
+  await page.waitForFunction(() => /^Coloured by robustness/.test(document.querySelector('[data-testid=colour-robustness]').textContent), null, { timeout: 120000 });
+  assert.equal(await page.locator('#parallel-colour').inputValue(), 'σ(f_shape)');
+  await shot(page, '19-robust-job');
+  await page.close();
+  assertClean('robust job');
 });
 
 // With `--tokens`, the service answers 401 until the dashboard sends a token: it asks once,

@@ -11,7 +11,8 @@
 // is a plotting-library file (served in place of the binary's) or a folder of dashboard files
 // laid out as src/http/dashboard (served in place of all the binary's assets).
 // Printed per load: when the scripts started (DOMContentLoaded), the first projection drawn, the
-// whole front (3-D too) drawn, the page's own timing marks, and three slider steps back.
+// whole front (3-D too) drawn, the page's own timing marks, and STEPS (3) slider steps back: to
+// the projections drawn and to the whole page settled.
 
 import fs from 'node:fs';
 import os from 'node:os';
@@ -22,6 +23,9 @@ const BASE = (process.env.BASE_URL || 'http://127.0.0.1:8080').replace(/\/$/, ''
 const LOADS = Number(process.env.LOADS || 3);
 const variants = process.env.A && process.env.B ? [['A', process.env.A], ['B', process.env.B]] : [['binary', null]];
 const WARM = Boolean(process.env.WARM);
+// Slider steps per load, and the pause after each (a person reading the front).
+const STEPS = Number(process.env.STEPS || 3);
+const PAUSE_MS = Number(process.env.PAUSE_MS || 1000);
 const TYPES = { js: 'text/javascript', css: 'text/css', svg: 'image/svg+xml', json: 'application/json' };
 
 /** Serves the assets of a variant: one plotting-library file, or a folder of dashboard files. */
@@ -96,17 +100,25 @@ for (let load = 0; load < LOADS; load++) {
       `scripts started ${performance.getEntriesByType('navigation')[0].domContentLoadedEventEnd.toFixed(0)}`,
       ...performance.getEntriesByType('measure').map((m) => `${m.name} ${m.duration.toFixed(0)} (at ${m.startTime.toFixed(0)})`),
     ]);
+    // Each step: to the projections drawn (`dataset.projected`; a dashboard without it draws
+    // everything before `dataset.generation`), then to the whole page settled.
     const steps = [];
+    const settled = [];
     const stepsFrom = await page.evaluate(() => performance.now());
+    const stored = generations.map((g) => g.generation);
     await page.locator('#generation-slider').focus();
-    for (let i = 0; i < Math.min(3, generations.length - 1); i++) {
-      const before = await page.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation);
+    for (let i = 0; i < Math.min(STEPS, stored.length - 1); i++) {
+      const before = Number(await page.evaluate(() => document.querySelector('[data-testid=front-plots]').dataset.generation));
+      const next = stored[stored.indexOf(before) - 1];
       const t = Date.now();
       await page.keyboard.press('ArrowLeft');
-      await page.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation !== g, before, { timeout: 60000 });
+      await page.waitForFunction((g) => { const d = document.querySelector('[data-testid=front-plots]').dataset; return (d.projected ?? d.generation) === String(g); }, next, { timeout: 60000 });
       steps.push(Date.now() - t);
+      await page.waitForFunction((g) => document.querySelector('[data-testid=front-plots]').dataset.generation === String(g), next, { timeout: 60000 });
+      settled.push(Date.now() - t);
+      await page.waitForTimeout(PAUSE_MS);
     }
-    console.log(`${name} load ${load + 1}: projections ${projections} ms, whole front ${whole} ms; slider steps ${steps.join(', ')} ms; load average ${os.loadavg()[0].toFixed(2)}`);
+    console.log(`${name} load ${load + 1}: projections ${projections} ms, whole front ${whole} ms; slider steps to the projections ${steps.join(', ')} ms, to a settled page ${settled.join(', ')} ms; load average ${os.loadavg()[0].toFixed(2)}`);
     const stepMarks = await page.evaluate((from) => performance.getEntriesByType('measure').filter((m) => m.startTime >= from)
       .map((m) => `${m.name} ${m.duration.toFixed(0)}`), stepsFrom);
     console.log(`  marks (ms): ${marks.join('; ')}`);
