@@ -266,7 +266,8 @@ export function optimisationView(body, job, base, query, { navigate }) {
       if (e.name !== 'AbortError') clear(frontError, errorBox(e, { title: `The front of generation ${g} could not be read` }));
     } finally {
       inFlight = null;
-      if (again) { again = false; drawFront(); }
+      // Through drawPlots, so that the hypervolume chart (skipped while this drawing was under way) follows.
+      if (again) { again = false; drawPlots(); }
     }
   }
 
@@ -373,8 +374,9 @@ export function optimisationView(body, job, base, query, { navigate }) {
   // Numbers update four times a second; the plots (the 3-D one is costly) at most once a second
   // while generations stream in, and at once when the slider moves.
   // The front first: the hypervolume chart, lower on the page, waits for it (drawSettled draws
-  // it when there is a front; here it is drawn when there is none, or no new one).
-  const drawPlots = () => drawFront().finally(() => { if (!sliding()) drawHypervolume(); });
+  // it after the front; here it is drawn when no front is being drawn: at the page's start it
+  // would hold up the first projections by the plotting library's first chart, 0.6 s here).
+  const drawPlots = () => drawFront().finally(() => { if (!sliding() && !inFlight) drawHypervolume(); });
   const plotsSoon = throttle(drawPlots, 1000);
   const plotsNow = throttle(drawPlots, 30);
   const numbers = throttle(() => {
