@@ -176,15 +176,17 @@ pub fn generation_number(name: &str, text: &str) -> Result<u64, ApiError> {
     })
 }
 
-/// Deserialises an optional generation number with [`generation_number`]'s bound (for query
-/// structs: `#[serde(default, deserialize_with = "params::optional_generation")]`).
+/// Deserialises an optional stored generation for query structs
+/// (`#[serde(default, deserialize_with = "params::optional_generation")]`): 1 to the store's
+/// bound, as the OpenAPI document says. Generations are counted from 1, so 0 is malformed (a 400
+/// naming `generation`), not a generation that is missing (404).
 pub fn optional_generation<'de, D: serde::Deserializer<'de>>(
     deserializer: D,
 ) -> Result<Option<u64>, D::Error> {
     let n = <Option<u64> as serde::Deserialize>::deserialize(deserializer)?;
     match n {
-        Some(n) if n > i64::MAX as u64 => Err(serde::de::Error::custom(format!(
-            "must be a generation number, 0 to {} (got {n})",
+        Some(n) if n == 0 || n > i64::MAX as u64 => Err(serde::de::Error::custom(format!(
+            "must be a stored generation's number, 1 to {} (got {n})",
             i64::MAX
         ))),
         n => Ok(n),
@@ -232,5 +234,19 @@ mod tests {
         );
         assert!(generation_number("g", "-1").is_err());
         assert!(generation_number("g", "x").is_err());
+    }
+
+    #[test]
+    fn stored_generations_start_at_one() {
+        #[derive(serde::Deserialize)]
+        struct Query {
+            #[serde(default, deserialize_with = "optional_generation")]
+            generation: Option<u64>,
+        }
+        let parse = |q: &str| serde_urlencoded::from_str::<Query>(q).map(|q| q.generation);
+        assert_eq!(parse("").unwrap(), None);
+        assert_eq!(parse("generation=1").unwrap(), Some(1));
+        assert!(parse("generation=0").unwrap_err().to_string().contains("1 to"));
+        assert!(parse(&format!("generation={}", i64::MAX as u64 + 1)).is_err());
     }
 }

@@ -166,6 +166,35 @@ async fn out_of_range_numbers_are_400_naming_the_parameter() {
     }
 }
 
+/// Generations are counted from 1 (the OpenAPI document's minimum): `generation=0` on any route
+/// that takes one is malformed, a 400 naming `generation`, not a missing generation's 404.
+#[tokio::test(flavor = "multi_thread")]
+async fn generation_zero_is_400_naming_the_parameter() {
+    let service = Service::start("generation-zero", ServiceLimits::default()).await;
+    let id =
+        service.submit("a-token", &problem_document()).await["id"].as_str().unwrap().to_string();
+    for route in [
+        "front",
+        "front.csv",
+        "front.svg",
+        "designs/0",
+        "designs/0/document",
+        "designs/0/shape.svg",
+    ] {
+        let path = format!("/v1/jobs/{id}/{route}?generation=0");
+        let response = service.get(&path, "a-token").send().await.unwrap();
+        let (status, field, body) = problem(response).await;
+        assert_eq!((status, field.as_str()), (400, "generation"), "{path}: {body}");
+        assert!(
+            body["errors"][0]["message"].as_str().unwrap_or_default().contains("1 to"),
+            "{path}: {body}"
+        );
+    }
+    // Generation 1 is well formed: the queued job has not stored it yet, so it is missing.
+    let response = service.get(&format!("/v1/jobs/{id}/front?generation=1"), "a-token");
+    assert_eq!(response.send().await.unwrap().status(), 404);
+}
+
 #[tokio::test(flavor = "multi_thread")]
 async fn duplicate_keys_idempotency_keys_and_path_ids_are_named() {
     let service = Service::start("names", ServiceLimits::default()).await;
