@@ -15,12 +15,16 @@
 //!    and generations, each at 100 requests/s for 10 s, rate-paced (a request goes out at its
 //!    time whatever the answers before it; those sent late are counted), with the simulations
 //!    the reads cost; during the population-100 reads, the latency of each generation's event.
+//!    Front and generations are read with the API's read caches off (every read of a new front
+//!    waits for its build; every history read whole) and on, alternating, twice each.
+//!    `BEAMOPT_BENCH_READS_ONLY=1` measures these reads alone.
 //! 5. POST /v1/simulations of examples/m-shape-design.json, sequentially: p50, p99.
 
 use std::process::Command;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use beamopt::http::{FrontBodies, GenerationHistories};
 use beamopt::jobs::designs::DesignCache;
 use futures_util::StreamExt;
 use serde_json::Value;
@@ -55,6 +59,9 @@ struct Server {
     base: String,
     /// The cache the API reads designs through: its count of simulations is what reads cost.
     designs: Arc<DesignCache>,
+    /// The API's read caches, to turn off and on between read scenarios.
+    front_bodies: Arc<FrontBodies>,
+    generation_histories: Arc<GenerationHistories>,
     shutdown: tokio_util::sync::CancellationToken,
     thread: Option<std::thread::JoinHandle<()>>,
 }
@@ -62,10 +69,14 @@ struct Server {
 impl Server {
     fn start(database: &str) -> Self {
         let designs = Arc::new(DesignCache::default());
+        let front_bodies = Arc::new(FrontBodies::default());
+        let generation_histories = Arc::new(GenerationHistories::default());
         let shutdown = tokio_util::sync::CancellationToken::new();
         let (send_base, base) = std::sync::mpsc::channel();
         let mut config = beamopt::service::Config::new(database);
         config.designs = designs.clone();
+        config.front_bodies = front_bodies.clone();
+        config.generation_histories = generation_histories.clone();
         let stop = shutdown.clone();
         let thread = std::thread::spawn(move || {
             let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -83,7 +94,14 @@ impl Server {
             });
         });
         let base = base.recv().expect("the service starts");
-        Self { base, designs, shutdown, thread: Some(thread) }
+        Self { base, designs, front_bodies, generation_histories, shutdown, thread: Some(thread) }
+    }
+
+    /// Off: a running job's new front is waited for, a history read whole (as before the
+    /// caches of both).
+    fn set_read_caches(&self, on: bool) {
+        self.front_bodies.set_serve_earlier_while_building(on);
+        self.generation_histories.set_enabled(on);
     }
 }
 
@@ -396,12 +414,26 @@ async fn reads_while_running(
     let load_before = load_average();
     for endpoint in ["", "/front", "/generations"] {
         let url = format!("{base}/v1/jobs/{id}{endpoint}");
-        let measured = load(client, server, &url, READ_RATE).await;
-        rows.push(measured.row(&format!(
-            "GET {{id}}{endpoint} at {READ_RATE} requests/s for {} s while {what} runs",
-            READ_WINDOW.as_secs()
-        )));
+        let caches: &[Option<bool>] = match endpoint {
+            "" => &[None],
+            _ => &[Some(false), Some(true), Some(false), Some(true)],
+        };
+        for &on in caches {
+            if let Some(on) = on {
+                server.set_read_caches(on);
+            }
+            let measured = load(client, server, &url, READ_RATE).await;
+            let caches = match on {
+                None => String::new(),
+                Some(on) => format!(", read caches {}", if on { "on" } else { "off" }),
+            };
+            rows.push(measured.row(&format!(
+                "GET {{id}}{endpoint} at {READ_RATE} requests/s for {} s while {what} runs{caches}",
+                READ_WINDOW.as_secs()
+            )));
+        }
     }
+    server.set_read_caches(true);
     if let Some(events) = events {
         let mut latencies = events.await.unwrap();
         latencies.sort_by(f64::total_cmp);
@@ -425,6 +457,31 @@ async fn reads_while_running(
     ));
 }
 
+/// Scenario 4: reads while an M-shape job runs, at population 100 and at 10,000.
+async fn reads_while_jobs_run(
+    client: &reqwest::Client,
+    server: &Server,
+    m_shape: &Value,
+    rows: &mut Vec<(String, String)>,
+) {
+    let mut long = m_shape.clone();
+    // Long enough to outlast the reads; small enough for the tenant's storage quota.
+    long["algorithm"]["generations"] = 20_000.into();
+    reads_while_running(client, server, &long, "an M-shape 100 job", true, rows).await;
+    let mut long = m_shape.clone();
+    long["algorithm"]["population"] = LARGE_POPULATION.into();
+    long["algorithm"]["generations"] = 100.into();
+    let what = format!("an M-shape {LARGE_POPULATION} job");
+    reads_while_running(client, server, &long, &what, false, rows).await;
+}
+
+fn print_table(rows: Vec<(String, String)>) {
+    println!("| measurement | result |\n|---|---|");
+    for (what, result) in rows {
+        println!("| {what} | {result} |");
+    }
+}
+
 #[tokio::main(flavor = "current_thread")]
 async fn main() {
     let dir = std::env::temp_dir().join(format!("beamopt-bench-{}", std::process::id()));
@@ -439,6 +496,14 @@ async fn main() {
         reqwest::Client::builder().pool_idle_timeout(Duration::from_secs(5)).build().unwrap();
     let mut rows: Vec<(String, String)> = Vec::new();
     rows.push(("load average (1, 5, 15 min) at the start".into(), load_average()));
+    if std::env::var_os("BEAMOPT_BENCH_READS_ONLY").is_some() {
+        reads_while_jobs_run(&client, &server, &example("m-shape.json"), &mut rows).await;
+        rows.push(("load average (1, 5, 15 min) at the end".into(), load_average()));
+        print_table(rows);
+        drop(server);
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    }
 
     // 1. The paper's job: the CLI, then the service, alternating.
     let m_shape = example("m-shape.json");
@@ -521,14 +586,7 @@ async fn main() {
     stream_rows(&client, &base, &large_job.unwrap(), &large_name, &mut rows).await;
 
     // 4. Reads while a job keeps the cores busy, at population 100 and 10,000.
-    let mut long = m_shape.clone();
-    // Long enough to outlast the reads; small enough for the tenant's storage quota.
-    long["algorithm"]["generations"] = 20_000.into();
-    reads_while_running(&client, &server, &long, "an M-shape 100 job", true, &mut rows).await;
-    let mut long = large.clone();
-    long["algorithm"]["generations"] = 100.into();
-    let what = format!("an M-shape {LARGE_POPULATION} job");
-    reads_while_running(&client, &server, &long, &what, false, &mut rows).await;
+    reads_while_jobs_run(&client, &server, &m_shape, &mut rows).await;
 
     // 5. Simulations, one at a time, on idle cores.
     let design = example("m-shape-design.json");
@@ -550,10 +608,7 @@ async fn main() {
     ));
     rows.push(("load average (1, 5, 15 min) at the end".into(), load_average()));
 
-    println!("| measurement | result |\n|---|---|");
-    for (what, result) in rows {
-        println!("| {what} | {result} |");
-    }
+    print_table(rows);
     drop(server);
     let _ = std::fs::remove_dir_all(&dir);
 }

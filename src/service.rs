@@ -14,7 +14,7 @@ use tokio::net::TcpListener;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
-use crate::http::{self, AppState, ServiceLimits, Tokens};
+use crate::http::{self, AppState, FrontBodies, GenerationHistories, ServiceLimits, Tokens};
 use crate::jobs::designs::DesignCache;
 use crate::jobs::worker::{default_name, WorkerError};
 use crate::jobs::{Worker, WorkerConfig};
@@ -40,6 +40,10 @@ pub struct Config {
     /// The cache of simulated designs the API reads through (shared, so that a caller can see
     /// how many simulations reads cost).
     pub designs: Arc<DesignCache>,
+    /// The API's caches of serialised fronts and hypervolume histories (shared, so that a
+    /// caller can turn them off to measure them).
+    pub front_bodies: Arc<FrontBodies>,
+    pub generation_histories: Arc<GenerationHistories>,
 }
 
 impl Config {
@@ -52,6 +56,8 @@ impl Config {
             limits: ServiceLimits::default(),
             connections: ConnectionLimits::default(),
             designs: Arc::default(),
+            front_bodies: Arc::default(),
+            generation_histories: Arc::default(),
         }
     }
 }
@@ -116,7 +122,8 @@ impl Service {
             tokens: config.tokens.clone(),
             limits: Arc::new(config.limits.clone()),
             designs: config.designs.clone(),
-            front_bodies: Arc::default(),
+            front_bodies: config.front_bodies.clone(),
+            generation_histories: config.generation_histories.clone(),
             wake_workers: wake.clone(),
             shutdown: shutdown.clone(),
             metrics: metrics_handle(),

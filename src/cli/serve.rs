@@ -225,6 +225,8 @@ fn config(args: &ServeArgs) -> Result<Config, String> {
             ..ConnectionLimits::default()
         },
         designs: Default::default(),
+        front_bodies: Default::default(),
+        generation_histories: Default::default(),
     })
 }
 

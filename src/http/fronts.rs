@@ -38,7 +38,7 @@ pub fn router() -> OpenApiRouter<AppState> {
         .routes(routes!(get_design_svg))
 }
 
-#[derive(Deserialize, IntoParams)]
+#[derive(Deserialize, IntoParams, Default)]
 #[into_params(parameter_in = Query)]
 pub(super) struct FrontQuery {
     /// A stored generation (default: the latest).
@@ -183,6 +183,11 @@ impl FrontQuery {
 /// A plain front, serialised once per stored generation (`FrontBodies`). The caller's job is
 /// read first, so another tenant's cached front is never served; its progress names the latest
 /// stored generation, written in the same transaction as the generation itself.
+///
+/// A running job's latest front, not yet built, is the latest one built (its `generation` says
+/// which) while one build of the new one runs in the background: the job moves on anyway, and
+/// the readers that met a population-10,000 front's build (100 ms under load) each waited it
+/// out. A generation asked for by number, or a finished job's latest, is always that one.
 async fn plain_front(
     state: &AppState,
     tenant: &Tenant,
@@ -190,6 +195,7 @@ async fn plain_front(
     query: FrontQuery,
 ) -> Result<Response, ApiError> {
     let job = state.store.tenant(&tenant.0).job(id).await?.ok_or_else(|| no_job(id))?;
+    let running_latest = query.generation.is_none() && !job.status.is_finished();
     let generation = match (query.generation, job.progress) {
         (Some(asked), _) => Some(asked),
         (None, Progress::Optimization(progress)) if progress.generation > 0 => {
@@ -201,16 +207,54 @@ async fn plain_front(
     if let Some(body) = cached() {
         return Ok(json_body(body));
     }
+    if let (true, Some(new)) = (running_latest, generation) {
+        if let Some(earlier) = earlier_while_building(state, tenant, id, new) {
+            return Ok(json_body(earlier));
+        }
+    }
     let _building = state.front_bodies.building(id).await;
     if let Some(body) = cached() {
         return Ok(json_body(body)); // built while this reader waited
     }
+    Ok(json_body(build_plain_front(state, tenant, id, query).await?))
+}
+
+/// The job's latest front built, if there is one, and a build of generation `new` under way
+/// (started here unless one is).
+fn earlier_while_building(state: &AppState, tenant: &Tenant, id: Uuid, new: u64) -> Option<Bytes> {
+    if !state.front_bodies.serves_earlier_while_building() {
+        return None;
+    }
+    let (_, earlier) = state.front_bodies.latest(id)?;
+    if let Some(building) = state.front_bodies.try_building(id) {
+        let (state, tenant) = (state.clone(), tenant.clone());
+        tokio::spawn(async move {
+            let _building = building;
+            if state.front_bodies.get(id, new).is_some() {
+                return; // built before this task took the lock
+            }
+            let query = FrontQuery { generation: Some(new), ..FrontQuery::default() };
+            if let Err(error) = build_plain_front(&state, &tenant, id, query).await {
+                tracing::warn!(%id, generation = new, ?error, "building a front body failed");
+            }
+        });
+    }
+    Some(earlier)
+}
+
+/// Serialises a plain front and keeps it for the next readers.
+async fn build_plain_front(
+    state: &AppState,
+    tenant: &Tenant,
+    id: Uuid,
+    query: FrontQuery,
+) -> Result<Bytes, ApiError> {
     let front = front_document(state, tenant, id, query).await?;
     let body = Bytes::from(
         serde_json::to_vec(&front).map_err(|e| ApiError::Internal(format!("job {id}: {e}")))?,
     );
     state.front_bodies.insert(id, front.generation, body.clone());
-    Ok(json_body(body))
+    Ok(body)
 }
 
 fn json_body(body: Bytes) -> Response {

@@ -403,9 +403,7 @@ async fn get_generations(
     if super::exports::wants_csv(&headers) {
         return super::exports::generations_csv(&state, &tenant, id).await;
     }
-    let generations = state.store.tenant(&tenant.0).generations(id).await?;
-    let generations = generations.ok_or_else(|| no_job(id))?;
-    Ok(Json(generations.into_iter().map(GenerationView::from).collect::<Vec<_>>()).into_response())
+    super::generation_histories::generations_body(&state, &tenant, id).await
 }
 
 /// The final result: as `beamopt optimize --json` (without the checkpoint), `beamopt sweep

@@ -28,6 +28,7 @@ mod events;
 mod exports;
 mod front_bodies;
 mod fronts;
+mod generation_histories;
 mod health;
 mod job_schemas;
 mod jobs;
@@ -38,6 +39,7 @@ mod simulations;
 
 pub use auth::Tokens;
 pub use front_bodies::FrontBodies;
+pub use generation_histories::GenerationHistories;
 
 use crate::jobs::designs::DesignCache;
 use crate::jobs::submit::JobLimits;
@@ -126,6 +128,8 @@ pub struct AppState {
     pub designs: Arc<DesignCache>,
     /// Plain fronts already serialised, by job and generation.
     pub front_bodies: Arc<FrontBodies>,
+    /// Hypervolume histories already serialised, by job.
+    pub generation_histories: Arc<GenerationHistories>,
     /// Wakes this process's workers when a job is queued.
     pub wake_workers: Arc<Notify>,
     /// Ends event streams at shutdown.

@@ -35,6 +35,7 @@ impl Service {
             limits: Arc::new(limits),
             designs: Arc::default(),
             front_bodies: Arc::default(),
+            generation_histories: Arc::default(),
             wake_workers: Arc::new(Notify::new()),
             shutdown: CancellationToken::new(),
             metrics: None,

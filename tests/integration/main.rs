@@ -18,6 +18,7 @@ mod openapi;
 mod optim_constraints;
 mod optim_determinism;
 mod properties;
+mod read_caches;
 mod scale_out;
 mod sensitivities;
 mod service;
