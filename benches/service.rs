@@ -16,6 +16,11 @@
 //!    time whatever the answers before it; those sent late are counted), with the simulations
 //!    the reads cost; during the population-100 reads, the latency of each generation's event.
 //! 5. POST /v1/simulations of examples/m-shape-design.json, sequentially: p50, p99.
+//!
+//! `BEAMOPT_BENCH_SCENARIOS` runs only the scenarios it lists, by number (`1,2`: the two
+//! throughput comparisons; 3 needs 1 and 2). `BEAMOPT_BENCH_BASELINE=PATH` adds, in each round of
+//! 1 and 2, a run through `PATH serve` (another build, e.g. main's, on its own database), so that
+//! a change's before and after are measured side by side, alternating, in one run.
 
 use std::process::Command;
 use std::sync::Arc;
@@ -46,6 +51,52 @@ fn bin() -> String {
 fn example(name: &str) -> Value {
     let path = format!("{}/examples/{name}", env!("CARGO_MANIFEST_DIR"));
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+/// Whether scenario `n` runs (`BEAMOPT_BENCH_SCENARIOS`; every one without it).
+fn scenario(n: u32) -> bool {
+    match std::env::var("BEAMOPT_BENCH_SCENARIOS") {
+        Ok(list) => list.split(',').any(|s| s.trim() == n.to_string()),
+        Err(_) => true,
+    }
+}
+
+/// `PATH serve` of `BEAMOPT_BENCH_BASELINE` on a free port and a database of its own, as a
+/// subprocess; killed when dropped.
+struct BaselineServer {
+    base: String,
+    child: std::process::Child,
+}
+
+impl BaselineServer {
+    fn start(bin: &str, dir: &std::path::Path) -> Self {
+        let port = std::net::TcpListener::bind("127.0.0.1:0").unwrap().local_addr().unwrap().port();
+        // A directory of its own: the bench measures the size of the files in `dir`.
+        let dir = dir.join("baseline");
+        std::fs::create_dir_all(&dir).unwrap();
+        let database = format!("sqlite://{}", dir.join("baseline.db").display());
+        let child = Command::new(bin)
+            .args(["serve", "--allow-open", "--bind", &format!("127.0.0.1:{port}")])
+            .args(["--database-url", &database])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .expect("the baseline binary starts");
+        let base = format!("http://127.0.0.1:{port}");
+        let started = Instant::now();
+        while std::net::TcpStream::connect(("127.0.0.1", port)).is_err() {
+            assert!(started.elapsed() < Duration::from_secs(60), "the baseline never listened");
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Self { base, child }
+    }
+}
+
+impl Drop for BaselineServer {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
 }
 
 /// The service (`beamopt::service`, this bench's optimised build) on port 0, on a runtime and
@@ -440,17 +491,43 @@ async fn main() {
     let mut rows: Vec<(String, String)> = Vec::new();
     rows.push(("load average (1, 5, 15 min) at the start".into(), load_average()));
 
+    let baseline = std::env::var("BEAMOPT_BENCH_BASELINE")
+        .ok()
+        .map(|bin| (BaselineServer::start(&bin, &dir), bin));
+    // Each round's baseline run (if any): its time or rate, and its ratio to the CLI's.
+    let mut baseline_rows = Vec::new();
+    let baseline_row = |what: &str, values: &[(f64, f64)], digits: usize, unit: &str| {
+        let (values, ratios): (Vec<f64>, Vec<f64>) = values.iter().copied().unzip();
+        (
+            format!(
+                "{what}, through the baseline build's service (alternating; its ÷ CLI per round)"
+            ),
+            format!(
+                "{} ({})",
+                spread(&values, digits, unit),
+                ratios.iter().map(|r| format!("{r:.3}×")).collect::<Vec<_>>().join(", ")
+            ),
+        )
+    };
+
     // 1. The paper's job: the CLI, then the service, alternating.
     let m_shape = example("m-shape.json");
     let (mut cli_times, mut service_times, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    let mut baseline_times = Vec::new();
     let mut paper_job = None;
-    for round in 0..ROUNDS {
+    for round in 0..if scenario(1) { ROUNDS } else { 0 } {
         let (cli_seconds, _) = cli_run(&m_shape);
+        if let Some((server, _)) = &baseline {
+            let run = service_run(&client, &server.base, &m_shape).await;
+            baseline_times.push((run.seconds, run.seconds / cli_seconds));
+        }
         let run = service_run(&client, &base, &m_shape).await;
         if round == 0 {
             let size: u64 = std::fs::read_dir(&dir)
                 .unwrap()
-                .map(|e| e.unwrap().metadata().unwrap().len())
+                .map(|e| e.unwrap().metadata().unwrap())
+                .filter(|m| m.is_file())
+                .map(|m| m.len())
                 .sum();
             rows.push((
                 "database files after one M-shape job (SQLite + WAL)".into(),
@@ -466,22 +543,28 @@ async fn main() {
         ratios.push(run.seconds / cli_seconds);
         paper_job.get_or_insert(run.id);
     }
-    rows.push((
-        format!("M-shape (100 × 200), `beamopt optimize` wall time, {ROUNDS} runs"),
-        spread(&cli_times, 2, " s"),
-    ));
-    rows.push((
-        "same document through the service, submit → succeeded, alternating with the CLI".into(),
-        spread(&service_times, 2, " s"),
-    ));
-    rows.push((
-        "service ÷ CLI wall time, per round".into(),
-        format!(
-            "{} (median {:.3}×)",
-            ratios.iter().map(|r| format!("{r:.3}×")).collect::<Vec<_>>().join(", "),
-            median(&ratios)
-        ),
-    ));
+    if !baseline_times.is_empty() {
+        baseline_rows.push(baseline_row("M-shape (100 × 200) wall time", &baseline_times, 2, " s"));
+    }
+    if scenario(1) {
+        rows.push((
+            format!("M-shape (100 × 200), `beamopt optimize` wall time, {ROUNDS} runs"),
+            spread(&cli_times, 2, " s"),
+        ));
+        rows.push((
+            "same document through the service, submit → succeeded, alternating with the CLI"
+                .into(),
+            spread(&service_times, 2, " s"),
+        ));
+        rows.push((
+            "service ÷ CLI wall time, per round".into(),
+            format!(
+                "{} (median {:.3}×)",
+                ratios.iter().map(|r| format!("{r:.3}×")).collect::<Vec<_>>().join(", "),
+                median(&ratios)
+            ),
+        ));
+    }
 
     // 2. Population 10,000: evaluations per second, the CLI, then the service, alternating.
     let mut large = m_shape.clone();
@@ -489,11 +572,17 @@ async fn main() {
     large["algorithm"]["generations"] = LARGE_GENERATIONS.into();
     let (mut cli_rates, mut service_rates, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     let (mut cli_loop_rates, mut service_loop_rates) = (Vec::new(), Vec::new());
+    let mut baseline_rates = Vec::new();
     let mut large_job = None;
-    for _ in 0..ROUNDS.min(2) {
+    for _ in 0..if scenario(2) { ROUNDS.min(2) } else { 0 } {
         let (cli_seconds, cli_result) = cli_run(&large);
         let evaluations = cli_result["evaluations"].as_f64().unwrap();
         cli_rates.push(evaluations / cli_seconds);
+        if let Some((server, _)) = &baseline {
+            let run = service_run(&client, &server.base, &large).await;
+            let rate = run.result["evaluations"].as_f64().unwrap() / run.seconds;
+            baseline_rates.push((rate, rate / (evaluations / cli_seconds)));
+        }
         cli_loop_rates.push(evaluations / cli_result["elapsed_seconds"].as_f64().unwrap());
         let run = service_run(&client, &base, &large).await;
         let evaluations = run.result["evaluations"].as_f64().unwrap();
@@ -503,51 +592,76 @@ async fn main() {
         large_job.get_or_insert(run.id);
     }
     let large_name = format!("M-shape {LARGE_POPULATION} × {LARGE_GENERATIONS}");
-    rows.push((
-        format!("{large_name}, `beamopt optimize`: evaluations/s over its wall time (in its loop)"),
-        format!("{} ({})", spread(&cli_rates, 0, ""), spread(&cli_loop_rates, 0, "")),
-    ));
-    rows.push((
-        format!("{large_name} through the service: evaluations/s submit → succeeded (in its loop)"),
-        format!("{} ({})", spread(&service_rates, 0, ""), spread(&service_loop_rates, 0, "")),
-    ));
-    rows.push((
-        "service ÷ CLI evaluations/s (wall), per round".into(),
-        ratios.iter().map(|r| format!("{r:.3}×")).collect::<Vec<_>>().join(", "),
-    ));
+    if !baseline_rates.is_empty() {
+        let what = format!("{large_name} evaluations/s (wall)");
+        baseline_rows.push(baseline_row(&what, &baseline_rates, 0, ""));
+    }
+    if scenario(2) {
+        rows.push((
+            format!(
+                "{large_name}, `beamopt optimize`: evaluations/s over its wall time (in its loop)"
+            ),
+            format!("{} ({})", spread(&cli_rates, 0, ""), spread(&cli_loop_rates, 0, "")),
+        ));
+        rows.push((
+            format!(
+                "{large_name} through the service: evaluations/s submit → succeeded (in its loop)"
+            ),
+            format!("{} ({})", spread(&service_rates, 0, ""), spread(&service_loop_rates, 0, "")),
+        ));
+        rows.push((
+            "service ÷ CLI evaluations/s (wall), per round".into(),
+            ratios.iter().map(|r| format!("{r:.3}×")).collect::<Vec<_>>().join(", "),
+        ));
+    }
+    if let Some((_, bin)) = &baseline {
+        rows.push(("baseline build".into(), format!("`{bin} serve`")));
+    }
+    rows.append(&mut baseline_rows);
+    drop(baseline);
 
     // 3. Event streams of the finished jobs: the default and `?front=none`.
-    stream_rows(&client, &base, &paper_job.unwrap(), "M-shape 100 × 200", &mut rows).await;
-    stream_rows(&client, &base, &large_job.unwrap(), &large_name, &mut rows).await;
+    if let (true, Some(paper_job), Some(large_job)) = (scenario(3), paper_job, large_job) {
+        stream_rows(&client, &base, &paper_job, "M-shape 100 × 200", &mut rows).await;
+        stream_rows(&client, &base, &large_job, &large_name, &mut rows).await;
+    }
 
     // 4. Reads while a job keeps the cores busy, at population 100 and 10,000.
-    let mut long = m_shape.clone();
-    // Long enough to outlast the reads; small enough for the tenant's storage quota.
-    long["algorithm"]["generations"] = 20_000.into();
-    reads_while_running(&client, &server, &long, "an M-shape 100 job", true, &mut rows).await;
-    let mut long = large.clone();
-    long["algorithm"]["generations"] = 100.into();
-    let what = format!("an M-shape {LARGE_POPULATION} job");
-    reads_while_running(&client, &server, &long, &what, false, &mut rows).await;
+    if scenario(4) {
+        let mut long = m_shape.clone();
+        // Long enough to outlast the reads; small enough for the tenant's storage quota.
+        long["algorithm"]["generations"] = 20_000.into();
+        reads_while_running(&client, &server, &long, "an M-shape 100 job", true, &mut rows).await;
+        let mut long = large.clone();
+        long["algorithm"]["generations"] = 100.into();
+        let what = format!("an M-shape {LARGE_POPULATION} job");
+        reads_while_running(&client, &server, &long, &what, false, &mut rows).await;
+    }
 
     // 5. Simulations, one at a time, on idle cores.
-    let design = example("m-shape-design.json");
-    let mut times = Vec::new();
-    for i in 0..600 {
-        let sent = Instant::now();
-        let response =
-            client.post(format!("{base}/v1/simulations")).json(&design).send().await.unwrap();
-        assert!(response.status().is_success());
-        response.bytes().await.unwrap();
-        if i >= 100 {
-            times.push(sent.elapsed().as_secs_f64() * 1e3);
+    if scenario(5) {
+        let design = example("m-shape-design.json");
+        let mut times = Vec::new();
+        for i in 0..600 {
+            let sent = Instant::now();
+            let response =
+                client.post(format!("{base}/v1/simulations")).json(&design).send().await.unwrap();
+            assert!(response.status().is_success());
+            response.bytes().await.unwrap();
+            if i >= 100 {
+                times.push(sent.elapsed().as_secs_f64() * 1e3);
+            }
         }
+        times.sort_by(f64::total_cmp);
+        rows.push((
+            "POST /v1/simulations of m-shape-design.json (500 sequential requests)".into(),
+            format!(
+                "p50 {:.2} ms, p99 {:.2} ms",
+                percentile(&times, 0.5),
+                percentile(&times, 0.99)
+            ),
+        ));
     }
-    times.sort_by(f64::total_cmp);
-    rows.push((
-        "POST /v1/simulations of m-shape-design.json (500 sequential requests)".into(),
-        format!("p50 {:.2} ms, p99 {:.2} ms", percentile(&times, 0.5), percentile(&times, 0.99)),
-    ));
     rows.push(("load average (1, 5, 15 min) at the end".into(), load_average()));
 
     println!("| measurement | result |\n|---|---|");
