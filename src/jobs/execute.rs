@@ -15,7 +15,9 @@ use tokio::sync::{broadcast, mpsc};
 use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
-use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver};
+use super::observers::{
+    encode_checkpoint, EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver,
+};
 use super::{panic_message, ComputeError, RunError};
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
@@ -174,7 +176,20 @@ async fn record(
                     continue;
                 }
                 metrics::gauge!("beamopt_generation_front_size").set(record.front.len() as f64);
-                context.store.record_generation(lease, &record, &checkpoint, &progress).await
+                // Megabytes of JSON at large populations: CPU work, not for the async threads.
+                let encoded = tokio::task::spawn_blocking(move || encode_checkpoint(&checkpoint))
+                    .await
+                    .map_err(|e| e.to_string())
+                    .and_then(|encoded| encoded.map_err(|e| e.to_string()));
+                match encoded {
+                    Ok(checkpoint) => {
+                        context
+                            .store
+                            .record_generation(lease, &record, &checkpoint, &progress)
+                            .await
+                    }
+                    Err(error) => Err(StoreError::corrupt("checkpoint", error)),
+                }
             }
             Message::Progress(progress) => {
                 if stop.get() == Stop::Lost {

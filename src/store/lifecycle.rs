@@ -137,7 +137,7 @@ fn int(value: impl TryInto<i64>) -> Arg {
     Arg::Int(Some(value.try_into().unwrap_or(i64::MAX)))
 }
 
-/// A JSON document's text (as submitted, or an optimiser's checkpoint).
+/// A JSON document's text, as submitted.
 fn raw_json(value: &Value) -> Arg {
     text(value.to_string())
 }
@@ -467,12 +467,12 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
         &self,
         lease: &Lease,
         record: &GenerationRecord,
-        checkpoint: &Value,
+        checkpoint: &str,
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack> {
         let sql = D::STATEMENTS;
         let progress = json("progress", &Progress::Optimization(*progress))?;
-        let values = [raw_json(checkpoint), progress];
+        let values = [text(checkpoint), progress];
         let mut tx = self.db.begin().await?;
         let args = fence(lease).into_iter().chain(values).collect();
         let ack =

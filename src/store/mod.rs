@@ -382,13 +382,13 @@ pub trait WorkQueue: Send + Sync + 'static {
     async fn claim(&self, worker: &str, lease: Duration) -> StoreResult<Option<Claimed>>;
     /// Extends the lease; [`StoreError::Fenced`] if it was lost.
     async fn renew(&self, lease: &Lease, duration: Duration) -> StoreResult<Ack>;
-    /// Stores a generation, the optimiser's checkpoint after it and the job's progress, in one
-    /// transaction.
+    /// Stores a generation, the optimiser's checkpoint after it (its JSON text) and the job's
+    /// progress, in one transaction.
     async fn record_generation(
         &self,
         lease: &Lease,
         record: &GenerationRecord,
-        checkpoint: &Value,
+        checkpoint: &str,
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack>;
     async fn record_progress(&self, lease: &Lease, progress: &Progress) -> StoreResult<Ack>;

@@ -214,7 +214,7 @@ fn checkpoint(k: u64) -> Value {
 
 async fn record(store: &Arc<dyn Store>, lease: &Lease, k: u64) -> Result<bool, StoreError> {
     store
-        .record_generation(lease, &generation(k), &checkpoint(k), &progress_at(k))
+        .record_generation(lease, &generation(k), &checkpoint(k).to_string(), &progress_at(k))
         .await
         .map(|ack| ack.cancel_requested)
 }
@@ -830,7 +830,8 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         failures: 3,
         ..progress_at(1)
     };
-    let ack = store.record_generation(&lease, &tricky, &state, &progress).await.unwrap();
+    let ack =
+        store.record_generation(&lease, &tricky, &state.to_string(), &progress).await.unwrap();
     assert!(!ack.cancel_requested);
 
     let bits = |g: &GenerationRecord| -> Vec<u64> {
@@ -904,7 +905,8 @@ async fn drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers(
             lease = claim(&store, "w2", LONG).await.lease;
         }
         let record = GenerationRecord { front: drifting_front(window(k)), ..generation(k) };
-        store.record_generation(&lease, &record, &checkpoint(k), &progress_at(k)).await.unwrap();
+        let state = checkpoint(k).to_string();
+        store.record_generation(&lease, &record, &state, &progress_at(k)).await.unwrap();
     }
     let tenant = store.tenant("acme");
     for k in 1..=GENERATIONS {
@@ -931,8 +933,9 @@ async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w", LONG).await.lease;
     record(&store, &lease, 1).await.unwrap();
-    let again =
-        store.record_generation(&lease, &generation(1), &checkpoint(7), &progress_at(7)).await;
+    let again = store
+        .record_generation(&lease, &generation(1), &checkpoint(7).to_string(), &progress_at(7))
+        .await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     // Refused as a whole: neither the checkpoint nor the progress of the duplicate was kept.
     assert_eq!(store.tenant("acme").generations(id).await.unwrap().map(|g| g.len()), Some(1));
