@@ -184,8 +184,8 @@ impl FrontQuery {
 /// read first, so another tenant's cached front is never served; its progress names the latest
 /// stored generation, written in the same transaction as the generation itself.
 ///
-/// A running job's latest front, not yet built, is the latest one built (its `generation` says
-/// which) while one build of the new one runs in the background: the job moves on anyway, and
+/// A running job's latest front, not yet built, is the one of the generation before if that is
+/// built (its `generation` says which) while one build of the new one runs in the background: the job moves on anyway, and
 /// the readers that met a population-10,000 front's build (100 ms under load) each waited it
 /// out. A generation asked for by number, or a finished job's latest, is always that one.
 async fn plain_front(
@@ -219,13 +219,17 @@ async fn plain_front(
     Ok(json_body(build_plain_front(state, tenant, id, query).await?))
 }
 
-/// The job's latest front built, if there is one, and a build of generation `new` under way
-/// (started here unless one is).
+/// The body of generation `new - 1`, if it is built, and a build of generation `new` under way
+/// (started here unless one is). Only the one just before: a reader that comes back after many
+/// generations waits for the new one rather than get a front far behind the job's progress.
 fn earlier_while_building(state: &AppState, tenant: &Tenant, id: Uuid, new: u64) -> Option<Bytes> {
     if !state.front_bodies.serves_earlier_while_building() {
         return None;
     }
-    let (_, earlier) = state.front_bodies.latest(id)?;
+    let (held, earlier) = state.front_bodies.latest(id)?;
+    if held + 1 != new {
+        return None;
+    }
     if let Some(building) = state.front_bodies.try_building(id) {
         let (state, tenant) = (state.clone(), tenant.clone());
         tokio::spawn(async move {

@@ -76,7 +76,10 @@ async fn record(store: &Arc<dyn Store>, lease: &Lease, k: u64) {
         front,
     };
     let progress = OptimizationProgress { generation: k, ..OptimizationProgress::start(Some(50)) };
-    store.record_generation(lease, &record, &json!({"generation": k}), &progress).await.unwrap();
+    store
+        .record_generation(lease, &record, &json!({"generation": k}).to_string(), &progress)
+        .await
+        .unwrap();
 }
 
 /// The generations a cached answer lists, as read afresh (with the cache off) and as the
@@ -179,13 +182,17 @@ async fn a_running_jobs_front_names_its_generation_and_a_finished_jobs_is_the_la
     let (status, _) = get(&base, &front, "b-token").await;
     assert_eq!(status, 404, "another tenant's job");
 
-    // Generation 3, never read while running: once the job ends, its latest is generation 3.
+    // Generations 3 and 4 stored unread: the reader gets 4, not 2 (two generations behind).
     record(&store, &lease, 3).await;
+    record(&store, &lease, 4).await;
+    let (_, caught_up) = get(&base, &front, "a-token").await;
+    assert_eq!(generation_of(&caught_up), 4, "only the generation just before is served early");
     let (_, asked) = get(&base, &format!("{front}?generation=3"), "a-token").await;
     assert_eq!(generation_of(&asked), 3);
-    record(&store, &lease, 4).await;
-    let result = json!({"front": [], "generations": 4});
+    // Generation 5, never read while running: once the job ends, its latest is generation 5.
+    record(&store, &lease, 5).await;
+    let result = json!({"front": [], "generations": 5});
     store.finish(&lease, Outcome::Succeeded { result }).await.unwrap();
     let (_, last) = get(&base, &front, "a-token").await;
-    assert_eq!(generation_of(&last), 4, "a finished job's latest is its last generation");
+    assert_eq!(generation_of(&last), 5, "a finished job's latest is its last generation");
 }
