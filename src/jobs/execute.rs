@@ -126,6 +126,10 @@ pub(super) async fn run(context: &Context, claimed: Claimed) {
 /// transaction for each.
 const CHANGE_CHECK_DELAY: Duration = Duration::from_millis(200);
 
+/// The most generations one write stores (they queue up behind a slow write; the computation's
+/// channel holds 8 of them).
+const MAX_GENERATIONS_PER_WRITE: usize = 32;
+
 /// Stores what the computation sends until it finishes; shutdown raises the stop flag. A cancel
 /// is heard from every write's acknowledgement, from the heartbeat, and from the change feed
 /// (within [`CHANGE_CHECK_DELAY`], however long a generation takes).
@@ -137,8 +141,13 @@ async fn record(
 ) -> Result<Value, RunError> {
     let mut changes = Some(context.store.changes());
     let mut check_at: Option<tokio::time::Instant> = None;
+    // A message taken from the channel behind a batch of generations, handled next.
+    let mut pending: Option<Message> = None;
     loop {
-        let message = tokio::select! {
+        let message = if let Some(message) = pending.take() {
+            Some(message)
+        } else {
+            tokio::select! {
             message = receive.recv() => message,
             _ = context.shutdown.cancelled(), if stop.get() < Stop::Shutdown => {
                 stop.raise(Stop::Shutdown);
@@ -165,17 +174,36 @@ async fn record(
                 }
                 continue;
             }
+            }
         };
         let Some(message) = message else {
             return Err(RunError::Internal("the computation ended without a result".into()));
         };
         let written = match message {
             Message::Finished(result) => return result,
-            Message::Generation { record, checkpoint, progress } => {
+            Message::Generation { record, mut checkpoint, mut progress } => {
                 if stop.get() == Stop::Lost {
                     continue;
                 }
-                metrics::gauge!("beamopt_generation_front_size").set(record.front.len() as f64);
+                // Generations that queued up while the last one was stored go in one
+                // transaction, with the latest checkpoint only: one commit (and one fsync) and
+                // one checkpoint's encoding for all of them.
+                let mut records = vec![record];
+                while records.len() < MAX_GENERATIONS_PER_WRITE {
+                    match receive.try_recv() {
+                        Ok(Message::Generation { record, checkpoint: c, progress: p }) => {
+                            records.push(record);
+                            (checkpoint, progress) = (c, p);
+                        }
+                        Ok(other) => {
+                            pending = Some(other);
+                            break;
+                        }
+                        Err(_) => break,
+                    }
+                }
+                let latest = records.last().expect("one record at least");
+                metrics::gauge!("beamopt_generation_front_size").set(latest.front.len() as f64);
                 // Megabytes of JSON at large populations: CPU work, not for the async threads.
                 let encoded = tokio::task::spawn_blocking(move || encode_checkpoint(&checkpoint))
                     .await
@@ -185,7 +213,7 @@ async fn record(
                     Ok(checkpoint) => {
                         context
                             .store
-                            .record_generation(lease, &record, &checkpoint, &progress)
+                            .record_generations(lease, &records, &checkpoint, &progress)
                             .await
                     }
                     Err(error) => Err(StoreError::corrupt("checkpoint", error)),

@@ -463,10 +463,10 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
         self.fenced(sql, lease, vec![Arg::Real(duration.as_secs_f64())]).await
     }
 
-    async fn record_generation(
+    async fn record_generations(
         &self,
         lease: &Lease,
-        record: &GenerationRecord,
+        records: &[GenerationRecord],
         checkpoint: &str,
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack> {
@@ -483,18 +483,22 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                     return Err(error);
                 }
             };
-        let (front, keyframe) = self.stored_front(&mut tx, record, lease.job).await?;
-        let args = vec![
-            id(lease.job),
-            int(record.generation),
-            int(record.evaluations),
-            Arg::Real(record.hypervolume),
-            int(record.front.len()),
-            Arg::Real(record.elapsed_seconds),
-            Arg::Blob(front),
-            keyframe.map_or(Arg::Int(None), int),
-        ];
-        self.db.run(On::Tx(&mut tx), sql.insert_generation, args).await?;
+        for record in records {
+            // Each front's delta is taken after the one inserted just before, in this
+            // transaction.
+            let (front, keyframe) = self.stored_front(&mut tx, record, lease.job).await?;
+            let args = vec![
+                id(lease.job),
+                int(record.generation),
+                int(record.evaluations),
+                Arg::Real(record.hypervolume),
+                int(record.front.len()),
+                Arg::Real(record.elapsed_seconds),
+                Arg::Blob(front),
+                keyframe.map_or(Arg::Int(None), int),
+            ];
+            self.db.run(On::Tx(&mut tx), sql.insert_generation, args).await?;
+        }
         self.end(tx, Some(lease.job), ack).await
     }
 

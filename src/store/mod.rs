@@ -382,15 +382,26 @@ pub trait WorkQueue: Send + Sync + 'static {
     async fn claim(&self, worker: &str, lease: Duration) -> StoreResult<Option<Claimed>>;
     /// Extends the lease; [`StoreError::Fenced`] if it was lost.
     async fn renew(&self, lease: &Lease, duration: Duration) -> StoreResult<Ack>;
-    /// Stores a generation, the optimiser's checkpoint after it (its JSON text) and the job's
-    /// progress, in one transaction.
+    /// Stores generations in the order given, the optimiser's checkpoint after the last (its
+    /// JSON text) and the job's progress, in one transaction: a worker that fell behind stores
+    /// what queued up in one commit, with one checkpoint.
+    async fn record_generations(
+        &self,
+        lease: &Lease,
+        records: &[GenerationRecord],
+        checkpoint: &str,
+        progress: &OptimizationProgress,
+    ) -> StoreResult<Ack>;
+    /// [`record_generations`](Self::record_generations) of one generation.
     async fn record_generation(
         &self,
         lease: &Lease,
         record: &GenerationRecord,
         checkpoint: &str,
         progress: &OptimizationProgress,
-    ) -> StoreResult<Ack>;
+    ) -> StoreResult<Ack> {
+        self.record_generations(lease, std::slice::from_ref(record), checkpoint, progress).await
+    }
     async fn record_progress(&self, lease: &Lease, progress: &Progress) -> StoreResult<Ack>;
     async fn finish(&self, lease: &Lease, outcome: Outcome) -> StoreResult<()>;
     async fn attempts(&self, job: Uuid) -> StoreResult<Vec<AttemptRecord>>;

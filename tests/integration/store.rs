@@ -128,6 +128,7 @@ on_both_stores!(
     a_generation_is_stored_once,
     generations_after_pages_in_order,
     drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers,
+    generations_stored_together_read_as_stored_one_by_one,
     summaries_after_read_only_newer_generations,
     changes_wake_on_writes,
     counts_jobs_by_status_and_live_leases,
@@ -927,6 +928,49 @@ async fn drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers(
         after = last.generation;
     }
     assert_eq!(after, GENERATIONS);
+}
+
+/// A worker that fell behind stores the generations queued up in one write: they read back as
+/// if stored one by one (fronts bit for bit, deltas after each other across keyframes), the
+/// checkpoint is the last one, and a batch holding a generation already stored is refused whole.
+async fn generations_stored_together_read_as_stored_one_by_one(store: Arc<dyn Store>) {
+    const GENERATIONS: u64 = 30;
+    let window = |k: u64| 2 * k..2 * k + 20;
+    let record_of = |k: u64| GenerationRecord { front: drifting_front(window(k)), ..generation(k) };
+    let one_by_one = create_for(&store, "acme").await.id;
+    let lease = claim(&store, "w1", LONG).await.lease;
+    for k in 1..=GENERATIONS {
+        let state = checkpoint(k).to_string();
+        store.record_generation(&lease, &record_of(k), &state, &progress_at(k)).await.unwrap();
+    }
+    let together = create_for(&store, "acme").await.id;
+    let lease = claim(&store, "w2", LONG).await.lease;
+    let mut next = 1;
+    for size in [1, 3, 7, 2, 9, 8] {
+        let records: Vec<_> = (next..next + size).map(record_of).collect();
+        let last = next + size - 1;
+        let state = checkpoint(last).to_string();
+        store.record_generations(&lease, &records, &state, &progress_at(last)).await.unwrap();
+        next += size;
+    }
+    assert_eq!(next, GENERATIONS + 1);
+    let tenant = store.tenant("acme");
+    let summaries_of_together = tenant.generations(together).await.unwrap().unwrap();
+    assert_eq!(summaries_of_together, tenant.generations(one_by_one).await.unwrap().unwrap());
+    for k in 1..=GENERATIONS {
+        let stored = tenant.front(together, Some(k)).await.unwrap().expect("the generation");
+        assert_eq!(front_bits(&stored.front), front_bits(&drifting_front(window(k))), "{k}");
+    }
+    let records = vec![record_of(GENERATIONS + 1), record_of(GENERATIONS)];
+    let state = checkpoint(99).to_string();
+    let again = store.record_generations(&lease, &records, &state, &progress_at(99)).await;
+    assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
+    let kept = tenant.generations(together).await.unwrap().unwrap();
+    assert_eq!(kept.len() as u64, GENERATIONS, "nothing of it kept");
+    store.finish(&lease, Outcome::Released).await.unwrap();
+    let resumed = claim(&store, "w2", LONG).await;
+    assert_eq!(resumed.job.id, together);
+    assert_eq!(resumed.checkpoint.unwrap().to_string(), checkpoint(GENERATIONS).to_string());
 }
 
 async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
