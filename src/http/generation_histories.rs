@@ -90,7 +90,12 @@ impl GenerationHistories {
 
     /// Appends the `rows` read after generation `after` (those the cache holds already are
     /// skipped: another reader may have appended them meanwhile) and answers the whole history.
-    fn extend(&self, job: Uuid, after: u64, rows: &[GenerationSummary]) -> Result<Bytes, String> {
+    fn extend(
+        &self,
+        job: Uuid,
+        after: u64,
+        rows: &[GenerationSummary],
+    ) -> Result<Bytes, Unextended> {
         let mut entries = self.inner.lock().expect("generation histories lock");
         let Entries { histories, oldest_first, bytes } = &mut *entries;
         let history = match histories.get_mut(&job) {
@@ -101,7 +106,7 @@ impl GenerationHistories {
                 *bytes += 1;
                 histories.entry(job).or_insert(History { last: 0, open_list: vec![b'['] })
             }
-            None => return Err(format!("job {job}: history evicted while read")),
+            None => return Err(Unextended::Evicted),
         };
         let before = history.open_list.len();
         for row in rows {
@@ -112,7 +117,7 @@ impl GenerationHistories {
                 history.open_list.push(b',');
             }
             serde_json::to_writer(&mut history.open_list, &GenerationView::from(row.clone()))
-                .map_err(|e| format!("job {job}: {e}"))?;
+                .map_err(Unextended::Unserialisable)?;
             history.last = row.generation;
         }
         *bytes += history.open_list.len() - before;
@@ -167,14 +172,33 @@ pub(super) async fn generations_body(
     }
     let after = histories.last(id);
     let rows = store.summaries_after(id, after).await?;
+    let unserialisable = |error| ApiError::Internal(format!("job {id}'s history: {error}"));
     let body = match histories.extend(id, after, &rows) {
         Ok(body) => body,
         // Evicted between the two looks: read it all again.
-        Err(_) => histories
-            .extend(id, 0, &store.summaries_after(id, 0).await?)
-            .map_err(ApiError::Internal)?,
+        Err(Unextended::Evicted) => {
+            histories.extend(id, 0, &store.summaries_after(id, 0).await?).map_err(unserialisable)?
+        }
+        Err(error) => return Err(unserialisable(error)),
     };
     Ok(json_body(body))
+}
+
+/// Why a history was not extended.
+#[derive(Debug)]
+enum Unextended {
+    /// Evicted between the look at its last generation and the extension.
+    Evicted,
+    Unserialisable(serde_json::Error),
+}
+
+impl std::fmt::Display for Unextended {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Evicted => f.write_str("evicted while read"),
+            Self::Unserialisable(error) => write!(f, "not serialisable: {error}"),
+        }
+    }
 }
 
 fn json_body(body: Bytes) -> Response {
@@ -216,7 +240,7 @@ mod tests {
         // Another job's history starts empty, and only from the start.
         let other = Uuid::new_v4();
         assert_eq!(cache.answer_through(other, 1), None);
-        assert!(cache.extend(other, 3, &all[3..]).is_err());
+        assert!(matches!(cache.extend(other, 3, &all[3..]), Err(Unextended::Evicted)));
     }
 
     #[test]

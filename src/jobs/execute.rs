@@ -205,18 +205,16 @@ async fn record(
                 let latest = records.last().expect("one record at least");
                 metrics::gauge!("beamopt_generation_front_size").set(latest.front.len() as f64);
                 // Megabytes of JSON at large populations: CPU work, not for the async threads.
-                let encoded = tokio::task::spawn_blocking(move || encode_checkpoint(&checkpoint))
-                    .await
-                    .map_err(|e| e.to_string())
-                    .and_then(|encoded| encoded.map_err(|e| e.to_string()));
-                match encoded {
-                    Ok(checkpoint) => {
+                let encoded = tokio::task::spawn_blocking(move || encode_checkpoint(&checkpoint));
+                match encoded.await {
+                    Ok(Ok(checkpoint)) => {
                         context
                             .store
                             .record_generations(lease, &records, &checkpoint, &progress)
                             .await
                     }
-                    Err(error) => Err(StoreError::corrupt("checkpoint", error)),
+                    Ok(Err(error)) => Err(StoreError::corrupt("checkpoint", error)),
+                    Err(panicked) => Err(StoreError::corrupt("checkpoint", panicked)),
                 }
             }
             Message::Progress(progress) => {
