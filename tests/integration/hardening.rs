@@ -9,11 +9,9 @@ use crate::support::server;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use beamopt::http::{self, Admissions, AppState, ServiceLimits, Tokens};
+use beamopt::http::{AppState, ServiceLimits};
 use beamopt::jobs::submit::JobLimits;
 use serde_json::{json, Value};
-use tokio::sync::Notify;
-use tokio_util::sync::CancellationToken;
 
 const TOKENS: &str = "alice a-token\nbob b-token\n";
 
@@ -25,26 +23,8 @@ struct Service {
 impl Service {
     /// The application on its own SQLite database, without workers: jobs stay queued.
     async fn start(name: &str, limits: ServiceLimits) -> Self {
-        let dir = temp_dir(name);
-        let url = format!("sqlite://{}", dir.join("beamopt.db").display());
-        let store = beamopt::store::open(&url).await.unwrap();
-        let admission = Arc::new(Admissions::new(&limits).unwrap());
-        let state = AppState {
-            store,
-            tokens: Some(Arc::new(Tokens::parse(TOKENS, "tokens").unwrap())),
-            limits: Arc::new(limits),
-            designs: Arc::default(),
-            front_bodies: Arc::default(),
-            generation_histories: Arc::default(),
-            wake_workers: Arc::new(Notify::new()),
-            shutdown: CancellationToken::new(),
-            metrics: None,
-            admission,
-        };
-        let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-        let base = format!("http://{}", listener.local_addr().unwrap());
-        let serve = axum::serve(listener, http::app(state.clone()));
-        tokio::spawn(std::future::IntoFuture::into_future(serve));
+        let state = server::app_state(&temp_dir(name), TOKENS, limits).await;
+        let base = server::serve_app(state.clone()).await;
         Self { base, state }
     }
 

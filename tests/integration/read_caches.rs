@@ -5,41 +5,18 @@
 use std::sync::Arc;
 use std::time::Duration;
 
-use beamopt::http::{self, Admissions, AppState, GenerationHistories, ServiceLimits, Tokens};
+use beamopt::http::{AppState, GenerationHistories, ServiceLimits};
 use beamopt::store::{
     Claimed, FrontMatrix, FrontRow, GenerationRecord, Lease, OptimizationProgress, Outcome, Store,
 };
 use serde_json::{json, Value};
-use tokio::sync::Notify;
-use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
 use crate::support::common::{small_problem, temp_dir};
-use crate::support::server::client;
-
-/// Serves `state` on port 0: its base URL.
-async fn serve(state: AppState) -> String {
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let base = format!("http://{}", listener.local_addr().unwrap());
-    tokio::spawn(std::future::IntoFuture::into_future(axum::serve(listener, http::app(state))));
-    base
-}
+use crate::support::server::{app_state, client, serve_app as serve};
 
 async fn state(name: &str) -> AppState {
-    let url = format!("sqlite://{}", temp_dir(name).join("beamopt.db").display());
-    let limits = ServiceLimits::default();
-    AppState {
-        store: beamopt::store::open(&url).await.unwrap(),
-        tokens: Some(Arc::new(Tokens::parse("alice a-token\nbob b-token\n", "tokens").unwrap())),
-        admission: Arc::new(Admissions::new(&limits).unwrap()),
-        limits: Arc::new(limits),
-        designs: Arc::default(),
-        front_bodies: Arc::default(),
-        generation_histories: Arc::default(),
-        wake_workers: Arc::new(Notify::new()),
-        shutdown: CancellationToken::new(),
-        metrics: None,
-    }
+    app_state(&temp_dir(name), "alice a-token\nbob b-token\n", ServiceLimits::default()).await
 }
 
 async fn get(base: &str, path: &str, token: &str) -> (u16, Vec<u8>) {

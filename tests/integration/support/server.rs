@@ -8,8 +8,12 @@ use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use std::sync::Arc;
+
+use beamopt::http::{self, Admissions, AppState, ServiceLimits, Tokens};
 use beamopt::service::{Config, Service};
 use serde_json::Value;
+use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
 pub struct Server {
@@ -225,4 +229,29 @@ pub fn cli_front(document: &Value) -> Vec<Value> {
 /// The variables and objectives of each front design, in order (what "the same front" means).
 pub fn essentials(front: &[Value]) -> Vec<(Value, Value)> {
     front.iter().map(|d| (d["variables"].clone(), d["objectives"].clone())).collect()
+}
+
+/// The application's state on its own SQLite database in `dir`, with `tokens` (lines of
+/// `tenant token`) and `limits`, and no workers: jobs stay queued unless the test claims them.
+pub async fn app_state(dir: &Path, tokens: &str, limits: ServiceLimits) -> AppState {
+    AppState {
+        store: beamopt::store::open(&database_url(dir)).await.unwrap(),
+        tokens: Some(Arc::new(Tokens::parse(tokens, "tokens").unwrap())),
+        admission: Arc::new(Admissions::new(&limits).unwrap()),
+        limits: Arc::new(limits),
+        designs: Arc::default(),
+        front_bodies: Arc::default(),
+        generation_histories: Arc::default(),
+        wake_workers: Arc::new(Notify::new()),
+        shutdown: CancellationToken::new(),
+        metrics: None,
+    }
+}
+
+/// Serves `state`'s application on 127.0.0.1, port 0, on the test's runtime: its base URL.
+pub async fn serve_app(state: AppState) -> String {
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    tokio::spawn(std::future::IntoFuture::into_future(axum::serve(listener, http::app(state))));
+    base
 }
