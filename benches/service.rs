@@ -124,6 +124,12 @@ impl Server {
         let shutdown = tokio_util::sync::CancellationToken::new();
         let (send_base, base) = std::sync::mpsc::channel();
         let mut config = beamopt::service::Config::new(database);
+        // As `beamopt serve` runs: a pool of every core whose threads yield to the API's
+        // (`BEAMOPT_BENCH_JOB_NICENESS`: by that many nice steps instead of the default).
+        config.worker.threads = Some(std::thread::available_parallelism().unwrap().get());
+        if let Ok(steps) = std::env::var("BEAMOPT_BENCH_JOB_NICENESS") {
+            config.worker.job_niceness = steps.parse().expect("BEAMOPT_BENCH_JOB_NICENESS: 0-19");
+        }
         config.designs = designs.clone();
         config.front_bodies = front_bodies.clone();
         config.generation_histories = generation_histories.clone();

@@ -106,6 +106,12 @@ pub struct WorkerArgs {
     /// Attempts before a job that keeps failing ends `failed`.
     #[arg(long, env = "BEAMOPT_MAX_ATTEMPTS", default_value_t = 3)]
     pub max_attempts: u32,
+    /// Nice steps the job threads run below the API's (0–19; 0: the same priority), so that
+    /// requests are answered at once while jobs keep every core busy.
+    #[arg(long, env = "BEAMOPT_JOB_NICENESS", value_name = "STEPS",
+          default_value_t = beamopt::jobs::thread_priority::DEFAULT_JOB_NICENESS,
+          value_parser = clap::value_parser!(u8).range(0..=19))]
+    pub job_niceness: u8,
 }
 
 /// Arguments of `beamopt worker`.
@@ -166,6 +172,7 @@ fn worker_config(args: &WorkerArgs) -> Result<WorkerConfig, String> {
                 std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1)
             }),
         ),
+        job_niceness: args.job_niceness,
         lease: Duration::from_secs_f64(args.lease_seconds),
         poll: Duration::from_secs(1),
     })

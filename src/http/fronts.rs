@@ -254,11 +254,23 @@ async fn build_plain_front(
     query: FrontQuery,
 ) -> Result<Bytes, ApiError> {
     let front = front_document(state, tenant, id, query).await?;
-    let body = Bytes::from(
-        serde_json::to_vec(&front).map_err(|e| ApiError::Internal(format!("job {id}: {e}")))?,
-    );
-    state.front_bodies.insert(id, front.generation, body.clone());
+    let generation = front.generation;
+    let body = off_runtime(move || serde_json::to_vec(&front))
+        .await?
+        .map_err(|e| ApiError::Internal(format!("job {id}: {e}")))?;
+    let body = Bytes::from(body);
+    state.front_bodies.insert(id, generation, body.clone());
     Ok(body)
+}
+
+/// Runs CPU work that is not a simulation (building and serialising documents) on the
+/// runtime's blocking threads, so that the async threads keep answering meanwhile.
+async fn off_runtime<T: Send + 'static>(
+    work: impl FnOnce() -> T + Send + 'static,
+) -> Result<T, ApiError> {
+    tokio::task::spawn_blocking(work)
+        .await
+        .map_err(|e| ApiError::Internal(format!("building a document: {e}")))
 }
 
 fn json_body(body: Bytes) -> Response {
@@ -358,19 +370,27 @@ async fn front_document(
         (true, Some(simulated)) => Some(simulated),
         (true, None) => Some(simulate().await?),
     };
-    let mut designs: Vec<Value> = rows
-        .iter()
-        .zip(tips)
-        .enumerate()
-        .map(|(k, (row, tip))| {
-            let mut design = front.layout.design(k, row);
-            design["tip"] = json!(tip);
-            if let Some(shapes) = &shapes {
-                design["shape"] = json!(shapes[k].shape);
-            }
-            design
-        })
-        .collect();
+    // Ten thousand designs are tens of milliseconds of JSON building: not on the async threads.
+    let (front, mut designs) = off_runtime(move || {
+        let designs: Vec<Value> = front
+            .record
+            .front
+            .rows
+            .iter()
+            .zip(tips)
+            .enumerate()
+            .map(|(k, (row, tip))| {
+                let mut design = front.layout.design(k, row);
+                design["tip"] = json!(tip);
+                if let Some(shapes) = &shapes {
+                    design["shape"] = json!(shapes[k].shape);
+                }
+                design
+            })
+            .collect();
+        (front, designs)
+    })
+    .await?;
     let mut ranking = None;
     if let Some(priorities) = priorities {
         let objectives: Vec<Vec<f64>> =

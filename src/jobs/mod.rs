@@ -7,6 +7,7 @@
 pub mod designs;
 pub mod layout;
 pub mod submit;
+pub mod thread_priority;
 pub mod worker;
 
 mod execute;

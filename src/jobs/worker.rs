@@ -8,7 +8,7 @@ use std::time::Duration;
 use tokio::sync::Notify;
 use tokio_util::sync::CancellationToken;
 
-use super::execute;
+use super::{execute, thread_priority};
 use crate::store::Store;
 
 /// How a worker runs.
@@ -18,6 +18,9 @@ pub struct WorkerConfig {
     pub name: String,
     /// Threads of its rayon pool; `None`: rayon's global pool (every core).
     pub threads: Option<usize>,
+    /// Nice steps its own pool's threads run below the process (see [`thread_priority`]); the
+    /// global pool's threads are left as they are.
+    pub job_niceness: u8,
     /// How long a claim holds without renewal; renewed every third of it.
     pub lease: Duration,
     /// How often to look for work when nothing wakes the worker.
@@ -29,6 +32,7 @@ impl Default for WorkerConfig {
         Self {
             name: default_name(0),
             threads: None,
+            job_niceness: thread_priority::DEFAULT_JOB_NICENESS,
             lease: Duration::from_secs(30),
             poll: Duration::from_secs(1),
         }
@@ -66,12 +70,16 @@ impl Worker {
         let pool = match config.threads {
             None => None,
             Some(0) => return Err(WorkerError::NoThreads),
-            Some(n) => Some(Arc::new(
-                rayon::ThreadPoolBuilder::new()
-                    .num_threads(n)
-                    .thread_name(|i| format!("beamopt-worker-{i}"))
-                    .build()?,
-            )),
+            Some(n) => {
+                let niceness = config.job_niceness;
+                Some(Arc::new(
+                    rayon::ThreadPoolBuilder::new()
+                        .num_threads(n)
+                        .thread_name(|i| format!("beamopt-worker-{i}"))
+                        .start_handler(move |_| thread_priority::lower_this_thread(niceness))
+                        .build()?,
+                ))
+            }
         };
         Ok(Self { store, config, pool, wake })
     }
@@ -111,5 +119,30 @@ impl Worker {
             }
         }
         tracing::info!(worker = %self.config.name, "worker stopped");
+    }
+}
+
+#[cfg(all(test, target_os = "linux"))]
+mod tests {
+    use super::*;
+    use crate::jobs::thread_priority::this_thread_nice;
+
+    #[tokio::test]
+    async fn its_pool_threads_run_below_the_process() {
+        let dir = std::env::temp_dir().join(format!("beamopt-nice-{}", uuid::Uuid::new_v4()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let store = crate::store::open(&format!("sqlite://{}", dir.join("jobs.db").display()))
+            .await
+            .unwrap();
+        let ours = this_thread_nice().unwrap();
+        let pool_nice = |job_niceness| {
+            let config = WorkerConfig { threads: Some(1), job_niceness, ..WorkerConfig::default() };
+            let worker = Worker::new(store.clone(), config, Arc::new(Notify::new())).unwrap();
+            worker.pool.unwrap().install(this_thread_nice)
+        };
+        assert_eq!(pool_nice(4), Some((ours + 4).min(19)));
+        assert_eq!(pool_nice(0), Some(ours));
+        store.close().await;
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
