@@ -15,14 +15,13 @@ use tokio::sync::{broadcast, mpsc};
 use tokio_util::sync::CancellationToken;
 use uuid::Uuid;
 
-use super::observers::{
-    encode_checkpoint, EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver,
-};
+use super::checkpoint_compact::{self, decode_stored};
+use super::observers::{EvaluationMetrics, GenerationObservers, Message, Outbox, ProgressObserver};
 use super::{panic_message, ComputeError, RunError};
 use crate::cancel::CancelToken;
 use crate::design::accuracy_study::{study, subject_from_document};
 use crate::design::algorithm::Overrides;
-use crate::design::run::{parse_checkpoint, result_document, PreparedRun};
+use crate::design::run::{result_document, PreparedRun};
 use crate::design::{Sweep, SweepProgress};
 use crate::optim::Run;
 use crate::store::{
@@ -204,8 +203,9 @@ async fn record(
                 }
                 let latest = records.last().expect("one record at least");
                 metrics::gauge!("beamopt_generation_front_size").set(latest.front.len() as f64);
-                // Megabytes of JSON at large populations: CPU work, not for the async threads.
-                let encoded = tokio::task::spawn_blocking(move || encode_checkpoint(&checkpoint));
+                // Megabytes at large populations: CPU work, not for the async threads.
+                let encoded =
+                    tokio::task::spawn_blocking(move || checkpoint_compact::encode(&checkpoint));
                 match encoded.await {
                     Ok(Ok(checkpoint)) => {
                         context
@@ -350,7 +350,7 @@ fn spawn_optimization(
     send: mpsc::Sender<Message>,
 ) -> Result<(), RunError> {
     let document = problem.clone();
-    let checkpoint = claimed.checkpoint.clone().map(parse_checkpoint).transpose()?;
+    let checkpoint = claimed.checkpoint.as_deref().map(decode_stored).transpose()?;
     let fresh = checkpoint.is_none();
     spawn_computation(context, send, move |send| {
         let PreparedRun { problem, config } =

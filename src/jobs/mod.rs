@@ -10,6 +10,7 @@ pub mod submit;
 pub mod thread_priority;
 pub mod worker;
 
+mod checkpoint_compact;
 mod execute;
 mod observers;
 
@@ -43,6 +44,8 @@ pub enum RunError {
     /// The stored checkpoint cannot be resumed from.
     #[error(transparent)]
     Checkpoint(#[from] CheckpointError),
+    #[error(transparent)]
+    StoredCheckpoint(#[from] checkpoint_compact::CompactCheckpointError),
     /// The solver found no answer the run needs (an accuracy study's reference solution).
     #[error(transparent)]
     Unsolved(#[from] StudyError),

@@ -4,7 +4,7 @@
 //! the event streams (events). They run on the optimiser's coordinating thread, in this order,
 //! and [`GenerationObservers::on_generation`] then says whether the run goes on. Whatever can
 //! wait is left to the async side: the next generation waits for this thread, and at
-//! population 10,000 the checkpoint's JSON is megabytes.
+//! population 10,000 the checkpoint is megabytes.
 
 use std::time::Instant;
 
@@ -93,12 +93,6 @@ impl EvaluationMetrics {
     }
 }
 
-/// The optimiser's state to resume from, as stored: its JSON text, written straight from the
-/// struct (a `Value` tree in between would allocate for every number).
-pub(super) fn encode_checkpoint(state: &Checkpoint) -> Result<String, serde_json::Error> {
-    serde_json::to_string(state)
-}
-
 /// The hand-over to the async side; blocking is fine here (a rayon coordinating thread), and
 /// bounds how far the computation runs ahead of the database.
 pub(super) struct Outbox(pub mpsc::Sender<Message>);
@@ -131,47 +125,6 @@ impl GenerationObservers {
             Control::Continue
         } else {
             Control::Stop
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::design::run::parse_checkpoint;
-    use crate::optim::{optimize, resume, Nsga2Config, Termination, Zdt1};
-
-    fn bits(result: &crate::optim::RunResult) -> Vec<u64> {
-        let numbers = result.front.iter().flat_map(|i| i.x.iter().chain(&i.objectives));
-        numbers.map(|v| v.to_bits()).collect()
-    }
-
-    /// The checkpoint written straight from the struct, and the one stored before it (through a
-    /// `Value`, its keys sorted), both resume into the run that was never stopped, bit for bit.
-    #[test]
-    fn written_and_older_checkpoints_resume_the_same_run() {
-        let problem = Zdt1::new(6).unwrap();
-        let config = |generations| Nsga2Config {
-            population: 12,
-            termination: Termination { generations: Some(generations), ..Termination::default() },
-            ..Nsga2Config::default()
-        };
-        let whole = optimize(&problem, &config(6), |_| Control::Continue).unwrap();
-        let mut state = None;
-        optimize(&problem, &config(3), |g| {
-            state = Some(g.checkpoint());
-            Control::Continue
-        })
-        .unwrap();
-        let state = state.expect("a generation was observed");
-        let written = encode_checkpoint(&state).unwrap();
-        let older = serde_json::to_value(&state).unwrap().to_string();
-        assert_ne!(written, older, "the older text orders its keys otherwise");
-        for text in [written, older] {
-            let parsed = parse_checkpoint(serde_json::from_str(&text).unwrap()).unwrap();
-            let termination = config(6).termination;
-            let resumed = resume(&problem, parsed, termination, |_| Control::Continue).unwrap();
-            assert_eq!(bits(&resumed), bits(&whole));
         }
     }
 }

@@ -446,7 +446,7 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
                     lease,
                     job,
                     run_document: rows::run_document(row)?,
-                    checkpoint: row.opt_json("checkpoint")?,
+                    checkpoint: row.opt_bytes("checkpoint")?,
                 })
             }
         };
@@ -467,12 +467,12 @@ impl<D: Dialect> WorkQueue for SqlStore<D> {
         &self,
         lease: &Lease,
         records: &[GenerationRecord],
-        checkpoint: &str,
+        checkpoint: &[u8],
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack> {
         let sql = D::STATEMENTS;
         let progress = json("progress", &Progress::Optimization(*progress))?;
-        let values = [text(checkpoint), progress];
+        let values = [Arg::Blob(checkpoint.to_vec()), progress];
         let mut tx = self.db.begin().await?;
         let args = fence(lease).into_iter().chain(values).collect();
         let ack =

@@ -174,8 +174,9 @@ pub struct Claimed {
     pub lease: Lease,
     pub job: Job,
     pub run_document: RunDocument,
-    /// The optimiser's state after the last stored generation, if any.
-    pub checkpoint: Option<Value>,
+    /// The optimiser's state after the last stored generation, if any, as it was stored (the
+    /// store does not read it: the worker's compact form, or an earlier version's JSON text).
+    pub checkpoint: Option<Vec<u8>>,
 }
 
 /// One stored generation of an optimisation.
@@ -382,14 +383,14 @@ pub trait WorkQueue: Send + Sync + 'static {
     async fn claim(&self, worker: &str, lease: Duration) -> StoreResult<Option<Claimed>>;
     /// Extends the lease; [`StoreError::Fenced`] if it was lost.
     async fn renew(&self, lease: &Lease, duration: Duration) -> StoreResult<Ack>;
-    /// Stores generations in the order given, the optimiser's checkpoint after the last (its
-    /// JSON text) and the job's progress, in one transaction: a worker that fell behind stores
-    /// what queued up in one commit, with one checkpoint.
+    /// Stores generations in the order given, the optimiser's checkpoint after the last (bytes
+    /// the store keeps as they are) and the job's progress, in one transaction: a worker that
+    /// fell behind stores what queued up in one commit, with one checkpoint.
     async fn record_generations(
         &self,
         lease: &Lease,
         records: &[GenerationRecord],
-        checkpoint: &str,
+        checkpoint: &[u8],
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack>;
     /// [`record_generations`](Self::record_generations) of one generation.
@@ -397,7 +398,7 @@ pub trait WorkQueue: Send + Sync + 'static {
         &self,
         lease: &Lease,
         record: &GenerationRecord,
-        checkpoint: &str,
+        checkpoint: &[u8],
         progress: &OptimizationProgress,
     ) -> StoreResult<Ack> {
         self.record_generations(lease, std::slice::from_ref(record), checkpoint, progress).await

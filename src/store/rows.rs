@@ -94,6 +94,16 @@ impl Record {
             .transpose()
     }
 
+    /// Bytes as stored: a blob, or the UTF-8 of text an earlier version stored in the column.
+    pub fn opt_bytes(&self, name: &'static str) -> StoreResult<Option<Vec<u8>>> {
+        match self.cell(name)? {
+            Cell::Null => Ok(None),
+            Cell::Blob(b) => Ok(Some(b.clone())),
+            Cell::Text(t) => Ok(Some(t.clone().into_bytes())),
+            other => Err(Self::wrong(name, other)),
+        }
+    }
+
     pub fn json(&self, name: &'static str) -> StoreResult<Value> {
         self.opt_json(name)?.ok_or_else(|| StoreError::corrupt(name, "null"))
     }
@@ -227,6 +237,21 @@ mod tests {
             ("progress", text(progress)),
             ("error", Cell::Null),
         ])
+    }
+
+    /// A checkpoint is bytes: a blob as stored, an earlier version's JSON text as its UTF-8.
+    #[test]
+    fn a_checkpoint_reads_as_bytes_whichever_way_it_was_stored() {
+        let row = record(vec![
+            ("blob", Cell::Blob(vec![0xff, 0, 1])),
+            ("old", text(r#"{"version":2}"#)),
+            ("none", Cell::Null),
+            ("number", Cell::Int(1)),
+        ]);
+        assert_eq!(row.opt_bytes("blob").unwrap(), Some(vec![0xff, 0, 1]));
+        assert_eq!(row.opt_bytes("old").unwrap(), Some(br#"{"version":2}"#.to_vec()));
+        assert_eq!(row.opt_bytes("none").unwrap(), None);
+        assert!(matches!(row.opt_bytes("number"), Err(StoreError::Corrupt { what: "number", .. })));
     }
 
     #[test]

@@ -54,7 +54,12 @@ async fn record(store: &Arc<dyn Store>, lease: &Lease, k: u64) {
     };
     let progress = OptimizationProgress { generation: k, ..OptimizationProgress::start(Some(50)) };
     store
-        .record_generation(lease, &record, &json!({"generation": k}).to_string(), &progress)
+        .record_generation(
+            lease,
+            &record,
+            json!({"generation": k}).to_string().as_bytes(),
+            &progress,
+        )
         .await
         .unwrap();
 }

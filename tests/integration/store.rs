@@ -16,7 +16,7 @@ use beamopt::store::{
     FrontRow, GenerationRecord, Job, JobKind, JobQuery, JobStatus, Layout, Lease, NewJob,
     OptimizationProgress, Outcome, Progress, RunDocument, Store, StoreError, StoredRun, ANY_JOB,
 };
-use serde_json::{json, Value};
+use serde_json::json;
 use sqlx::Connection;
 use uuid::Uuid;
 
@@ -209,13 +209,19 @@ fn generation(k: u64) -> GenerationRecord {
     }
 }
 
-fn checkpoint(k: u64) -> Value {
-    json!({"generation": k, "state": [-0.0, 0.1, 1e-300, f64::MAX, 5e-324], "rng": u64::MAX})
+/// A checkpoint as the store sees one: bytes it keeps as they are (not UTF-8: a 0xFF and a 0),
+/// then the generation.
+fn checkpoint(k: u64) -> Vec<u8> {
+    [&[0xff, 0x00, b'B', b'C'][..], &k.to_le_bytes(), &(-0.0f64).to_le_bytes()].concat()
+}
+
+fn checkpoint_generation(bytes: &[u8]) -> u64 {
+    u64::from_le_bytes(bytes[4..12].try_into().unwrap())
 }
 
 async fn record(store: &Arc<dyn Store>, lease: &Lease, k: u64) -> Result<bool, StoreError> {
     store
-        .record_generation(lease, &generation(k), &checkpoint(k).to_string(), &progress_at(k))
+        .record_generation(lease, &generation(k), &checkpoint(k), &progress_at(k))
         .await
         .map(|ack| ack.cancel_requested)
 }
@@ -637,7 +643,7 @@ async fn expired_lease_is_reclaimed_and_resumes_from_the_checkpoint(store: Arc<d
     let again = claim(&store, "b", LONG).await;
     assert_eq!((again.lease.job, again.lease.attempt), (id, 2));
     assert_eq!(again.job.attempts, 2);
-    assert_eq!(again.checkpoint.expect("the checkpoint").to_string(), checkpoint(2).to_string());
+    assert_eq!(again.checkpoint.expect("the checkpoint"), checkpoint(2));
     let attempts = store.attempts(id).await.unwrap();
     assert_eq!(attempts.len(), 2);
     assert_eq!((attempts[0].worker.as_str(), attempts[1].worker.as_str()), ("a", "b"));
@@ -696,7 +702,7 @@ async fn released_job_is_queued_and_resumes(store: Arc<dyn Store>) {
     // A release is no failure: max_attempts 1 still gets its second claim.
     let again = claim(&store, "b", LONG).await;
     assert_eq!(again.lease.attempt, 2);
-    assert_eq!(again.checkpoint.expect("checkpoint").to_string(), checkpoint(1).to_string());
+    assert_eq!(again.checkpoint.expect("checkpoint"), checkpoint(1));
     let attempts = store.attempts(id).await.unwrap();
     assert_eq!(attempts[0].outcome.as_deref(), Some("released"));
     assert_sequential(&attempts);
@@ -831,8 +837,7 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
         failures: 3,
         ..progress_at(1)
     };
-    let ack =
-        store.record_generation(&lease, &tricky, &state.to_string(), &progress).await.unwrap();
+    let ack = store.record_generation(&lease, &tricky, &state, &progress).await.unwrap();
     assert!(!ack.cancel_requested);
 
     let bits = |g: &GenerationRecord| -> Vec<u64> {
@@ -867,7 +872,7 @@ async fn record_generation_round_trips_front_checkpoint_and_progress(store: Arc<
     // The checkpoint comes back, to the bit, to whoever claims next.
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.expect("the checkpoint");
-    assert_eq!(resumed.to_string(), state.to_string());
+    assert_eq!(resumed, state);
 }
 
 /// The designs `window` of a drifting front, with NaN payloads, -0.0 and infinities among them.
@@ -906,7 +911,7 @@ async fn drifting_fronts_come_back_bit_for_bit_across_keyframes_and_takeovers(
             lease = claim(&store, "w2", LONG).await.lease;
         }
         let record = GenerationRecord { front: drifting_front(window(k)), ..generation(k) };
-        let state = checkpoint(k).to_string();
+        let state = checkpoint(k);
         store.record_generation(&lease, &record, &state, &progress_at(k)).await.unwrap();
     }
     let tenant = store.tenant("acme");
@@ -940,7 +945,7 @@ async fn generations_stored_together_read_as_stored_one_by_one(store: Arc<dyn St
     let one_by_one = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w1", LONG).await.lease;
     for k in 1..=GENERATIONS {
-        let state = checkpoint(k).to_string();
+        let state = checkpoint(k);
         store.record_generation(&lease, &record_of(k), &state, &progress_at(k)).await.unwrap();
     }
     let together = create_for(&store, "acme").await.id;
@@ -949,7 +954,7 @@ async fn generations_stored_together_read_as_stored_one_by_one(store: Arc<dyn St
     for size in [1, 3, 7, 2, 9, 8] {
         let records: Vec<_> = (next..next + size).map(record_of).collect();
         let last = next + size - 1;
-        let state = checkpoint(last).to_string();
+        let state = checkpoint(last);
         store.record_generations(&lease, &records, &state, &progress_at(last)).await.unwrap();
         next += size;
     }
@@ -962,7 +967,7 @@ async fn generations_stored_together_read_as_stored_one_by_one(store: Arc<dyn St
         assert_eq!(front_bits(&stored.front), front_bits(&drifting_front(window(k))), "{k}");
     }
     let records = vec![record_of(GENERATIONS + 1), record_of(GENERATIONS)];
-    let state = checkpoint(99).to_string();
+    let state = checkpoint(99);
     let again = store.record_generations(&lease, &records, &state, &progress_at(99)).await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     let kept = tenant.generations(together).await.unwrap().unwrap();
@@ -970,23 +975,22 @@ async fn generations_stored_together_read_as_stored_one_by_one(store: Arc<dyn St
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w2", LONG).await;
     assert_eq!(resumed.job.id, together);
-    assert_eq!(resumed.checkpoint.unwrap().to_string(), checkpoint(GENERATIONS).to_string());
+    assert_eq!(resumed.checkpoint.unwrap(), checkpoint(GENERATIONS));
 }
 
 async fn a_generation_is_stored_once(store: Arc<dyn Store>) {
     let id = create_for(&store, "acme").await.id;
     let lease = claim(&store, "w", LONG).await.lease;
     record(&store, &lease, 1).await.unwrap();
-    let again = store
-        .record_generation(&lease, &generation(1), &checkpoint(7).to_string(), &progress_at(7))
-        .await;
+    let again =
+        store.record_generation(&lease, &generation(1), &checkpoint(7), &progress_at(7)).await;
     assert!(matches!(again, Err(StoreError::Conflict(_))), "{again:?}");
     // Refused as a whole: neither the checkpoint nor the progress of the duplicate was kept.
     assert_eq!(store.tenant("acme").generations(id).await.unwrap().map(|g| g.len()), Some(1));
     assert_eq!(job(&store, "acme", id).await.progress, Progress::from(progress_at(1)));
     store.finish(&lease, Outcome::Released).await.unwrap();
     let resumed = claim(&store, "w", LONG).await.checkpoint.unwrap();
-    assert_eq!(resumed.to_string(), checkpoint(1).to_string());
+    assert_eq!(resumed, checkpoint(1));
 }
 
 async fn generations_after_pages_in_order(store: Arc<dyn Store>) {
@@ -1091,7 +1095,7 @@ async fn simulated_worker(
             return leases;
         };
         leases.push(claimed.lease.clone());
-        let start = claimed.checkpoint.as_ref().map_or(0, |c| c["generation"].as_u64().unwrap());
+        let start = claimed.checkpoint.as_deref().map_or(0, checkpoint_generation);
         for k in start + 1..=generations {
             if die_after.is_some_and(|n| k > n) {
                 return leases; // killed: no more writes, the lease runs out
@@ -1153,7 +1157,7 @@ async fn paused_workers_late_writes_are_refused(store: Arc<dyn Store>) {
     // Paused past its lease: another worker takes over and goes on from generation 1.
     outlive().await;
     let taker = claim(&store, "taker", LONG).await;
-    assert_eq!(taker.checkpoint.unwrap()["generation"], 1);
+    assert_eq!(checkpoint_generation(&taker.checkpoint.unwrap()), 1);
     record(&store, &taker.lease, 2).await.unwrap();
     // Resumed, the paused worker tries to go on where it was.
     assert_fenced(store.renew(&paused, LONG).await, "late heartbeat");

@@ -7,4 +7,4 @@ WHERE id = (SELECT id FROM jobs WHERE status = 'queued' AND NOT cancel_requested
             ORDER BY seq LIMIT 1 FOR UPDATE SKIP LOCKED)
 RETURNING id, tenant, kind, status, label, created_at, started_at, finished_at, attempts,
        progress::text AS progress, error,
-          run_document::text AS run_document, checkpoint::text AS checkpoint
+          run_document::text AS run_document, checkpoint

@@ -1,3 +1,3 @@
-UPDATE jobs SET checkpoint = $4::text::json, progress = $5::text::jsonb
+UPDATE jobs SET checkpoint = $4, progress = $5::text::jsonb
 WHERE id = $1 AND attempts = $2 AND lease_owner = $3 AND status = 'running'
 RETURNING cancel_requested
