@@ -125,10 +125,15 @@ impl Server {
         let (send_base, base) = std::sync::mpsc::channel();
         let mut config = beamopt::service::Config::new(database);
         // As `beamopt serve` runs: a pool of every core whose threads yield to the API's
-        // (`BEAMOPT_BENCH_JOB_NICENESS`: by that many nice steps instead of the default).
+        // (`BEAMOPT_BENCH_JOB_NICENESS`: nice steps instead of the default).
         config.worker.threads = Some(std::thread::available_parallelism().unwrap().get());
         if let Ok(steps) = std::env::var("BEAMOPT_BENCH_JOB_NICENESS") {
             config.worker.job_niceness = steps.parse().expect("BEAMOPT_BENCH_JOB_NICENESS: 0-19");
+        }
+        // `BEAMOPT_BENCH_JOB_SLICE_MS`: the job threads' time slice, 0 for the kernel's own.
+        if let Ok(ms) = std::env::var("BEAMOPT_BENCH_JOB_SLICE_MS") {
+            let ms: u64 = ms.parse().expect("BEAMOPT_BENCH_JOB_SLICE_MS: milliseconds");
+            config.worker.job_time_slice = (ms > 0).then(|| Duration::from_millis(ms));
         }
         config.designs = designs.clone();
         config.front_bodies = front_bodies.clone();

@@ -106,8 +106,8 @@ pub struct WorkerArgs {
     /// Attempts before a job that keeps failing ends `failed`.
     #[arg(long, env = "BEAMOPT_MAX_ATTEMPTS", default_value_t = 3)]
     pub max_attempts: u32,
-    /// Nice steps the job threads run below the API's (0–19; 0: the same priority), so that
-    /// requests are answered at once while jobs keep every core busy.
+    /// Nice steps the job threads run below the API's (0–19; 0: the same priority): on a machine
+    /// that runs beamopt alone, requests are then answered sooner while jobs keep every core busy.
     #[arg(long, env = "BEAMOPT_JOB_NICENESS", value_name = "STEPS",
           default_value_t = beamopt::jobs::thread_priority::DEFAULT_JOB_NICENESS,
           value_parser = clap::value_parser!(u8).range(0..=19))]
@@ -173,6 +173,7 @@ fn worker_config(args: &WorkerArgs) -> Result<WorkerConfig, String> {
             }),
         ),
         job_niceness: args.job_niceness,
+        job_time_slice: Some(beamopt::jobs::thread_priority::DEFAULT_JOB_TIME_SLICE),
         lease: Duration::from_secs_f64(args.lease_seconds),
         poll: Duration::from_secs(1),
     })

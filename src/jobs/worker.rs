@@ -18,9 +18,10 @@ pub struct WorkerConfig {
     pub name: String,
     /// Threads of its rayon pool; `None`: rayon's global pool (every core).
     pub threads: Option<usize>,
-    /// Nice steps its own pool's threads run below the process (see [`thread_priority`]); the
-    /// global pool's threads are left as they are.
+    /// Nice steps its own pool's threads run below the process, and the time slice they ask
+    /// for (see [`thread_priority`]); the global pool's threads are left as they are.
     pub job_niceness: u8,
+    pub job_time_slice: Option<Duration>,
     /// How long a claim holds without renewal; renewed every third of it.
     pub lease: Duration,
     /// How often to look for work when nothing wakes the worker.
@@ -33,6 +34,7 @@ impl Default for WorkerConfig {
             name: default_name(0),
             threads: None,
             job_niceness: thread_priority::DEFAULT_JOB_NICENESS,
+            job_time_slice: Some(thread_priority::DEFAULT_JOB_TIME_SLICE),
             lease: Duration::from_secs(30),
             poll: Duration::from_secs(1),
         }
@@ -71,12 +73,18 @@ impl Worker {
             None => None,
             Some(0) => return Err(WorkerError::NoThreads),
             Some(n) => {
-                let niceness = config.job_niceness;
+                let (niceness, slice) = (config.job_niceness, config.job_time_slice);
+                let yield_to_the_api = move |_| {
+                    if let Some(slice) = slice {
+                        thread_priority::ask_for_time_slice(slice);
+                    }
+                    thread_priority::lower_this_thread(niceness);
+                };
                 Some(Arc::new(
                     rayon::ThreadPoolBuilder::new()
                         .num_threads(n)
                         .thread_name(|i| format!("beamopt-worker-{i}"))
-                        .start_handler(move |_| thread_priority::lower_this_thread(niceness))
+                        .start_handler(yield_to_the_api)
                         .build()?,
                 ))
             }
@@ -125,7 +133,7 @@ impl Worker {
 #[cfg(all(test, target_os = "linux"))]
 mod tests {
     use super::*;
-    use crate::jobs::thread_priority::this_thread_nice;
+    use crate::jobs::thread_priority::{this_thread_nice, this_thread_time_slice};
 
     #[tokio::test]
     async fn its_pool_threads_run_below_the_process() {
@@ -135,13 +143,21 @@ mod tests {
             .await
             .unwrap();
         let ours = this_thread_nice().unwrap();
-        let pool_nice = |job_niceness| {
-            let config = WorkerConfig { threads: Some(1), job_niceness, ..WorkerConfig::default() };
+        let pool_threads = |job_niceness, job_time_slice| {
+            let config = WorkerConfig {
+                threads: Some(1),
+                job_niceness,
+                job_time_slice,
+                ..WorkerConfig::default()
+            };
             let worker = Worker::new(store.clone(), config, Arc::new(Notify::new())).unwrap();
-            worker.pool.unwrap().install(this_thread_nice)
+            worker.pool.unwrap().install(|| (this_thread_nice(), this_thread_time_slice()))
         };
-        assert_eq!(pool_nice(4), Some((ours + 4).min(19)));
-        assert_eq!(pool_nice(0), Some(ours));
+        let slice = Duration::from_millis(30);
+        assert_eq!(pool_threads(4, Some(slice)), (Some((ours + 4).min(19)), Some(slice)));
+        let (nice, unasked) = pool_threads(0, None);
+        assert_eq!(nice, Some(ours));
+        assert_ne!(unasked, Some(slice));
         store.close().await;
         let _ = std::fs::remove_dir_all(&dir);
     }
