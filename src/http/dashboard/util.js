@@ -79,11 +79,17 @@ export function count(v) {
   return typeof v === 'number' ? v : 0;
 }
 
+// One formatter for every date: `toLocaleString` with options builds a new one per call, 20–30 ms
+// each in a loaded browser (three on a job's page before its front is asked for, one per job
+// listed).
+let dateTime = null;
+
 export function time(iso) {
   if (!iso) return '—';
   const d = new Date(iso);
   if (Number.isNaN(d.getTime())) return iso;
-  return d.toLocaleString(undefined, { dateStyle: 'short', timeStyle: 'medium' });
+  dateTime ??= new Intl.DateTimeFormat(undefined, { dateStyle: 'short', timeStyle: 'medium' });
+  return dateTime.format(d);
 }
 
 export function duration(seconds) {
