@@ -12,6 +12,9 @@ const CONFIG = {
   responsive: true,
   modeBarButtonsToRemove: ['lasso2d', 'select2d'],
   toImageButtonOptions: { format: 'svg' },
+  // WebGL canvases at the screen's resolution (Plotly's default is twice it): four times fewer
+  // pixels to clear and fill on a 1× screen, where a software renderer draws every one.
+  plotGlPixelRatio: Math.min(2, Math.max(1, window.devicePixelRatio || 1)),
 };
 
 function plotly() {
