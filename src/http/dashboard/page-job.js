@@ -2,7 +2,7 @@
 // view-optimisation.js; a sweep shows its f_shape–f_cost scatter; an accuracy study its error
 // against time.
 
-import { h, clear, num, time, duration, statusBadge, progressBar, errorBox, download, axisLabel, FINISHED } from './util.js';
+import { h, clear, num, time, duration, statusBadge, progressBar, errorBox, download, axisLabel, FINISHED, timing } from './util.js';
 import { getJson, postJson, request, del, followEvents, jobPath, ApiError } from './api.js';
 import { plotSweep, plotAccuracy, purge } from './plots.js';
 import { beamSvg, legend } from './beam.js';
@@ -34,7 +34,9 @@ export async function render(main, [id], query, { navigate }) {
   const base = jobPath(id);
   let job;
   try {
+    const read = timing();
     job = await getJson(base);
+    read('job read');
   } catch (e) {
     if (e instanceof ApiError && e.status === 404) {
       document.title = 'No such job · beamopt';

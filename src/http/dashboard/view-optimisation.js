@@ -63,6 +63,12 @@ export function optimisationView(body, job, base, query, { navigate }) {
   let visible = null; // indices into current.designs inside every brush (null: all)
   let shortList = { generation: null, ks: new Set() };
   let streamEnded = false;
+  const reading = new Map(); // generation -> the promise of its front, while it is read
+
+  // The latest front is asked for first, before the page is built (50–100 ms of a loaded
+  // browser's time, during which the front is on its way), and read while the generations and the
+  // event stream are.
+  if (follow && job.progress?.generation) frontOf(job.progress.generation).catch(() => {});
 
   const gen = stat('Generation', 'generation', String(job.progress?.generation ?? '—'));
   const of = h('span', { class: 'muted' });
@@ -212,11 +218,12 @@ export function optimisationView(body, job, base, query, { navigate }) {
     while (fronts.size > FRONTS_KEPT) fronts.delete(fronts.keys().next().value);
   }
 
-  const reading = new Map(); // generation -> the promise of its front, while it is read
   function frontOf(g, signal) {
     if (fronts.has(g)) { const designs = fronts.get(g); keepFront(g, designs); return Promise.resolve(designs); }
     if (!reading.has(g)) {
+      const fetched = timing();
       reading.set(g, getJson(`${base}/front?generation=${encodeURIComponent(g)}`, { signal }).then((front) => {
+        fetched(`front requested to parsed (generation ${g})`);
         if (!kinds.length) setKinds(objectiveKinds(front));
         keepFront(g, front.designs || []);
         return front.designs || [];
@@ -430,8 +437,6 @@ export function optimisationView(body, job, base, query, { navigate }) {
     if (list.length) { setKinds(list); redraw(); }
   }, () => {});
 
-  // The latest front is read at once, while the generations and the event stream are.
-  if (follow && job.progress?.generation) frontOf(job.progress.generation).catch(() => {});
 
   // What is stored already; the event stream then replays and continues it.
   (async () => {
