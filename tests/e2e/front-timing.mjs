@@ -3,13 +3,17 @@
 //
 //   BASE_URL=http://127.0.0.1:8080 JOB=<id> node front-timing.mjs
 //   BASE_URL=… JOB=… LOADS=5 A=old/plotly.min.js B=../../src/http/dashboard node front-timing.mjs
+//   BASE_URL=… JOB=… A=http://127.0.0.1:8081 B=http://127.0.0.1:8080 node front-timing.mjs
 //
 // Without JOB it submits the bundled m-shape example with POPULATION (10,000) and GENERATIONS (6) and
 // waits for it. Each load is in a fresh browser context (nothing cached; with WARM=1 after a
 // first visit in that context, so what the browser caches is cached). With A and B, loads
 // alternate between two variants, so they are compared under the same load of the machine: each
-// is a plotting-library file (served in place of the binary's) or a folder of dashboard files
-// laid out as src/http/dashboard (served in place of all the binary's assets).
+// is a plotting-library file (served in place of the binary's), a folder of dashboard files
+// laid out as src/http/dashboard (served in place of all the binary's assets and its shell), or
+// the address of another service holding the same job (a copy of the database: `beamopt
+// backup`), e.g. an older build. The browser caches nothing it is served by the first two (the
+// interception turns its cache off); WARM=1 measures caching with the third only.
 // Printed per load: when the scripts started (DOMContentLoaded), the first projection drawn, the
 // whole front (3-D too) drawn, the page's own timing marks, and STEPS (3) slider steps back: to
 // the projections drawn and to the whole page settled.
@@ -30,6 +34,7 @@ const TYPES = { js: 'text/javascript', css: 'text/css', svg: 'image/svg+xml', js
 
 /** Serves the assets of a variant: one plotting-library file, or a folder of dashboard files. */
 async function serveVariant(context, source) {
+  if (source.startsWith('http')) return;
   if (source.endsWith('.js')) {
     const body = fs.readFileSync(source);
     await context.route('**/assets/**/plotly.min.js', (route) => route.fulfill({ body, contentType: TYPES.js }));
@@ -41,6 +46,11 @@ async function serveVariant(context, source) {
     if (!file || name.includes('..')) return route.fallback();
     return route.fulfill({ body: fs.readFileSync(file), contentType: TYPES[name.split('.').pop()] || 'text/plain' });
   });
+  // The folder's shell, naming its assets under an address the route above serves.
+  const shell = fs.readFileSync(path.join(source, 'index.html'), 'utf8').replaceAll('{{ASSETS}}', '/assets/v000000000000');
+  await context.route('**/jobs/*', (route) => (route.request().resourceType() === 'document'
+    ? route.fulfill({ body: shell, contentType: 'text/html; charset=utf-8' })
+    : route.fallback()));
 }
 
 async function api(method, url, body) {
@@ -81,17 +91,18 @@ for (let load = 0; load < LOADS; load++) {
   for (const [name, file] of variants) {
     const context = await browser.newContext({ viewport: { width: 1280, height: 900 } });
     if (file) await serveVariant(context, file);
+    const base = file?.startsWith('http') ? file.replace(/\/$/, '') : BASE;
     if (WARM) {
       // A first visit fills the browser's cache; the measured one comes after it.
       const first = await context.newPage();
-      await first.goto(`${BASE}/jobs/${id}`);
+      await first.goto(`${base}/jobs/${id}`);
       await first.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
       await first.close();
     }
     const page = await context.newPage();
     page.on('pageerror', (e) => console.log(`  page error: ${e.message}`));
     const t0 = Date.now();
-    await page.goto(`${BASE}/jobs/${id}`);
+    await page.goto(`${base}/jobs/${id}`);
     await page.waitForFunction(() => document.getElementById('front-pair-0')?.dataset.points, null, { timeout: 120000 });
     const projections = Date.now() - t0;
     await page.waitForFunction((n) => document.querySelector('[data-testid=front-plots]')?.dataset.points === String(n), last.front_size, { timeout: 120000 });
