@@ -23,6 +23,9 @@
 //! throughput comparisons; 3 needs 1 and 2). `BEAMOPT_BENCH_BASELINE=PATH` adds, in each round of
 //! 1 and 2, a run through `PATH serve` (another build, e.g. main's, on its own database), so that
 //! a change's before and after are measured side by side, alternating, in one run.
+//! `BEAMOPT_BENCH_ROUNDS=N` runs N rounds of 1 and of 2 (default 3 and 2). The in-process
+//! service's job threads take `BEAMOPT_BENCH_JOB_NICENESS` (nice steps) and
+//! `BEAMOPT_BENCH_JOB_SLICE_MS` (their time slice; 0 for the kernel's) instead of the defaults.
 
 use std::process::Command;
 use std::sync::Arc;
@@ -33,8 +36,17 @@ use beamopt::jobs::designs::DesignCache;
 use futures_util::StreamExt;
 use serde_json::Value;
 
-/// Rounds of each side-by-side wall-time comparison (command line, then service, per round).
-const ROUNDS: usize = 3;
+/// Rounds of each side-by-side wall-time comparison (command line, then service, per round), and
+/// of the large job's (at most 2); `BEAMOPT_BENCH_ROUNDS` sets both.
+fn rounds() -> (usize, usize) {
+    match std::env::var("BEAMOPT_BENCH_ROUNDS") {
+        Ok(n) => {
+            let n = n.parse().expect("BEAMOPT_BENCH_ROUNDS: a number of rounds");
+            (n, n)
+        }
+        Err(_) => (3, 2),
+    }
+}
 /// The large job: population and generations (the initial population included).
 const LARGE_POPULATION: u64 = 10_000;
 const LARGE_GENERATIONS: u64 = 5;
@@ -581,7 +593,8 @@ async fn main() {
     let (mut cli_times, mut service_times, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     let mut baseline_times = Vec::new();
     let mut paper_job = None;
-    for round in 0..if scenario(1) { ROUNDS } else { 0 } {
+    let (rounds, large_rounds) = rounds();
+    for round in 0..if scenario(1) { rounds } else { 0 } {
         let (cli_seconds, _) = cli_run(&m_shape);
         if let Some((server, _)) = &baseline {
             let run = service_run(&client, &server.base, &m_shape).await;
@@ -614,7 +627,7 @@ async fn main() {
     }
     if scenario(1) {
         rows.push((
-            format!("M-shape (100 × 200), `beamopt optimize` wall time, {ROUNDS} runs"),
+            format!("M-shape (100 × 200), `beamopt optimize` wall time, {rounds} runs"),
             spread(&cli_times, 2, " s"),
         ));
         rows.push((
@@ -640,7 +653,7 @@ async fn main() {
     let (mut cli_loop_rates, mut service_loop_rates) = (Vec::new(), Vec::new());
     let mut baseline_rates = Vec::new();
     let mut large_job = None;
-    for _ in 0..if scenario(2) { ROUNDS.min(2) } else { 0 } {
+    for _ in 0..if scenario(2) { large_rounds } else { 0 } {
         let (cli_seconds, cli_result) = cli_run(&large);
         let evaluations = cli_result["evaluations"].as_f64().unwrap();
         cli_rates.push(evaluations / cli_seconds);
