@@ -34,21 +34,21 @@ pub enum CompactCheckpointError {
     Header(#[from] CheckpointError),
 }
 
-/// The compact form of `state`.
-pub fn encode(state: &Checkpoint) -> Result<Vec<u8>, serde_json::Error> {
-    let header = serde_json::to_vec(&Header(state))?;
-    let numbers: usize = state
-        .population
+/// The compact form of `state`, which it takes apart: the header is the checkpoint's own JSON
+/// with the population taken out, so it holds exactly what the JSON form does.
+pub fn encode(mut state: Checkpoint) -> Result<Vec<u8>, serde_json::Error> {
+    let population = std::mem::take(&mut state.population);
+    let header = serde_json::to_vec(&state)?;
+    let numbers: usize = population
         .iter()
         .map(|i| i.x.len() + i.objectives.len() + i.constraints.len() + i.outputs.len() + 3)
         .sum();
-    let mut bytes =
-        Vec::with_capacity(12 + header.len() + numbers * 8 + state.population.len() * 20);
+    let mut bytes = Vec::with_capacity(12 + header.len() + numbers * 8 + population.len() * 20);
     bytes.extend_from_slice(&MAGIC);
     put_len(&mut bytes, header.len());
     bytes.extend_from_slice(&header);
-    put_len(&mut bytes, state.population.len());
-    for individual in &state.population {
+    put_len(&mut bytes, population.len());
+    for individual in &population {
         let Individual { x, objectives, constraints, outputs, violation, failure, rank, crowding } =
             individual;
         for numbers in [x, objectives, constraints, outputs] {
@@ -122,45 +122,6 @@ pub fn decode_stored(bytes: &[u8]) -> Result<Checkpoint, CompactCheckpointError>
     } else {
         let value = serde_json::from_slice(bytes).map_err(CompactCheckpointError::HeaderJson)?;
         Ok(parse_checkpoint(value)?)
-    }
-}
-
-/// The checkpoint's JSON without its population.
-struct Header<'a>(&'a Checkpoint);
-
-impl serde::Serialize for Header<'_> {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        // Every field but the population, through the checkpoint's own serde (so the header is
-        // exactly what the JSON form holds, whatever fields are added later).
-        let Checkpoint {
-            version,
-            problem,
-            config,
-            generation,
-            evaluations,
-            population: _,
-            rng,
-            hypervolume_reference,
-            hypervolume_history,
-            failures,
-            failed_evaluations,
-            elapsed_seconds,
-        } = self.0;
-        Checkpoint {
-            version: *version,
-            problem: problem.clone(),
-            config: config.clone(),
-            generation: *generation,
-            evaluations: *evaluations,
-            population: Vec::new(),
-            rng: rng.clone(),
-            hypervolume_reference: hypervolume_reference.clone(),
-            hypervolume_history: hypervolume_history.clone(),
-            failures: failures.clone(),
-            failed_evaluations: *failed_evaluations,
-            elapsed_seconds: *elapsed_seconds,
-        }
-        .serialize(serializer)
     }
 }
 
@@ -249,7 +210,7 @@ mod tests {
         let problem = Zdt1::new(6).unwrap();
         let whole = optimize(&problem, &run_config(6), |_| Control::Continue).unwrap();
         let state = state_at_3();
-        let compact = encode(&state).unwrap();
+        let compact = encode(state.clone()).unwrap();
         let json = serde_json::to_vec(&state).unwrap();
         let older = serde_json::to_value(&state).unwrap().to_string().into_bytes();
         assert_ne!(json, older, "the older text orders its keys otherwise");
@@ -273,7 +234,7 @@ mod tests {
         state.population[1].violation = -0.0;
         state.population[2].objectives[0] = f64::from_bits(0x7ff8_0000_dead_beef);
         state.population[3].rank = usize::MAX >> 1;
-        let decoded = decode(&encode(&state).unwrap()).unwrap();
+        let decoded = decode(&encode(state.clone()).unwrap()).unwrap();
         let fields = |c: &Checkpoint| -> Vec<String> {
             c.population
                 .iter()
@@ -304,7 +265,7 @@ mod tests {
     /// or a shorter population.
     #[test]
     fn damaged_bytes_are_refused() {
-        let bytes = encode(&state_at_3()).unwrap();
+        let bytes = encode(state_at_3()).unwrap();
         for end in 0..bytes.len() {
             assert!(decode(&bytes[..end]).is_err(), "cut at {end} of {}", bytes.len());
         }

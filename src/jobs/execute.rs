@@ -205,7 +205,7 @@ async fn record(
                 metrics::gauge!("beamopt_generation_front_size").set(latest.front.len() as f64);
                 // Megabytes at large populations: CPU work, not for the async threads.
                 let encoded =
-                    tokio::task::spawn_blocking(move || checkpoint_compact::encode(&checkpoint));
+                    tokio::task::spawn_blocking(move || checkpoint_compact::encode(*checkpoint));
                 match encoded.await {
                     Ok(Ok(checkpoint)) => {
                         context

@@ -1,12 +1,13 @@
 //! Job threads yield to the API: a worker's rayon threads ask for long time slices (and, if
-//! configured, run at a higher nice value) than the async runtime's, so a request that arrives
-//! while a job keeps every core busy is answered at once instead of waiting out the job's time
-//! slices. A job still takes every cycle the API leaves idle. Linux keeps both per thread, so
-//! only the pool's threads change; elsewhere this does nothing.
+//! configured, run at a higher nice value), so that an API thread waking while a job keeps every
+//! core busy can take a core from them. A job still takes every cycle the API leaves idle. Linux
+//! keeps both per thread, so only the pool's threads change; elsewhere this does nothing. What
+//! the slices bought, measured (docs/performance.md): no change in the reads' p99 that shows on
+//! this machine, half as many late wake-ups of a timer-driven thread in the same process.
 
 /// How much lower than the process's the priority of a worker's job threads is by default, in
-/// nice steps (the scale runs from -20 to 19). None: a nice value counts against every other
-/// process on the machine too, and beside a busy one at normal priority the jobs got a small
+/// nice steps (the scale runs from -20 to 19): none, since a nice value counts against every
+/// other process on the machine too, and beside a busy one at normal priority the jobs got a small
 /// share of the cores (at 10, a job through the service took 1.4-1.6 times the command line's
 /// time while a build ran). At 10 the API's threads weigh about ten times a job's.
 pub const DEFAULT_JOB_NICENESS: u8 = 0;
@@ -45,13 +46,10 @@ pub const DEFAULT_JOB_TIME_SLICE: std::time::Duration = std::time::Duration::fro
 pub fn ask_for_time_slice(slice: std::time::Duration) {
     #[cfg(target_os = "linux")]
     {
-        let Some(nice) = this_thread_nice() else { return };
-        let attr = SchedAttr {
-            size: std::mem::size_of::<SchedAttr>() as u32,
-            sched_nice: nice,
-            sched_runtime: slice.as_nanos().min(u128::from(u64::MAX)) as u64,
-            ..SchedAttr::default()
-        };
+        // Read first, so that the thread's policy and nice value are written back unchanged.
+        let Some(mut attr) = this_thread_sched_attr() else { return };
+        attr.size = std::mem::size_of::<SchedAttr>() as u32;
+        attr.sched_runtime = slice.as_nanos().min(u128::from(u64::MAX)) as u64;
         // SAFETY: the kernel reads `size` bytes of `attr`, which lives across the call; pid 0
         // is the calling thread.
         let set =
@@ -67,16 +65,21 @@ pub fn ask_for_time_slice(slice: std::time::Duration) {
 pub fn this_thread_time_slice() -> Option<std::time::Duration> {
     #[cfg(target_os = "linux")]
     {
-        let mut attr = SchedAttr::default();
-        let size = std::mem::size_of::<SchedAttr>() as u32;
-        // SAFETY: the kernel writes at most `size` bytes into `attr`; pid 0 is this thread.
-        let got = unsafe {
-            libc::syscall(libc::SYS_sched_getattr, 0, &mut attr as *mut SchedAttr, size, 0u32)
-        };
-        (got == 0).then(|| std::time::Duration::from_nanos(attr.sched_runtime))
+        this_thread_sched_attr().map(|attr| std::time::Duration::from_nanos(attr.sched_runtime))
     }
     #[cfg(not(target_os = "linux"))]
     None
+}
+
+#[cfg(target_os = "linux")]
+fn this_thread_sched_attr() -> Option<SchedAttr> {
+    let mut attr = SchedAttr::default();
+    let size = std::mem::size_of::<SchedAttr>() as u32;
+    // SAFETY: the kernel writes at most `size` bytes into `attr`; pid 0 is this thread.
+    let got = unsafe {
+        libc::syscall(libc::SYS_sched_getattr, 0, &mut attr as *mut SchedAttr, size, 0u32)
+    };
+    (got == 0).then_some(attr)
 }
 
 /// The kernel's `struct sched_attr`, its first version (48 bytes).
